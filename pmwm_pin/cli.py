@@ -1,0 +1,196 @@
+"""The ``pmwm`` command line: a thin layer over the library.
+
+Every input and output is SI (m, rad, N, N·m). Errors print one line ``pmwm: error: …`` on
+stderr and exit with code 2; nothing is written on error (files are written atomically).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import fields
+
+import numpy as np
+
+from .design import CASES, Design
+from .exceptions import InvalidInput, PmwmError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump) and exit code 2."""
+
+    def error(self, message: str) -> None:  # noqa: D102 - argparse API
+        raise _UsageError(message)
+
+
+class _UsageError(Exception):
+    pass
+
+
+# ---------------------------------------------------------------------------- design flags
+def _add_design_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--case", default="II", help=f"design case of Table I ({', '.join(CASES)}); "
+                   "default II")
+    g = p.add_argument_group("design parameters (SI: m, rad, kg), overriding the case")
+    for f in fields(Design):
+        if f.name == "name":
+            continue
+        flag = "--" + f.name.replace("_", "-")
+        if f.name.endswith("_range"):
+            g.add_argument(flag, dest=f"design_{f.name}", nargs=2, type=float,
+                           metavar=("LOWER", "UPPER"), default=None)
+        else:
+            g.add_argument(flag, dest=f"design_{f.name}", type=float, metavar="X", default=None)
+
+
+def _design(args: argparse.Namespace) -> Design:
+    overrides = {k[len("design_"):]: v for k, v in vars(args).items()
+                 if k.startswith("design_") and v is not None}
+    return Design.case(args.case, **overrides)
+
+
+# ---------------------------------------------------------------------------- output
+def _print_table(title: str, rows: Sequence[tuple[str, float, str]]) -> None:
+    print(title)
+    width = max(len(r[0]) for r in rows)
+    for name, value, unit in rows:
+        print(f"  {name:<{width}}  {value:>12.6f} {unit}")
+
+
+def _joint_rows(names: Sequence[str], values: Sequence[float]) -> list[tuple[str, float, str]]:
+    rows = []
+    for n, v in zip(names, values, strict=True):
+        if n.endswith("_slide"):
+            rows.append((n, float(v) + 0.0, "m"))
+        else:
+            rows.append((n, float(v) + 0.0, f"rad  ({math.degrees(v) + 0.0:9.4f}°)"))
+    return rows
+
+
+def _rotation(args: argparse.Namespace) -> np.ndarray:
+    import pinocchio as pin
+
+    if args.rotation is not None:
+        r = np.array(args.rotation, dtype=float).reshape(3, 3)
+    elif args.rpy is not None:
+        r = pin.rpy.rpyToMatrix(*args.rpy)
+    else:  # the working orientation of the conventions: R06 = Ry(45°)
+        r = pin.rpy.rpyToMatrix(0.0, math.pi / 4, 0.0)
+    return r
+
+
+# ---------------------------------------------------------------------------- commands
+def _cmd_urdf(args: argparse.Namespace) -> int:
+    from .description import urdf, write_urdf
+
+    design = _design(args)
+    if args.output in (None, "-"):
+        sys.stdout.write(urdf(design))
+    else:
+        path = write_urdf(design, args.output)
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_ik(args: argparse.Namespace) -> int:
+    import pinocchio as pin
+
+    from .kinematics import ACTUATED_NAMES, SERIAL_NAMES
+    from .robot import load
+
+    robot = load(_design(args))
+    pose = pin.SE3(_rotation(args), np.array(args.position, dtype=float))
+    res = robot.inverse_kinematics(pose)
+    passive = robot.passive_angles(res.q)
+    if args.json:
+        print(json.dumps({"a": dict(zip(ACTUATED_NAMES, res.a.tolist(), strict=True)),
+                          "s": dict(zip(SERIAL_NAMES, res.s.tolist(), strict=True)),
+                          "passive": passive, "singular_wrist": res.singular_wrist}, indent=2))
+        return 0
+    _print_table("actuated coordinates a", _joint_rows(ACTUATED_NAMES, res.a))
+    _print_table("serial coordinates s", _joint_rows(SERIAL_NAMES, res.s))
+    _print_table("passive joints", _joint_rows(list(passive), list(passive.values())))
+    return 0
+
+
+def _cmd_fk(args: argparse.Namespace) -> int:
+    import pinocchio as pin
+
+    from .kinematics import SERIAL_NAMES
+    from .robot import load
+
+    robot = load(_design(args))
+    res = robot.forward_kinematics(np.array(args.actuated, dtype=float))
+    rpy = pin.rpy.matrixToRpy(res.pose.rotation)
+    passive = robot.passive_angles(res.q)
+    if args.json:
+        print(json.dumps({"position": res.pose.translation.tolist(),
+                          "rotation": res.pose.rotation.tolist(), "rpy": rpy.tolist(),
+                          "s": dict(zip(SERIAL_NAMES, res.s.tolist(), strict=True)),
+                          "passive": passive, "iterations": res.iterations}, indent=2))
+        return 0
+    _print_table("TCP position in {0}", [(c, float(v), "m") for c, v in
+                                         zip("xyz", res.pose.translation, strict=True)])
+    _print_table("TCP orientation (roll, pitch, yaw)",
+                 [(c, float(v), f"rad  ({math.degrees(v):9.4f}°)")
+                  for c, v in zip(("roll", "pitch", "yaw"), rpy, strict=True)])
+    _print_table("serial coordinates s", _joint_rows(SERIAL_NAMES, res.s))
+    _print_table("passive joints", _joint_rows(list(passive), list(passive.values())))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``pmwm`` argument parser."""
+    parser = _Parser(prog="pmwm", description="Design and analysis of the PMWM machining robot "
+                     "(SI units: m, rad, N, N·m).")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("urdf", help="write the URDF of a design")
+    _add_design_flags(p)
+    p.add_argument("-o", "--output", help="output file (written atomically); default stdout")
+    p.set_defaults(func=_cmd_urdf)
+
+    p = sub.add_parser("ik", help="inverse kinematics of a TCP pose in {0}")
+    _add_design_flags(p)
+    p.add_argument("--position", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
+                   help="TCP position O6 in {0} [m]")
+    rot = p.add_mutually_exclusive_group()
+    rot.add_argument("--rotation", nargs=9, type=float, metavar="R",
+                     help="tool rotation R06, 9 numbers row by row; default Ry(45°)")
+    rot.add_argument("--rpy", nargs=3, type=float, metavar=("ROLL", "PITCH", "YAW"),
+                     help="tool rotation as roll, pitch, yaw [rad]")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_ik)
+
+    p = sub.add_parser("fk", help="forward kinematics of actuated coordinates")
+    _add_design_flags(p)
+    p.add_argument("--actuated", nargs=6, type=float, required=True,
+                   metavar=("L1", "L2", "L3", "T4", "T5", "T6"),
+                   help="leg lengths [m] and wrist angles [rad]")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_fk)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``pmwm``; returns the exit code (0 on success, 2 on bad input or failure)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return args.func(args)
+    except _UsageError as exc:
+        print(f"pmwm: error: {exc}", file=sys.stderr)
+    except PmwmError as exc:
+        print(f"pmwm: error: {exc}", file=sys.stderr)
+    except OSError as exc:
+        print(f"pmwm: error: {exc}", file=sys.stderr)
+    except ValueError as exc:  # e.g. numpy rejecting a malformed rotation
+        print(f"pmwm: error: {InvalidInput('input', str(exc))}", file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,200 @@
+"""Design parameters of the PMWM and the design cases of Table I of the paper.
+
+Every length is in metres, every angle in radians, every mass in kg. A :class:`Design` is
+frozen, hashable and validated on construction: it is the one input from which the description
+(``description/pmwm.urdf.xacro``) and every analysis are derived.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+
+from .exceptions import InvalidDesign
+
+_DEG = math.pi / 180.0
+
+#: Table I of the paper (metres): r_B, r_P, l_min, stroke (l_max = l_min + stroke).
+CASES: dict[str, dict[str, float]] = {
+    "I": {"r_B": 0.300, "r_P": 0.150, "l_min": 0.600, "stroke": 0.800},
+    "II": {"r_B": 0.500, "r_P": 0.250, "l_min": 0.900, "stroke": 0.800},
+    "III": {"r_B": 0.500, "r_P": 0.250, "l_min": 1.200, "stroke": 0.800},
+}
+
+#: Range parameters: name -> (lower bound of the field's admissible values, upper bound).
+_RANGE_LIMITS = {
+    "spherical_range": (-math.pi / 2, math.pi / 2),
+    "universal_range": (-math.pi / 2, math.pi / 2),
+    "central_u_range": (-math.pi / 2, math.pi / 2),
+    "central_slide_range": (0.0, math.inf),
+    "wrist_roll_range": (-math.pi, math.pi),
+    "wrist_pitch_range": (-math.pi, math.pi),
+    "tool_roll_range": (-math.pi, math.pi),
+}
+
+
+@dataclass(frozen=True)
+class Design:
+    """Parameters of one PMWM design (SI units). Defaults are design case II.
+
+    Attributes:
+        r_B: radius of the base joint circle, |O0 B_i| [m].
+        r_P: radius of the platform joint circle, |O3 P_i| [m].
+        l_min: shortest leg length |B_i P_i| [m].
+        stroke: actuator stroke [m]; ``l_max = l_min + stroke``.
+        d4: offset O3 -> O4 (wrist roll axis origin) along z3 [m].
+        d5: offset O4 -> O5 (wrist centre) along z3 [m].
+        d6: offset O5 -> O6 (tool centre point) along z6 [m].
+        mount_tilt: tilt of the base about y, R_W0 = Ry(-mount_tilt) [rad].
+        spherical_range: range of ``leg{i}_sx/sy/sz`` [rad] (Table II: ±25°).
+        universal_range: range of ``leg{i}_ux/uy`` [rad] (Table II: ±20°).
+        central_u_range: range of ``central_ux/uy`` [rad] (Table II: ±25°).
+        central_slide_range: range of ``central_slide`` = θ3 = |O0 O3| [m].
+        wrist_roll_range, wrist_pitch_range, tool_roll_range: wrist ranges [rad].
+        m_housing, m_rod: actuator tube and piston rod masses [kg].
+        m_joint: mass of each small joint body (spherical and universal crosses) [kg].
+        m_central_tube, m_central_rod, m_platform: central axis and platform masses [kg].
+        m_wrist_roll, m_wrist_pitch, m_spindle: wrist body masses [kg].
+    """
+
+    r_B: float = 0.5
+    r_P: float = 0.25
+    l_min: float = 0.9
+    stroke: float = 0.8
+    d4: float = 0.10
+    d5: float = 0.20
+    d6: float = 0.25
+    mount_tilt: float = 45.0 * _DEG
+    spherical_range: tuple[float, float] = (-25.0 * _DEG, 25.0 * _DEG)
+    universal_range: tuple[float, float] = (-20.0 * _DEG, 20.0 * _DEG)
+    central_u_range: tuple[float, float] = (-25.0 * _DEG, 25.0 * _DEG)
+    central_slide_range: tuple[float, float] = (0.2, 2.6)
+    wrist_roll_range: tuple[float, float] = (-math.pi, math.pi)
+    wrist_pitch_range: tuple[float, float] = (-math.pi / 2, math.pi / 2)
+    tool_roll_range: tuple[float, float] = (-math.pi, math.pi)
+    m_housing: float = 12.0
+    m_rod: float = 6.0
+    m_joint: float = 0.8
+    m_central_tube: float = 15.0
+    m_central_rod: float = 8.0
+    m_platform: float = 25.0
+    m_wrist_roll: float = 8.0
+    m_wrist_pitch: float = 5.0
+    m_spindle: float = 12.0
+    name: str = field(default="custom", compare=False)
+
+    # ----------------------------------------------------------------- construction
+    @classmethod
+    def case(cls, name: str, **overrides: float) -> Design:
+        """Design case ``"I"``, ``"II"`` or ``"III"`` of Table I, with optional overrides."""
+        key = str(name).strip().upper()
+        if key not in CASES:
+            raise InvalidDesign("case", name, f"unknown design case; valid: {', '.join(CASES)}")
+        label = "custom" if overrides else key
+        return cls.from_mapping({**CASES[key], **overrides}, name=label)
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, object], *, name: str = "custom") -> Design:
+        """Build a design from ``{parameter: value}``, rejecting unknown names.
+
+        Ranges may be given as a pair or as ``<range>_lower`` / ``<range>_upper`` entries,
+        which is how the xacro args spell them.
+        """
+        valid = {f.name for f in fields(cls)} - {"name"}
+        kwargs: dict[str, object] = {}
+        pending: dict[str, list[object | None]] = {}
+        for key, value in values.items():
+            if key in valid:
+                kwargs[key] = value
+                continue
+            stem, _, side = key.rpartition("_")
+            if side in ("lower", "upper") and f"{stem}_range" in valid:
+                pair = pending.setdefault(f"{stem}_range", [None, None])
+                pair[0 if side == "lower" else 1] = value
+                continue
+            raise InvalidDesign(key, value, f"unknown parameter; valid: {', '.join(sorted(valid))}")
+        defaults = cls()
+        for rng, (lo, hi) in pending.items():
+            base = kwargs.get(rng, getattr(defaults, rng))
+            kwargs[rng] = (base[0] if lo is None else lo, base[1] if hi is None else hi)
+        return cls(**kwargs, name=name)
+
+    def replace(self, **changes: object) -> Design:
+        """A copy with ``changes`` applied (validated; unknown names rejected)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "name"}
+        unknown = set(changes) - set(values)
+        if unknown:
+            bad = sorted(unknown)[0]
+            raise InvalidDesign(bad, changes[bad], f"unknown parameter; valid: {', '.join(values)}")
+        return dataclasses.replace(self, **changes, name="custom")
+
+    # ----------------------------------------------------------------- validation
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            if f.name == "name":
+                continue
+            value = getattr(self, f.name)
+            if f.name.endswith("_range"):
+                object.__setattr__(self, f.name, _check_range(f.name, value))
+            else:
+                object.__setattr__(self, f.name, _check_positive(f.name, value))
+        if self.r_P >= self.r_B:
+            raise InvalidDesign("r_P", self.r_P, f"must be smaller than r_B={self.r_B}")
+        if not 0.0 <= self.mount_tilt < math.pi / 2:
+            raise InvalidDesign("mount_tilt", self.mount_tilt, "must be in [0, pi/2) rad")
+
+    # ----------------------------------------------------------------- derived
+    @property
+    def l_max(self) -> float:
+        """Longest leg length, ``l_min + stroke`` [m]."""
+        return self.l_min + self.stroke
+
+    @property
+    def leg_range(self) -> tuple[float, float]:
+        """Range of ``leg{i}_slide`` = leg length [m]."""
+        return (self.l_min, self.l_max)
+
+    def parameters(self) -> dict[str, object]:
+        """Every parameter by name (ranges as ``(lower, upper)`` tuples), SI units."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "name"}
+
+    def xacro_args(self) -> dict[str, str]:
+        """The xacro mappings for ``description/pmwm.urdf.xacro`` (strings, full precision)."""
+        args: dict[str, str] = {}
+        for key, value in self.parameters().items():
+            if key.endswith("_range"):
+                stem = key[: -len("_range")]
+                args[f"{stem}_lower"] = repr(float(value[0]))
+                args[f"{stem}_upper"] = repr(float(value[1]))
+            else:
+                args[key] = repr(float(value))
+        return args
+
+
+def _check_positive(name: str, value: object) -> float:
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InvalidDesign(name, value, "must be a number") from None
+    if not math.isfinite(x):
+        raise InvalidDesign(name, value, "must be finite")
+    if x < 0.0 or (x == 0.0 and name != "mount_tilt"):
+        raise InvalidDesign(name, value, "must be positive")
+    return x
+
+
+def _check_range(name: str, value: object) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise InvalidDesign(name, value, "must be a pair (lower, upper) of numbers") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise InvalidDesign(name, value, "bounds must be finite")
+    if not lo < hi:
+        raise InvalidDesign(name, value, "empty or inverted range: lower must be < upper")
+    amin, amax = _RANGE_LIMITS[name]
+    if lo < amin - 1e-12 or hi > amax + 1e-12:
+        raise InvalidDesign(name, value, f"must lie within [{amin:.6g}, {amax:.6g}]")
+    return (lo, hi)

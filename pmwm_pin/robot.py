@@ -1,0 +1,323 @@
+"""The PMWM robot: Pinocchio model, geometry, loop closures and kinematics in one object.
+
+``pmwm_pin.load("II")`` follows the shape of ``example_robot_data.load``: it returns a
+:class:`Robot`, a ``pinocchio.RobotWrapper`` with ``.model``, ``.data``, ``.visual_model``,
+``.collision_model`` (SRDF pairs applied), ``.constraint_models`` (legacy 6D, one per leg),
+``.anchor_constraint_models`` (Pinocchio-4 ``FrameAnchorConstraintModel``), ``.q0``, ``.urdf``,
+``.srdf`` and ``.design``.
+
+Frames and units: every pose is of the TCP frame ``tool`` in the base frame {0} (``base_link``,
+Pinocchio's universe), in m and rad. The model's gravity is +9.81 m/s² along z_W, expressed in
+{0} through the ``world`` frame of the description.
+
+Configurations: ``q`` is Pinocchio's configuration of the whole tree (24 one-DOF joints), always
+mapped by joint name; ``a`` = (l1, l2, l3, θ4, θ5, θ6) the actuated coordinates and
+``s`` = (θ1 … θ6) the serial coordinates of the central axis and wrist.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from pinocchio.robot_wrapper import RobotWrapper
+
+from . import closure, collision, description
+from . import kinematics as kin
+from .design import Design
+from .exceptions import InvalidInput, NoConvergence, Unreachable, Violation
+
+GRAVITY_W = np.array([0.0, 0.0, 9.81])  # m/s², along z_W (working plane horizontal)
+
+
+@dataclass
+class InverseResult:
+    """Inverse kinematics of one pose.
+
+    Attributes:
+        a: (6,) actuated coordinates (l1, l2, l3 [m], θ4, θ5, θ6 [rad]).
+        s: (6,) serial coordinates (θ1, θ2 [rad], θ3 [m], θ4, θ5, θ6 [rad]).
+        q: (nq,) Pinocchio configuration, loops closed.
+        singular_wrist: True when θ5 = 0 (θ4 was fixed by the branch rule).
+    """
+
+    a: np.ndarray
+    s: np.ndarray
+    q: np.ndarray
+    singular_wrist: bool
+
+
+@dataclass
+class ForwardResult:
+    """Forward kinematics of one actuated coordinate vector.
+
+    Attributes:
+        pose: TCP placement in {0}.
+        a: (6,) actuated coordinates, as given.
+        s: (6,) serial coordinates.
+        q: (nq,) Pinocchio configuration, loops closed.
+        iterations: Newton iterations used.
+    """
+
+    pose: pin.SE3
+    a: np.ndarray
+    s: np.ndarray
+    q: np.ndarray
+    iterations: int
+
+
+@dataclass
+class InverseBatch:
+    """Inverse kinematics of N poses.
+
+    Attributes:
+        a: (N, 6) actuated coordinates (valid where ``reachable``).
+        s: (N, 6) serial coordinates.
+        joints: (N, 24) every joint value in the order of :data:`pmwm_pin.kinematics.JOINT_NAMES`.
+        reachable: (N,) True where every joint is within its range.
+        reason: (N,) first violated joint of each unreachable pose ('' where reachable).
+        violated: (N, 24) which joints are out of range.
+    """
+
+    a: np.ndarray
+    s: np.ndarray
+    joints: np.ndarray
+    reachable: np.ndarray
+    reason: np.ndarray
+    violated: np.ndarray
+
+
+@dataclass
+class ForwardBatch:
+    """Forward kinematics of N actuated coordinate vectors.
+
+    Attributes:
+        positions: (N, 3) TCP positions in {0} [m] (NaN where not converged).
+        rotations: (N, 3, 3) tool rotations R06.
+        s: (N, 6) serial coordinates.
+        joints: (N, 24) every joint value (order of ``JOINT_NAMES``).
+        converged: (N,) True where Newton converged to an assembly with θ3 > 0.
+        residual: (N,) leg-length residual at the last Newton iterate [m].
+    """
+
+    positions: np.ndarray
+    rotations: np.ndarray
+    s: np.ndarray
+    joints: np.ndarray
+    converged: np.ndarray
+    residual: np.ndarray
+
+
+class Robot(RobotWrapper):
+    """A loaded PMWM design. Build with :func:`load`.
+
+    Beyond ``RobotWrapper``: ``design``, ``urdf``, ``srdf``, ``geometry`` (closed-form
+    kinematics constants), ``closures`` (both constraint APIs), ``anchor_constraint_models``,
+    ``constraint_datas``, ``actuated_joint_ids``, ``reference_configurations``.
+    """
+
+    def __init__(self, design: Design):
+        urdf_xml = description.urdf(design)
+        srdf_xml = description.srdf(design)
+        model = pin.buildModelFromXML(urdf_xml)
+        visual = pin.buildGeomFromUrdfString(model, urdf_xml, pin.GeometryType.VISUAL,
+                                             package_dirs=[str(description.MESH_DIR)])
+        collision_model = collision.build_collision_model(model, urdf_xml, srdf_xml)
+        world = model.frames[model.getFrameId("world")]
+        model.gravity = pin.Motion(world.placement.rotation @ GRAVITY_W, np.zeros(3))
+        closures = closure.build_closures(model, description.loop_closures(urdf_xml))
+        super().__init__(model, collision_model, visual, closures.rigid_models)
+        self.design = design
+        self.urdf = urdf_xml
+        self.srdf = srdf_xml
+        self.closures = closures
+        self.constraint_datas = closures.rigid_datas
+        self.anchor_constraint_models = closures.anchor_models
+        self.geometry = kin.Geometry.from_design(design)
+        ids = [model.getJointId(n) for n in kin.JOINT_NAMES]
+        if min(ids) < 1 or max(ids) >= model.njoints or model.nq != len(ids):
+            raise InvalidInput("description", "joints do not match the conventions")
+        #: index in q of each joint of ``JOINT_NAMES``
+        self.q_index = np.array([model.idx_qs[j] for j in ids])
+        self.v_index = np.array([model.idx_vs[j] for j in ids])
+        self.actuated_joint_ids = [model.getJointId(n) for n in kin.ACTUATED_NAMES]
+        self.actuated_v = self.v_index[kin.ACTUATED_COLUMNS]
+        self.passive_v = np.setdiff1d(np.arange(model.nv), self.actuated_v)
+        self.lower = model.lowerPositionLimit[self.q_index].copy()
+        self.upper = model.upperPositionLimit[self.q_index].copy()
+        self.reference_configurations = {
+            name: self.forward_kinematics(
+                np.array([state[n] for n in kin.ACTUATED_NAMES])).q
+            for name, state in description.reference_states(srdf_xml).items()
+        }
+        self.q0 = self.reference_configurations["q0"].copy()
+
+    # ------------------------------------------------------------------ configurations
+    def q_from_joints(self, joints: np.ndarray) -> np.ndarray:
+        """Pinocchio configurations from joint values in ``JOINT_NAMES`` order, (24,) or (N, 24)."""
+        joints = np.asarray(joints, dtype=float)
+        q = np.empty(joints.shape[:-1] + (self.model.nq,))
+        q[..., self.q_index] = joints
+        return q
+
+    def joints_from_q(self, q: np.ndarray) -> np.ndarray:
+        """Joint values in ``JOINT_NAMES`` order from Pinocchio configurations."""
+        return np.asarray(q, dtype=float)[..., self.q_index]
+
+    def _check_q(self, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.model.nq,):
+            raise InvalidInput("q", f"expected shape ({self.model.nq},), got {q.shape}")
+        if not np.all(np.isfinite(q)):
+            raise InvalidInput("q", "non-finite value")
+        return q
+
+    def passive_angles(self, q: np.ndarray) -> dict[str, float]:
+        """Every passive joint value of ``q`` by URDF name (rad; central_slide in m)."""
+        joints = self.joints_from_q(self._check_q(q))
+        actuated = set(kin.ACTUATED_NAMES)
+        return {n: float(joints[k]) for k, n in enumerate(kin.JOINT_NAMES) if n not in actuated}
+
+    def closure_residual(self, q: np.ndarray) -> float:
+        """Largest loop-closure error at ``q`` (max-norm of the stacked log6, m or rad)."""
+        return closure.closure_residual(self.model, self.data, self.closures, self._check_q(q))
+
+    def violations(self, joints: np.ndarray) -> list[Violation]:
+        """Joint-range violations of one joint vector in ``JOINT_NAMES`` order."""
+        out = []
+        for k, name in enumerate(kin.JOINT_NAMES):
+            v = float(joints[k])
+            if not self.lower[k] <= v <= self.upper[k]:
+                out.append(Violation(name, v, float(self.lower[k]), float(self.upper[k])))
+        return out
+
+    # ------------------------------------------------------------------ inverse kinematics
+    def inverse_kinematics(self, pose: pin.SE3, *, previous: np.ndarray | None = None,
+                           check_limits: bool = True) -> InverseResult:
+        """Closed-form inverse kinematics of a TCP pose in {0} (see :mod:`pmwm_pin.kinematics`).
+
+        Args:
+            pose: placement of the ``tool`` frame in {0}.
+            previous: actuated coordinates (6,) of a nearby solution, for wrist-branch
+                continuity.
+            check_limits: raise :class:`Unreachable` when a joint is out of range.
+
+        Raises:
+            Unreachable: naming every violated joint, its value and its range.
+            InvalidInput: the pose is not finite or its rotation is not a rotation matrix.
+        """
+        if not isinstance(pose, pin.SE3):
+            raise InvalidInput("pose", f"expected a pinocchio.SE3, got {type(pose).__name__}")
+        p, r = kin.check_poses(pose.translation[None], pose.rotation[None])
+        prev = None if previous is None else _check_vector("previous", previous, 6)[None]
+        sol = kin.inverse(self.geometry, p, r, prev)
+        joints = sol.joints[0]
+        if check_limits:
+            bad = self.violations(joints)
+            if bad:
+                raise Unreachable(bad)
+        return InverseResult(sol.a[0].copy(), sol.s[0].copy(), self.q_from_joints(joints),
+                             bool(sol.singular_wrist[0]))
+
+    def inverse_kinematics_batch(self, positions: np.ndarray, rotations: np.ndarray, *,
+                                 previous: np.ndarray | None = None) -> InverseBatch:
+        """Vectorised inverse kinematics of N poses with joint-range checks (no Python loop).
+
+        Args:
+            positions: (N, 3) TCP positions in {0} [m].
+            rotations: (N, 3, 3) tool rotations R06.
+            previous: optional (N, 6) actuated coordinates of nearby solutions.
+        """
+        p, r = kin.check_poses(positions, rotations)
+        sol = kin.inverse(self.geometry, p, r, previous)
+        lim = kin.check_limits(sol.joints, self.lower, self.upper)
+        return InverseBatch(sol.a, sol.s, sol.joints, lim.reachable, lim.reason, lim.violated)
+
+    # ------------------------------------------------------------------ forward kinematics
+    def forward_kinematics(self, a: np.ndarray, *, guess: np.ndarray | None = None,
+                           check_limits: bool = True) -> ForwardResult:
+        """Forward kinematics of actuated coordinates ``a`` (Newton on eq. 2, then closed form).
+
+        Args:
+            a: (6,) actuated coordinates (l1, l2, l3 [m], θ4, θ5, θ6 [rad]).
+            guess: (3,) starting central-axis coordinates (θ1, θ2, θ3) (warm start).
+            check_limits: raise :class:`Unreachable` when a joint is out of range.
+
+        Raises:
+            NoConvergence: Newton did not reach the tolerance (iterations and residual given).
+            Unreachable: a joint of the assembled configuration is out of its range.
+        """
+        a = _check_vector("a", a, 6)
+        g = None if guess is None else _check_vector("guess", guess, 3)[None]
+        sol, axis = kin.forward(self.geometry, a[None], g)
+        if not axis.converged[0]:
+            raise NoConvergence(axis.iterations, float(axis.residual[0]),
+                                what="forward kinematics (Newton on eq. 2)")
+        joints = sol.joints[0]
+        if check_limits:
+            bad = self.violations(joints)
+            if bad:
+                raise Unreachable(bad)
+        o6, r06 = kin.tcp_pose(self.geometry, sol)
+        return ForwardResult(pin.SE3(r06[0], o6[0]), a.copy(), sol.s[0].copy(),
+                             self.q_from_joints(joints), axis.iterations)
+
+    def forward_kinematics_batch(self, a: np.ndarray, *,
+                                 guess: np.ndarray | None = None) -> ForwardBatch:
+        """Vectorised forward kinematics of N actuated coordinate vectors (N, 6)."""
+        a = np.asarray(a, dtype=float)
+        if a.ndim != 2 or a.shape[1] != 6:
+            raise InvalidInput("a", f"expected shape (N, 6), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise InvalidInput("a", "non-finite value")
+        sol, axis = kin.forward(self.geometry, a, guess)
+        o6, r06 = kin.tcp_pose(self.geometry, sol)
+        return ForwardBatch(o6, r06, sol.s, sol.joints, axis.converged, axis.residual)
+
+    def close_loops(self, q: np.ndarray, **kwargs) -> np.ndarray:
+        """Close the loops from ``q`` with Pinocchio's constraint Jacobian (actuated held).
+
+        The generic route (damped Gauss-Newton, :func:`pmwm_pin.closure.close_loops`); the
+        closed form of :meth:`forward_kinematics` gives the same configuration.
+        """
+        q, _ = closure.close_loops(self.model, self.data, self.closures, self._check_q(q),
+                                   self.passive_v, **kwargs)
+        return q
+
+    # ------------------------------------------------------------------ placements
+    def tool_placement(self, q: np.ndarray) -> pin.SE3:
+        """Placement of the ``tool`` frame in {0} at ``q`` (Pinocchio forward kinematics)."""
+        return self.framePlacement(self._check_q(q), self.model.getFrameId("tool"))
+
+    def in_collision(self, q: np.ndarray) -> bool:
+        """True when any active collision pair intersects at ``q``."""
+        return collision.in_collision(self.model, self.data, self.collision_model,
+                                      self.collision_data, self._check_q(q))
+
+    def contacts(self, q: np.ndarray) -> list[collision.Contact]:
+        """The intersecting link pairs at ``q`` with their signed distances [m]."""
+        return collision.contacts(self.model, self.data, self.collision_model,
+                                  self.collision_data, self._check_q(q))
+
+
+def _check_vector(name: str, value, n: int) -> np.ndarray:
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInput(name, f"expected {n} numbers") from None
+    if v.shape != (n,):
+        raise InvalidInput(name, f"expected {n} values, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise InvalidInput(name, "non-finite value")
+    return v
+
+
+def load(case_or_design: str | Design = "II") -> Robot:
+    """Load a design case (``"I"``, ``"II"``, ``"III"``) or a :class:`Design` as a :class:`Robot`.
+
+    Each call returns a new :class:`Robot` with its own datas; the rendered XML is cached per
+    design.
+    """
+    design = case_or_design if isinstance(case_or_design, Design) else Design.case(case_or_design)
+    return Robot(design)

@@ -1,0 +1,99 @@
+import math
+import re
+
+import pytest
+
+from pmwm_pin import CASES, Design, InvalidDesign
+from pmwm_pin.description import URDF_XACRO
+
+
+def test_cases_are_table_one():
+    # Table I of the paper, in metres
+    table = {"I": (0.3, 0.15, 0.6, 1.4), "II": (0.5, 0.25, 0.9, 1.7), "III": (0.5, 0.25, 1.2, 2.0)}
+    for name, (r_b, r_p, l_min, l_max) in table.items():
+        d = Design.case(name)
+        assert (d.r_B, d.r_P, d.l_min) == (r_b, r_p, l_min)
+        assert d.l_max == pytest.approx(l_max, abs=1e-12)
+        assert d.stroke == pytest.approx(0.8, abs=1e-12)
+        assert d.name == name
+    assert Design() == Design.case("II")
+    assert Design.case("ii") == Design.case("II")
+
+
+def test_table_two_ranges_are_defaults():
+    d = Design()
+    assert d.spherical_range == pytest.approx((-math.radians(25), math.radians(25)))
+    assert d.universal_range == pytest.approx((-math.radians(20), math.radians(20)))
+    assert d.central_u_range == pytest.approx((-math.radians(25), math.radians(25)))
+    assert d.wrist_pitch_range == pytest.approx((-math.pi / 2, math.pi / 2))
+    assert (d.d4, d.d5, d.d6) == (0.10, 0.20, 0.25)
+    assert d.mount_tilt == pytest.approx(math.radians(45))
+
+
+@pytest.mark.parametrize(
+    ("param", "value", "reason"),
+    [
+        ("r_B", 0.0, "positive"),
+        ("r_B", -0.5, "positive"),
+        ("l_min", float("nan"), "finite"),
+        ("stroke", float("inf"), "finite"),
+        ("d6", "abc", "number"),
+        ("m_platform", -1.0, "positive"),
+        ("spherical_range", (0.3, -0.3), "inverted"),
+        ("universal_range", (0.2, 0.2), "empty"),
+        ("central_slide_range", (0.5, float("nan")), "finite"),
+        ("wrist_roll_range", (-4.0, 3.0), "within"),
+        ("tool_roll_range", (1.0,), "pair"),
+        ("r_P", 0.6, "smaller than r_B"),
+    ],
+)
+def test_bad_values_are_rejected_with_the_parameter_named(param, value, reason):
+    with pytest.raises(InvalidDesign) as err:
+        Design.case("II", **{param: value})
+    assert err.value.parameter == param
+    assert reason in str(err.value)
+
+
+def test_unknown_names_are_rejected():
+    with pytest.raises(InvalidDesign, match="r_b.*unknown parameter"):
+        Design.case("II", r_b=0.4)  # misspelt: xacro would silently ignore it
+    with pytest.raises(InvalidDesign, match="strok.*unknown"):
+        Design.from_mapping({"strok": 0.7})
+    with pytest.raises(InvalidDesign, match="unknown"):
+        Design().replace(rB=0.2)
+    with pytest.raises(InvalidDesign, match="unknown design case"):
+        Design.case("IV")
+
+
+def test_from_mapping_accepts_xacro_spelling_of_ranges():
+    d = Design.from_mapping({"r_B": 0.6, "universal_lower": -0.3, "universal_upper": 0.25})
+    assert d.r_B == 0.6
+    assert d.universal_range == (-0.3, 0.25)
+    assert Design.from_mapping(Design.case("III").xacro_args()) == Design.case("III")
+
+
+def test_replace_validates():
+    d = Design().replace(stroke=0.7)
+    assert d.l_max == pytest.approx(1.6)
+    with pytest.raises(InvalidDesign, match="stroke"):
+        Design().replace(stroke=-0.1)
+
+
+def test_xacro_args_match_the_xacro_file_exactly():
+    # every design parameter is an arg of the xacro, and every arg but mesh_dir is a parameter
+    declared = set(re.findall(r'<xacro:arg name="([^"]+)"', URDF_XACRO.read_text()))
+    assert set(Design().xacro_args()) == declared - {"mesh_dir"}
+
+
+def test_xacro_defaults_are_the_design_defaults():
+    text = URDF_XACRO.read_text()
+    defaults = dict(re.findall(r'<xacro:arg name="([^"]+)" default="([^"]+)"', text))
+    for key, value in Design().xacro_args().items():
+        assert float(defaults[key]) == pytest.approx(float(value), abs=1e-15), key
+
+
+def test_design_is_hashable_and_frozen():
+    assert hash(Design.case("I")) == hash(Design.case("I"))
+    with pytest.raises(AttributeError):
+        Design().r_B = 1.0  # type: ignore[misc]
+    assert set(CASES) == {"I", "II", "III"}

@@ -1,8 +1,7 @@
-"""Closed-form inverse and Newton forward kinematics of the PMWM, vectorised over poses.
+"""Closed-form inverse and Newton forward kinematics of the PMWM, one pose or millions.
 
-This is the paper's section 3.1 (eq. 1-2) in the conventions of
-``shared/design/conventions.md``. Everything is expressed in the base frame {0}; lengths in m,
-angles in rad. Arrays carry a leading batch axis ``N``.
+The paper's section 3.1 (eq. 1-2) in the conventions of ``shared/design/conventions.md``.
+Everything is expressed in the base frame {0}; lengths in m, angles in rad.
 
 Inverse kinematics (closed form):
 
@@ -11,30 +10,36 @@ Inverse kinematics (closed form):
 2. wrist angles: ``R03ᵀ R06 = Rz(θ4) Ry(θ5) Rz(θ6)`` (ZYZ Euler angles);
 3. legs, eq. (2): ``l_i = |O3 + R03 p_i - b_i|``;
 4. passive leg angles from the closure ``Rz(φ_i) Rx(sx) Ry(sy) Rz(sz) Rx(ux) Ry(uy) = R03 Rz(φ_i)``:
-   the leg direction fixes ``sx, sy``; the remaining rotation ``Rz(sz) Rx(ux) Ry(uy)`` is
-   decomposed as ZXY Euler angles.
+   the leg direction ``u`` in the mount frame fixes ``sy = asin(u_x)``, ``sx = atan2(-u_y, u_z)``;
+   the remaining rotation ``M = Rz(sz) Rx(ux) Ry(uy)`` is decomposed as ZXY Euler angles,
+   ``ux = asin(M21)``, ``sz = atan2(-M01, M11)``, ``uy = atan2(-M20, M22)``.
 
-Forward kinematics: Newton's method on eq. (2) in (θ1, θ2, θ3) with the analytic 3×3 Jacobian,
-then the same closed forms for the wrist and the passive angles.
+Forward kinematics: Newton's method on eq. (2) in (θ1, θ2, θ3) with the analytic 3×3 Jacobian
+(solved by Cramer's rule), then the same closed forms for the wrist and the passive angles.
 
 Wrist branch (deterministic): the roll-pitch-roll wrist has two solutions
 ``(θ4, θ5, θ6)`` and ``(θ4 ± π, -θ5, θ6 ± π)``. Without a previous solution the branch with
-``θ5 ≥ 0`` is taken. With a previous solution (``previous`` argument: the six actuated
-coordinates of a nearby pose), the branch nearest to it in wrapped angle distance is taken.
-At ``θ5 = 0`` (the wrist singularity) only ``θ4 + θ6`` is defined: ``θ4`` is kept at its
-previous value (0 without one) and ``θ6`` takes the rest.
+``θ5 ≥ 0`` is taken. With a previous solution (the six actuated coordinates of a nearby pose),
+the branch nearest to it in wrapped angle distance is taken. At ``θ5 = 0`` (the wrist
+singularity) only ``θ4 + θ6`` is defined: ``θ4`` is kept at its previous value (0 without one)
+and ``θ6`` takes the rest; likewise ``θ4 - θ6`` at ``θ5 = π``.
+
+Implementation: the formulas are written once, on components (scalars or arrays), against a
+small math namespace. One pose runs them on Python floats with :mod:`math` (a few µs); a batch
+runs them on numpy arrays in cache-sized chunks (no Python loop over poses).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .design import Design
-from .exceptions import InvalidInput
+from .poses import raise_bad_rotation, rotation_error
 
-#: The joints of the PMWM in the order used by the closed-form code (24 one-DOF joints).
+#: The joints of the PMWM in the order used here (24 one-DOF joints).
 JOINT_NAMES: tuple[str, ...] = tuple(
     [f"leg{i}_{j}" for i in (1, 2, 3) for j in ("sx", "sy", "sz", "slide", "ux", "uy")]
     + ["central_ux", "central_uy", "central_slide", "wrist_roll", "wrist_pitch", "tool_roll"]
@@ -51,56 +56,79 @@ SERIAL_NAMES: tuple[str, ...] = (
 COLUMN = {name: k for k, name in enumerate(JOINT_NAMES)}
 ACTUATED_COLUMNS = np.array([COLUMN[n] for n in ACTUATED_NAMES])
 SERIAL_COLUMNS = np.array([COLUMN[n] for n in SERIAL_NAMES])
-LEG_COLUMNS = np.array([[COLUMN[f"leg{i}_{j}"] for j in ("sx", "sy", "sz", "slide", "ux", "uy")]
-                        for i in (1, 2, 3)])
 
-_SINGULAR_SIN = 1e-12  # |sin θ5| below which the wrist is treated as exactly singular
-
-
-# ---------------------------------------------------------------------------- rotations
-def rot_x(t: np.ndarray) -> np.ndarray:
-    """Rotations about x by angles ``t`` (N,) -> (N, 3, 3)."""
-    c, s = np.cos(t), np.sin(t)
-    o, z = np.ones_like(t), np.zeros_like(t)
-    return np.stack([o, z, z, z, c, -s, z, s, c], axis=-1).reshape(*np.shape(t), 3, 3)
+SINGULAR_SIN = 1e-12  #: |sin θ5| below which the wrist is treated as exactly singular
+CHUNK = 4096  #: poses per numpy chunk (keeps the temporaries in cache)
 
 
-def rot_y(t: np.ndarray) -> np.ndarray:
-    """Rotations about y by angles ``t`` (N,) -> (N, 3, 3)."""
-    c, s = np.cos(t), np.sin(t)
-    o, z = np.ones_like(t), np.zeros_like(t)
-    return np.stack([c, z, s, z, o, z, -s, z, c], axis=-1).reshape(*np.shape(t), 3, 3)
+# ---------------------------------------------------------------------------- math backends
+class _Floats:
+    """Math on Python floats (one pose)."""
+
+    sqrt = staticmethod(math.sqrt)
+    sin = staticmethod(math.sin)
+    cos = staticmethod(math.cos)
+    arctan2 = staticmethod(math.atan2)
+    hypot = staticmethod(math.hypot)
+    maximum = staticmethod(max)
+
+    @staticmethod
+    def arcsin(x: float) -> float:
+        return math.asin(1.0 if x > 1.0 else -1.0 if x < -1.0 else x)
+
+    @staticmethod
+    def where(cond: bool, a: float, b: float) -> float:
+        return a if cond else b
+
+    @staticmethod
+    def all(x: bool) -> bool:
+        return bool(x)
+
+    any = all
 
 
-def rot_z(t: np.ndarray) -> np.ndarray:
-    """Rotations about z by angles ``t`` (N,) -> (N, 3, 3)."""
-    c, s = np.cos(t), np.sin(t)
-    o, z = np.ones_like(t), np.zeros_like(t)
-    return np.stack([c, -s, z, s, c, z, z, z, o], axis=-1).reshape(*np.shape(t), 3, 3)
+class _Arrays:
+    """Math on numpy arrays (a chunk of poses)."""
+
+    sqrt = staticmethod(np.sqrt)
+    sin = staticmethod(np.sin)
+    cos = staticmethod(np.cos)
+    arctan2 = staticmethod(np.arctan2)
+    maximum = staticmethod(np.maximum)
+    where = staticmethod(np.where)
+    all = staticmethod(np.all)
+    any = staticmethod(np.any)
+
+    @staticmethod
+    def hypot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return np.sqrt(x * x + y * y)  # np.hypot is ~10x slower
+
+    # Unclipped: a rounding excess beyond ±1 (a joint at ±90°, far outside every range) gives
+    # NaN, which the range checks count as a violation.
+    arcsin = staticmethod(np.arcsin)
 
 
-def wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles wrapped to (-π, π]."""
-    return np.pi - np.mod(np.pi - angle, 2 * np.pi)
+def wrap(angle):
+    """Angles wrapped to (-π, π] (floats or arrays)."""
+    return math.pi - (math.pi - angle) % (2.0 * math.pi)
 
 
 # ---------------------------------------------------------------------------- geometry
 @dataclass(frozen=True)
 class Geometry:
-    """Constant geometry of a design, in the frames of the conventions (metres, radians).
+    """Constant geometry of a design, in the frames of the conventions (m, rad).
 
     Attributes:
-        base_points: (3, 3) rows B_i in {0}.
-        platform_points: (3, 3) rows P_i in {3}.
-        phi: (3,) leg angles φ_i.
-        mount_rotations: (3, 3, 3) Rz(φ_i).
+        r_B: base joint circle radius; B_i = r_B (cos φ_i, sin φ_i, 0) in {0}.
+        r_P: platform joint circle radius; P_i = r_P (cos φ_i, sin φ_i, 0) in {3}.
+        cos_phi, sin_phi: cos and sin of φ_i = 0°, 120°, 240°.
         d4, d5, d6: wrist offsets.
     """
 
-    base_points: np.ndarray
-    platform_points: np.ndarray
-    phi: np.ndarray
-    mount_rotations: np.ndarray
+    r_B: float
+    r_P: float
+    cos_phi: tuple[float, float, float]
+    sin_phi: tuple[float, float, float]
     d4: float
     d5: float
     d6: float
@@ -108,320 +136,341 @@ class Geometry:
     @classmethod
     def from_design(cls, design: Design) -> Geometry:
         """Geometry of ``design``."""
-        phi = np.radians([0.0, 120.0, 240.0])
-        ring = np.stack([np.cos(phi), np.sin(phi), np.zeros(3)], axis=1)
-        return cls(design.r_B * ring, design.r_P * ring, phi, rot_z(phi),
-                   design.d4, design.d5, design.d6)
+        phi = [math.radians(x) for x in (0.0, 120.0, 240.0)]
+        return cls(design.r_B, design.r_P, tuple(math.cos(p) for p in phi),
+                   tuple(math.sin(p) for p in phi), design.d4, design.d5, design.d6)
+
+    @property
+    def base_points(self) -> np.ndarray:
+        """(3, 3) rows B_i in {0} [m]."""
+        return self.r_B * np.column_stack([self.cos_phi, self.sin_phi, np.zeros(3)])
+
+    @property
+    def platform_points(self) -> np.ndarray:
+        """(3, 3) rows P_i in {3} [m]."""
+        return self.r_P * np.column_stack([self.cos_phi, self.sin_phi, np.zeros(3)])
 
 
-# ---------------------------------------------------------------------------- pieces
-def central_axis_from_o3(o3: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(θ1, θ2, θ3) with ``O3 = θ3 Rx(θ1) Ry(θ2) e_z`` for platform centres ``o3`` (N, 3)."""
-    x, y, z = o3[:, 0], o3[:, 1], o3[:, 2]
-    t3 = np.sqrt(x * x + y * y + z * z)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t2 = np.arcsin(np.clip(x / t3, -1.0, 1.0))
-    t1 = np.arctan2(-y, z)
-    return t1, t2, t3
+# ---------------------------------------------------------------------------- formulas
+def _platform_axes(xp, t1, t2):
+    """Columns of R03 = Rx(θ1) Ry(θ2): x3, y3, z3 as component triples."""
+    return _axes(xp.cos(t1), xp.sin(t1), xp.cos(t2), xp.sin(t2))
 
 
-def platform_rotation(t1: np.ndarray, t2: np.ndarray) -> np.ndarray:
-    """R03 = Rx(θ1) Ry(θ2), (N, 3, 3)."""
-    c1, s1, c2, s2 = np.cos(t1), np.sin(t1), np.cos(t2), np.sin(t2)
-    z = np.zeros_like(t1)
-    return np.stack([c2, z, s2, s1 * s2, c1, -s1 * c2, -c1 * s2, s1, c1 * c2],
-                    axis=-1).reshape(-1, 3, 3)
+def _axes(c1, s1, c2, s2):
+    """Columns of R03 from the cosines and sines of θ1 and θ2."""
+    return (c2, s1 * s2, -c1 * s2), (0.0 * c1, c1, s1), (s2, -s1 * c2, c1 * c2)
 
 
-def wrist_rotation(t4: np.ndarray, t5: np.ndarray, t6: np.ndarray) -> np.ndarray:
-    """R36 = Rz(θ4) Ry(θ5) Rz(θ6), (N, 3, 3)."""
-    return rot_z(t4) @ rot_y(t5) @ rot_z(t6)
+def _legs(xp, g: Geometry, x3, y3, z3, t3) -> list:
+    """The 18 leg joint values (sx, sy, sz, slide, ux, uy per leg) of a platform placement.
 
-
-def wrist_angles(r36: np.ndarray, previous: np.ndarray | None = None) -> np.ndarray:
-    """ZYZ angles (θ4, θ5, θ6) of R36 (N, 3, 3) -> (N, 3), branch as in the module doc.
-
-    ``previous``: (N, 3) wrist angles of nearby solutions, or None.
+    ``x3, y3, z3`` are the columns of R03 and ``t3 = |O0 O3|``, so ``O3 = t3 z3``.
     """
-    r02, r12, r22 = r36[:, 0, 2], r36[:, 1, 2], r36[:, 2, 2]
-    r20, r21 = r36[:, 2, 0], r36[:, 2, 1]
-    sb = np.hypot(r02, r12)
-    t5 = np.arctan2(sb, r22)
-    t4 = np.arctan2(r12, r02)
-    t6 = np.arctan2(r21, -r20)
+    rp, rb = g.r_P, g.r_B
+    x0, x1, x2 = x3
+    y0, y1, y2 = y3
+    z0, z1, z2 = z3
+    o0, o1, o2 = t3 * z0, t3 * z1, t3 * z2
+    out = []
+    for cf, sf in zip(g.cos_phi, g.sin_phi, strict=True):
+        # g0, g1: first two columns of R03 Rz(φ) (the platform frame at P_i); z3 is the third
+        g00, g01, g02 = cf * x0 + sf * y0, cf * x1 + sf * y1, cf * x2 + sf * y2
+        g10, g11, g12 = cf * y0 - sf * x0, cf * y1 - sf * x1, cf * y2 - sf * x2
+        # leg vector B_i -> P_i in {0}, eq. (2)
+        vx = o0 + rp * g00 - rb * cf
+        vy = o1 + rp * g01 - rb * sf
+        vz = o2 + rp * g02
+        length = xp.sqrt(vx * vx + vy * vy + vz * vz)
+        inv = 1.0 / length
+        # unit leg direction u in the mount frame Rz(φ_i)
+        ux_, uy_, uz_ = (cf * vx + sf * vy) * inv, (cf * vy - sf * vx) * inv, vz * inv
+        sy = xp.arcsin(ux_)
+        sx = xp.arctan2(-uy_, uz_)
+        cy = xp.sqrt(uy_ * uy_ + uz_ * uz_)
+        cx, sxs = uz_ / cy, -uy_ / cy
+        # M = Aᵀ Rz(φ)ᵀ R03 Rz(φ) with A = Rx(sx) Ry(sy); A's third column is u itself
+        r10, r11 = cf * g10 + sf * g11, cf * g11 - sf * g10  # Rz(φ)ᵀ g1 (third entry g12)
+        m01 = cy * r10 + (sxs * r11 - cx * g12) * ux_
+        m11 = cx * r11 + sxs * g12
+        m20 = (vx * g00 + vy * g01 + vz * g02) * inv
+        m21 = (vx * g10 + vy * g11 + vz * g12) * inv
+        m22 = (vx * z0 + vy * z1 + vz * z2) * inv
+        out += [sx, sy, xp.arctan2(-m01, m11), length, xp.arcsin(m21), xp.arctan2(-m20, m22)]
+    return out
+
+
+def _wrist(xp, r00, r10, r11, r02, r12, r22, r20, r21, previous):
+    """ZYZ angles of R36 (given by its needed entries), branch as in the module doc."""
+    sb = xp.hypot(r02, r12)
+    t5 = xp.arctan2(sb, r22)
+    t4 = xp.arctan2(r12, r02)
+    t6 = xp.arctan2(r21, -r20)
+    keep4 = 0.0 * t4
     if previous is not None:
-        alt4, alt6 = wrap(t4 + np.pi), wrap(t6 + np.pi)
-        d_main = (wrap(t4 - previous[:, 0]) ** 2 + (t5 - previous[:, 1]) ** 2
-                  + wrap(t6 - previous[:, 2]) ** 2)
-        d_alt = (wrap(alt4 - previous[:, 0]) ** 2 + (t5 + previous[:, 1]) ** 2
-                 + wrap(alt6 - previous[:, 2]) ** 2)
+        p4, p5, p6 = previous
+        alt4, alt6 = wrap(t4 + math.pi), wrap(t6 + math.pi)
+        d_main = wrap(t4 - p4) ** 2 + (t5 - p5) ** 2 + wrap(t6 - p6) ** 2
+        d_alt = wrap(alt4 - p4) ** 2 + (t5 + p5) ** 2 + wrap(alt6 - p6) ** 2
         flip = d_alt < d_main
-        t4 = np.where(flip, alt4, t4)
-        t5 = np.where(flip, -t5, t5)
-        t6 = np.where(flip, alt6, t6)
-    singular = sb < _SINGULAR_SIN
-    if np.any(singular):
-        # Rz(θ4) Ry(0 or π) Rz(θ6): only θ4 ± θ6 is defined; keep θ4.
-        keep4 = np.zeros_like(t4) if previous is None else previous[:, 0]
-        up = r22 > 0  # θ5 = 0: R = Rz(θ4 + θ6)
-        total = np.arctan2(r36[:, 1, 0], r36[:, 0, 0])
-        t4 = np.where(singular, keep4, t4)
-        t6 = np.where(singular & up, wrap(total - keep4), t6)
-        t5 = np.where(singular & up, 0.0, t5)
-    return np.stack([t4, t5, t6], axis=1)
+        t4, t5, t6 = xp.where(flip, alt4, t4), xp.where(flip, -t5, t5), xp.where(flip, alt6, t6)
+        keep4 = keep4 + p4
+    singular = sb < SINGULAR_SIN
+    if xp.any(singular):
+        up = r22 > 0.0
+        # θ5 = 0: R36 = Rz(θ4 + θ6); θ5 = π: R36 = Ry(π) Rz(θ6 - θ4)
+        t6_sing = xp.where(up, wrap(xp.arctan2(r10, r00) - keep4),
+                           wrap(keep4 + xp.arctan2(r10, r11)))
+        t4 = xp.where(singular, keep4, t4)
+        t6 = xp.where(singular, t6_sing, t6)
+        t5 = xp.where(singular, xp.where(up, 0.0 * t5, math.pi + 0.0 * t5), t5)
+    return t4, t5, t6
 
 
-def leg_vectors(geometry: Geometry, o3: np.ndarray, r03: np.ndarray) -> np.ndarray:
-    """Vectors B_i -> P_i in {0}, (N, 3 legs, 3): eq. (2) before the norm."""
-    p0 = np.einsum("nij,kj->nki", r03, geometry.platform_points)
-    return o3[:, None, :] + p0 - geometry.base_points[None, :, :]
+def _inverse(xp, g: Geometry, p, r, previous) -> list:
+    """All 24 joint values of one TCP pose (or a chunk): ``p`` (x, y, z), ``r`` 9 entries of R06."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    o5x, o5y, o5z = p[0] - g.d6 * r02, p[1] - g.d6 * r12, p[2] - g.d6 * r22
+    # O5 = |O5| (sin θ2, -sin θ1 cos θ2, cos θ1 cos θ2): the axes need no trigonometry
+    ryz = xp.sqrt(o5y * o5y + o5z * o5z)
+    dist = xp.sqrt(o5x * o5x + ryz * ryz)
+    t2 = xp.arcsin(o5x / dist)
+    t1 = xp.arctan2(-o5y, o5z)
+    # θ3 < 0 when the wrist centre is too close to O0: the central_slide range flags it
+    t3 = dist - (g.d4 + g.d5)
+    x3, y3, z3 = _axes(o5z / ryz, -o5y / ryz, ryz / dist, o5x / dist)
+    # R36 = R03ᵀ R06: entry (i, j) is (column i of R03) · (column j of R06)
+    c0, c1, c2 = (r00, r10, r20), (r01, r11, r21), (r02, r12, r22)
+
+    def dot(a, b):
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+    wrist = _wrist(xp, dot(x3, c0), dot(y3, c0), dot(y3, c1), dot(x3, c2), dot(y3, c2),
+                   dot(z3, c2), dot(z3, c0), dot(z3, c1), previous)
+    return _legs(xp, g, x3, y3, z3, t3) + [t1, t2, t3, *wrist]
 
 
-def leg_joint_values(geometry: Geometry, r03: np.ndarray, legs: np.ndarray) -> np.ndarray:
-    """Joint values (sx, sy, sz, slide, ux, uy) of the three legs, (N, 3, 6).
+def _central_axis(xp, g: Geometry, lengths, theta, tol: float, max_iter: int):
+    """Newton's method on eq. (2); returns (θ1, θ2, θ3, residual, iterations).
 
-    ``legs`` are the vectors B_i -> P_i (N, 3, 3) in {0} and ``r03`` the platform rotations.
+    Residual ``f_i = |c_i|² - l_i²`` with ``c_i = O3 + R03 p_i - b_i``. Its gradient is
+    ``2 c_iᵀ [e_x × (c_i + b_i), (Rx(θ1) e_y) × (c_i + b_i), z3]``; the 3×3 system is solved by
+    Cramer's rule. ``residual`` is max_i | |c_i| - l_i | [m] at the returned iterate.
     """
-    length = np.sqrt(np.einsum("nki,nki->nk", legs, legs))
-    # leg direction in each mount frame Rz(φ_i): u' = Rz(φ_i)ᵀ u
-    u = np.einsum("kji,nkj->nki", geometry.mount_rotations, legs) / length[..., None]
-    sy = np.arcsin(np.clip(u[..., 0], -1.0, 1.0))
-    sx = np.arctan2(-u[..., 1], u[..., 2])
-    # M = (Rx(sx) Ry(sy))ᵀ Rz(φ)ᵀ R03 Rz(φ) = Rz(sz) Rx(ux) Ry(uy)
-    rel = np.einsum("kji,njl,klm->nkim", geometry.mount_rotations, r03, geometry.mount_rotations)
-    cx, sxs, cy, sys_ = np.cos(sx), np.sin(sx), np.cos(sy), np.sin(sy)
-    # columns of A = Rx(sx) Ry(sy) = [[cy, 0, sy], [sx sy, cx, -sx cy], [-cx sy, sx, cx cy]]
-    a0 = np.stack([cy, sxs * sys_, -cx * sys_], axis=-1)
-    a1 = np.stack([np.zeros_like(cy), cx, sxs], axis=-1)
-    a2 = np.stack([sys_, -sxs * cy, cx * cy], axis=-1)
-    # M[i, j] = A[:, i] · rel[:, j]
-    m01 = np.einsum("nki,nki->nk", a0, rel[..., :, 1])
-    m11 = np.einsum("nki,nki->nk", a1, rel[..., :, 1])
-    m21 = np.einsum("nki,nki->nk", a2, rel[..., :, 1])
-    m20 = np.einsum("nki,nki->nk", a2, rel[..., :, 0])
-    m22 = np.einsum("nki,nki->nk", a2, rel[..., :, 2])
-    ux = np.arcsin(np.clip(m21, -1.0, 1.0))
-    sz = np.arctan2(-m01, m11)
-    uy = np.arctan2(-m20, m22)
-    return np.stack([sx, sy, sz, length, ux, uy], axis=-1)
+    t1, t2, t3 = theta
+    rp, rb = g.r_P, g.r_B
+    it = 0
+    while True:
+        x3, y3, z3 = _platform_axes(xp, t1, t2)
+        c1, s1 = y3[1], y3[2]
+        rows, f = [], []
+        residual = 0.0 * t1
+        for (cf, sf), length in zip(zip(g.cos_phi, g.sin_phi, strict=True), lengths,
+                                    strict=True):
+            wx = t3 * z3[0] + rp * (cf * x3[0] + sf * y3[0])  # P_i in {0}
+            wy = t3 * z3[1] + rp * (cf * x3[1] + sf * y3[1])
+            wz = t3 * z3[2] + rp * (cf * x3[2] + sf * y3[2])
+            cx, cy, cz = wx - rb * cf, wy - rb * sf, wz
+            sq = cx * cx + cy * cy + cz * cz
+            residual = xp.maximum(residual, abs(xp.sqrt(sq) - length))
+            rows.append((2.0 * (cz * wy - cy * wz),                                  # e_x × w
+                         2.0 * (cx * (c1 * wz - s1 * wy) + cy * s1 * wx - cz * c1 * wx),
+                         2.0 * (cx * z3[0] + cy * z3[1] + cz * z3[2])))
+            f.append(sq - length * length)
+        if it == max_iter or xp.all(residual < tol):
+            return t1, t2, t3, residual, it
+        (a, b, c), (d, e, ff), (gg, h, i) = rows
+        co0, co1, co2 = e * i - ff * h, ff * gg - d * i, d * h - e * gg
+        det = a * co0 + b * co1 + c * co2
+        inv = 1.0 / det
+        f0, f1, f2 = f
+        t1 = t1 - (f0 * co0 + f1 * (c * h - b * i) + f2 * (b * ff - c * e)) * inv
+        t2 = t2 - (f0 * co1 + f1 * (a * i - c * gg) + f2 * (c * d - a * ff)) * inv
+        t3 = t3 - (f0 * co2 + f1 * (b * gg - a * h) + f2 * (a * e - b * d)) * inv
+        it += 1
 
 
-# ---------------------------------------------------------------------------- results
+def _tcp(xp, g: Geometry, t1, t2, t3, t4, t5, t6):
+    """TCP position (3 components) and R06 (9 entries, row-major) of serial coordinates."""
+    (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = _platform_axes(xp, t1, t2)
+    c4, s4, c5, s5, c6, s6 = xp.cos(t4), xp.sin(t4), xp.cos(t5), xp.sin(t5), xp.cos(t6), xp.sin(t6)
+    # columns k0, k1, k2 of R36 = Rz(θ4) Ry(θ5) Rz(θ6)
+    c5c6, c5s6 = c5 * c6, c5 * s6
+    k00, k01, k02 = c4 * c5c6 - s4 * s6, s4 * c5c6 + c4 * s6, -s5 * c6
+    k10, k11, k12 = -c4 * c5s6 - s4 * c6, -s4 * c5s6 + c4 * c6, s5 * s6
+    k20, k21, k22 = c4 * s5, s4 * s5, c5
+    # R06 = R03 R36, entry (r, c) = row r of R03 times column c of R36
+    r00, r01, r02 = x0 * k00 + y0 * k01 + z0 * k02, x0 * k10 + y0 * k11 + z0 * k12, \
+        x0 * k20 + y0 * k21 + z0 * k22
+    r10, r11, r12 = x1 * k00 + y1 * k01 + z1 * k02, x1 * k10 + y1 * k11 + z1 * k12, \
+        x1 * k20 + y1 * k21 + z1 * k22
+    r20, r21, r22 = x2 * k00 + y2 * k01 + z2 * k02, x2 * k10 + y2 * k11 + z2 * k12, \
+        x2 * k20 + y2 * k21 + z2 * k22
+    reach, d6 = t3 + g.d4 + g.d5, g.d6
+    pos = (reach * z0 + d6 * r02, reach * z1 + d6 * r12, reach * z2 + d6 * r22)
+    return pos, (r00, r01, r02, r10, r11, r12, r20, r21, r22)
+
+
+# ---------------------------------------------------------------------------- one pose
+def inverse_one(g: Geometry, position, rotation, previous=None) -> list[float]:
+    """The 24 joint values (``JOINT_NAMES`` order) of one TCP pose in {0} (no limit checks).
+
+    Args:
+        g: design geometry.
+        position: TCP position O6 in {0} [m], 3 numbers.
+        rotation: R06, a 3×3 array.
+        previous: optional actuated coordinates (6) of a nearby solution (wrist branch).
+
+    Raises:
+        ZeroDivisionError: the wrist centre is at O0 or a leg has zero length.
+    """
+    p = np.asarray(position, dtype=float).ravel().tolist()
+    r = np.asarray(rotation, dtype=float).ravel().tolist()
+    prev = None if previous is None else tuple(float(x) for x in previous[3:6])
+    return _inverse(_Floats, g, p, r, prev)
+
+
+def central_axis_guess(xp, g: Geometry, lengths) -> tuple:
+    """Newton's starting point: platform parallel to the base at the mean leg length."""
+    mean = (lengths[0] + lengths[1] + lengths[2]) / 3.0
+    t3 = xp.sqrt(xp.maximum(mean * mean - (g.r_B - g.r_P) ** 2, 1e-6))
+    return 0.0 * t3, 0.0 * t3, t3
+
+
+def forward_one(g: Geometry, a, guess=None, *, tol: float = 1e-12, max_iter: int = 30):
+    """Forward kinematics of one actuated vector ``a`` (6): Newton, then the closed forms.
+
+    Args:
+        g: design geometry.
+        a: (l1, l2, l3 [m], θ4, θ5, θ6 [rad]).
+        guess: (θ1, θ2, θ3) to start Newton from; default :func:`central_axis_guess`.
+        tol: tolerance on the leg-length residual [m].
+        max_iter: Newton iteration cap.
+
+    Returns:
+        ``(joints, position, rotation, residual, iterations)``: the 24 joint values, the TCP
+        position (3) and R06 (9 entries, row-major), the final residual [m] and iterations.
+        The caller checks ``residual < tol`` and ``θ3 > 0``.
+
+    Raises:
+        ZeroDivisionError: Newton met a singular Jacobian.
+    """
+    a = [float(x) for x in a]
+    start = (central_axis_guess(_Floats, g, a[:3]) if guess is None
+             else tuple(float(x) for x in guess))
+    t1, t2, t3, residual, it = _central_axis(_Floats, g, a[:3], start, tol, max_iter)
+    x3, y3, z3 = _platform_axes(_Floats, t1, t2)
+    joints = _legs(_Floats, g, x3, y3, z3, t3) + [t1, t2, t3, *a[3:6]]
+    pos, rot = _tcp(_Floats, g, t1, t2, t3, *a[3:6])
+    return joints, pos, rot, residual, it
+
+
+# ---------------------------------------------------------------------------- batches
 @dataclass
-class Solution:
-    """Joint values of N closed configurations, in the column order of :data:`JOINT_NAMES`.
+class InverseBatch:
+    """Inverse kinematics of N poses.
 
     Attributes:
-        joints: (N, 24) joint values (m for prismatic joints, rad for revolute ones).
-        o3: (N, 3) platform centres in {0} [m].
-        r03: (N, 3, 3) platform rotations.
-        singular_wrist: (N,) True where θ5 = 0 exactly (θ4 was fixed by convention).
+        joints: (N, 24) joint values in ``JOINT_NAMES`` order.
+        violated: (N, 24) joint out of its range (NaN counts as out), or None without ranges.
+        reachable: (N,) no joint out of range, or None without ranges.
+        first: (N,) index in ``JOINT_NAMES`` of the first violated joint (-1: reachable).
     """
 
     joints: np.ndarray
-    o3: np.ndarray
-    r03: np.ndarray
-    singular_wrist: np.ndarray
-
-    @property
-    def a(self) -> np.ndarray:
-        """Actuated coordinates (l1, l2, l3, θ4, θ5, θ6), (N, 6)."""
-        return self.joints[:, ACTUATED_COLUMNS]
-
-    @property
-    def s(self) -> np.ndarray:
-        """Serial coordinates (θ1 … θ6) of the central axis and wrist, (N, 6)."""
-        return self.joints[:, SERIAL_COLUMNS]
+    violated: np.ndarray | None
+    reachable: np.ndarray | None
+    first: np.ndarray | None
 
 
-def _assemble(geometry: Geometry, theta: np.ndarray, wrist: np.ndarray) -> Solution:
-    """Closed configurations from central-axis coordinates (N, 3) and wrist angles (N, 3)."""
-    r03 = platform_rotation(theta[:, 0], theta[:, 1])
-    o3 = theta[:, 2:3] * r03[:, :, 2]
-    legs = leg_joint_values(geometry, r03, leg_vectors(geometry, o3, r03))
-    n = o3.shape[0]
-    joints = np.empty((n, len(JOINT_NAMES)))
-    joints[:, :18] = legs.reshape(n, 18)
-    joints[:, 18:21] = theta
-    joints[:, 21:24] = wrist
-    return Solution(joints, o3, r03, np.abs(np.sin(wrist[:, 1])) < _SINGULAR_SIN)
-
-
-# ---------------------------------------------------------------------------- inverse
-def check_poses(positions: np.ndarray, rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Validate (N, 3) positions and (N, 3, 3) rotation matrices; return them as float arrays."""
-    p = np.asarray(positions, dtype=float)
-    r = np.asarray(rotations, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise InvalidInput("positions", f"expected shape (N, 3), got {p.shape}")
-    if r.shape != (p.shape[0], 3, 3):
-        raise InvalidInput("rotations", f"expected shape ({p.shape[0]}, 3, 3), got {r.shape}")
-    if not np.all(np.isfinite(p)):
-        raise InvalidInput("positions", "non-finite value")
-    if not np.all(np.isfinite(r)):
-        raise InvalidInput("rotations", "non-finite value")
-    err = np.abs(np.einsum("nji,njk->nik", r, r) - np.eye(3)).max(axis=(1, 2), initial=0.0)
-    det = np.linalg.det(r) if len(r) else np.ones(0)
-    bad = (err > 1e-9) | (det < 0)
-    if np.any(bad):
-        k = int(np.argmax(bad))
-        raise InvalidInput("rotations", f"pose {k} is not a rotation matrix "
-                           f"(|RᵀR - I| = {err[k]:.1e}, det = {det[k]:.6f})")
-    return p, r
-
-
-def inverse(geometry: Geometry, positions: np.ndarray, rotations: np.ndarray,
-            previous: np.ndarray | None = None) -> Solution:
-    """Closed-form inverse kinematics of N TCP poses in {0} (no limit checks).
+def inverse_batch(g: Geometry, positions: np.ndarray, rotations: np.ndarray,
+                  previous: np.ndarray | None = None, *, lower: np.ndarray | None = None,
+                  upper: np.ndarray | None = None) -> InverseBatch:
+    """Inverse kinematics of N TCP poses, with range checks when ranges are given.
 
     Args:
-        geometry: design geometry.
-        positions: (N, 3) TCP positions O6 [m].
-        rotations: (N, 3, 3) tool orientations R06.
-        previous: optional (N, 6) actuated coordinates of nearby solutions (wrist branch).
+        g: design geometry.
+        positions: (N, 3) finite TCP positions in {0} [m].
+        rotations: (N, 3, 3) finite tool rotations R06, each checked to be in SO(3).
+        previous: optional (N, 6) actuated coordinates of nearby solutions.
+        lower, upper: optional (24,) joint ranges in ``JOINT_NAMES`` order.
+
+    Raises:
+        InvalidInput: a rotation is not in SO(3) (the first such pose is named).
     """
-    o5 = positions - geometry.d6 * rotations[:, :, 2]
-    t1, t2, dist = central_axis_from_o3(o5)
-    r03 = platform_rotation(t1, t2)
-    r36 = np.einsum("nji,njk->nik", r03, rotations)
-    wrist = wrist_angles(r36, None if previous is None else np.asarray(previous)[:, 3:6])
-    # θ3 = |O5| - d4 - d5 is negative when the wrist centre is too close to O0: the limit
-    # check of central_slide then reports it.
-    return _assemble(geometry, np.stack([t1, t2, dist - (geometry.d4 + geometry.d5)], 1), wrist)
+    n = len(positions)
+    joints = np.empty((n, len(JOINT_NAMES)))
+    checked = lower is not None
+    violated = np.empty((n, len(JOINT_NAMES)), dtype=bool) if checked else None
+    reachable = np.empty(n, dtype=bool) if checked else None
+    first = np.empty(n, dtype=np.int64) if checked else None
+    flat = rotations.reshape(n, 9)
+    if checked:
+        lo, hi = np.asarray(lower)[:, None], np.asarray(upper)[:, None]
+    with np.errstate(all="ignore"):
+        for s in range(0, n, CHUNK):
+            e = min(s + CHUNK, n)
+            r = flat[s:e].T.copy()
+            raise_bad_rotation(rotation_error(r), s)
+            prev = None if previous is None else previous[s:e, 3:6].T.copy()
+            out = np.stack(_inverse(_Arrays, g, positions[s:e].T.copy(), r, prev))
+            joints[s:e] = out.T
+            if checked:
+                bad = ~((out >= lo) & (out <= hi))
+                violated[s:e] = bad.T
+                ok = ~bad.any(axis=0)
+                reachable[s:e] = ok
+                first[s:e] = np.where(ok, -1, np.argmax(bad, axis=0))
+    return InverseBatch(joints, violated, reachable, first)
 
 
-def platform_inverse(geometry: Geometry, o3: np.ndarray) -> Solution:
-    """Closed configurations for platform centres ``o3`` (N, 3) with the wrist at zero."""
-    return _assemble(geometry, np.stack(central_axis_from_o3(o3), 1), np.zeros((len(o3), 3)))
-
-
-# ---------------------------------------------------------------------------- forward
 @dataclass
-class CentralAxis:
-    """Result of Newton's method on eq. (2).
+class ForwardBatch:
+    """Forward kinematics of N actuated vectors.
 
     Attributes:
-        theta: (N, 3) central-axis coordinates (θ1, θ2, θ3).
-        converged: (N,) True where the leg-length residual fell below the tolerance.
-        residual: (N,) max |(|B_i P_i| - l_i)| at the last iterate [m].
-        iterations: iterations performed (for the slowest pose).
+        joints: (N, 24) joint values (``JOINT_NAMES`` order; NaN where not converged).
+        positions: (N, 3) TCP positions in {0} [m] (NaN where not converged).
+        rotations: (N, 3, 3) tool rotations R06 (NaN where not converged).
+        converged: (N,) Newton reached ``tol`` at an assembly with θ3 > 0.
+        residual: (N,) leg-length residual at the last iterate [m].
+        iterations: most Newton iterations any chunk needed.
     """
 
-    theta: np.ndarray
+    joints: np.ndarray
+    positions: np.ndarray
+    rotations: np.ndarray
     converged: np.ndarray
     residual: np.ndarray
     iterations: int
 
 
-def central_axis_guess(geometry: Geometry, lengths: np.ndarray) -> np.ndarray:
-    """Starting point for Newton: platform parallel to the base at the mean leg length."""
-    rb = np.linalg.norm(geometry.base_points[0])
-    rp = np.linalg.norm(geometry.platform_points[0])
-    mean = lengths.mean(axis=1)
-    t3 = np.sqrt(np.maximum(mean * mean - (rb - rp) ** 2, 1e-6))
-    return np.stack([np.zeros_like(t3), np.zeros_like(t3), t3], axis=1)
-
-
-def solve_central_axis(geometry: Geometry, lengths: np.ndarray, guess: np.ndarray | None = None,
-                       *, tol: float = 1e-12, max_iter: int = 30) -> CentralAxis:
-    """Newton's method on eq. (2): find (θ1, θ2, θ3) with |O3 + R03 p_i - b_i| = l_i.
-
-    Residual ``f_i = |c_i|² - l_i²`` with ``c_i = R03 (θ3 e_z + p_i) - b_i``; its Jacobian is
-    ``∂f_i/∂θ = 2 c_iᵀ [e_x × R w_i, (Rx e_y) × R w_i, R e_z]`` with ``w_i = θ3 e_z + p_i``.
-
-    Args:
-        geometry: design geometry.
-        lengths: (N, 3) leg lengths [m].
-        guess: (N, 3) starting points (warm start); default :func:`central_axis_guess`.
-        tol: convergence tolerance on the leg-length residual [m].
-        max_iter: iteration cap; poses not converged by then are flagged, not returned as
-            solutions.
-    """
-    theta = central_axis_guess(geometry, lengths) if guess is None else np.array(guess, float)
-    b, p = geometry.base_points, geometry.platform_points
-    n = len(lengths)
-    active = np.arange(n)
-    residual = np.full(n, np.inf)
-    it = 0
-    for it in range(1, max_iter + 1):  # noqa: B007 - `it` is reported
-        th = theta[active]
-        r = platform_rotation(th[:, 0], th[:, 1])
-        w = p[None, :, :] + np.stack([np.zeros_like(th[:, 2])] * 2 + [th[:, 2]], 1)[:, None, :]
-        rw = np.einsum("nij,nkj->nki", r, w)
-        c = rw - b[None]
-        norm = np.sqrt(np.einsum("nki,nki->nk", c, c))
-        res = np.abs(norm - lengths[active]).max(axis=1)
-        residual[active] = res
-        done = res < tol
-        if np.all(done):
-            active = active[:0]
-            break
-        ex = np.array([1.0, 0.0, 0.0])
-        # Rx(θ1) e_y is the second column of Rx(θ1) = (0, cos θ1, sin θ1)
-        axis_y = np.stack([np.zeros_like(th[:, 0]), np.cos(th[:, 0]), np.sin(th[:, 0])], 1)
-        j1 = np.cross(ex, rw)
-        j2 = np.cross(axis_y[:, None, :], rw)
-        j3 = np.broadcast_to(r[:, None, :, 2], rw.shape)
-        jac = 2.0 * np.stack([np.einsum("nki,nki->nk", c, jj) for jj in (j1, j2, j3)], axis=-1)
-        f = norm * norm - lengths[active] ** 2
-        keep = ~done
-        with np.errstate(all="ignore"):
-            step = np.linalg.solve(jac[keep], f[keep][..., None])[..., 0]
-        idx = active[keep]
-        theta[idx] = th[keep] - step
-        active = idx
-        bad = ~np.all(np.isfinite(theta[active]), axis=1)
-        if np.any(bad):
-            residual[active[bad]] = np.inf
-            theta[active[bad]] = np.nan
-            active = active[~bad]
-    converged = np.isfinite(residual) & (residual < tol)
-    converged &= theta[:, 2] > 0
-    return CentralAxis(theta, converged, residual, it)
-
-
-def forward(geometry: Geometry, actuated: np.ndarray, guess: np.ndarray | None = None,
-            **newton) -> tuple[Solution, CentralAxis]:
-    """Forward kinematics of N actuated coordinate vectors (N, 6) (no limit checks).
-
-    Returns the closed configurations and the Newton report; rows whose Newton did not
-    converge contain NaN.
-    """
-    a = np.asarray(actuated, dtype=float)
-    axis = solve_central_axis(geometry, a[:, :3], guess, **newton)
-    sol = _assemble(geometry, axis.theta, a[:, 3:6])
-    sol.joints[~axis.converged] = np.nan
-    return sol, axis
-
-
-def tcp_pose(geometry: Geometry, sol: Solution) -> tuple[np.ndarray, np.ndarray]:
-    """TCP positions (N, 3) and tool rotations (N, 3, 3) in {0} of closed configurations."""
-    w = sol.joints[:, 21:24]
-    r06 = sol.r03 @ wrist_rotation(w[:, 0], w[:, 1], w[:, 2])
-    o6 = sol.o3 + (geometry.d4 + geometry.d5) * sol.r03[:, :, 2] + geometry.d6 * r06[:, :, 2]
-    return o6, r06
-
-
-# ---------------------------------------------------------------------------- limits
-@dataclass
-class LimitCheck:
-    """Joint-range check of N configurations.
-
-    Attributes:
-        violated: (N, 24) True where a joint of :data:`JOINT_NAMES` is out of its range.
-        reachable: (N,) True where no joint is out of range (and the values are finite).
-        reason: (N,) name of the first violated joint ('' where reachable).
-    """
-
-    violated: np.ndarray
-    reachable: np.ndarray
-    reason: np.ndarray
-
-
-def check_limits(joints: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> LimitCheck:
-    """Compare (N, 24) joint values with ranges ``lower``/``upper`` (24,); NaN counts as out."""
-    violated = ~((joints >= lower) & (joints <= upper))
-    reachable = ~violated.any(axis=1)
-    names = np.array(("",) + JOINT_NAMES)
-    first = np.where(reachable, 0, np.argmax(violated, axis=1) + 1)
-    return LimitCheck(violated, reachable, names[first])
+def forward_batch(g: Geometry, actuated: np.ndarray, guess: np.ndarray | None = None, *,
+                  tol: float = 1e-12, max_iter: int = 30) -> ForwardBatch:
+    """Forward kinematics of N actuated vectors (N, 6), vectorised (see :func:`forward_one`)."""
+    n = len(actuated)
+    joints = np.empty((n, len(JOINT_NAMES)))
+    positions = np.empty((n, 3))
+    rotations = np.empty((n, 9))
+    residual = np.empty(n)
+    iterations = 0
+    with np.errstate(all="ignore"):
+        for s in range(0, n, CHUNK):
+            e = min(s + CHUNK, n)
+            a = actuated[s:e].T.copy()
+            start = central_axis_guess(_Arrays, g, a[:3]) if guess is None else guess[s:e].T.copy()
+            t1, t2, t3, res, it = _central_axis(_Arrays, g, a[:3], start, tol, max_iter)
+            iterations = max(iterations, it)
+            x3, y3, z3 = _platform_axes(_Arrays, t1, t2)
+            joints[s:e] = np.stack(_legs(_Arrays, g, x3, y3, z3, t3) + [t1, t2, t3, *a[3:6]], 1)
+            pos, rot = _tcp(_Arrays, g, t1, t2, t3, *a[3:6])
+            positions[s:e] = np.stack(pos, 1)
+            rotations[s:e] = np.stack(rot, 1)
+            residual[s:e] = res
+    converged = (residual < tol) & (joints[:, COLUMN["central_slide"]] > 0)
+    converged &= np.isfinite(joints).all(axis=1)
+    joints[~converged] = np.nan
+    positions[~converged] = np.nan
+    rotations[~converged] = np.nan
+    return ForwardBatch(joints, positions, rotations.reshape(n, 3, 3), converged, residual,
+                        iterations)

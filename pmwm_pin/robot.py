@@ -17,6 +17,7 @@ mapped by joint name; ``a`` = (l1, l2, l3, θ4, θ5, θ6) the actuated coordinat
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +28,7 @@ from . import closure, collision, description
 from . import kinematics as kin
 from .design import Design
 from .exceptions import InvalidInput, NoConvergence, Unreachable, Violation
+from .poses import check_pose, check_poses
 
 GRAVITY_W = np.array([0.0, 0.0, 9.81])  # m/s², along z_W (working plane horizontal)
 
@@ -141,11 +143,13 @@ class Robot(RobotWrapper):
         #: index in q of each joint of ``JOINT_NAMES``
         self.q_index = np.array([model.idx_qs[j] for j in ids])
         self.v_index = np.array([model.idx_vs[j] for j in ids])
+        self._from_joints = np.argsort(self.q_index)  # q = joints[..., _from_joints]
         self.actuated_joint_ids = [model.getJointId(n) for n in kin.ACTUATED_NAMES]
         self.actuated_v = self.v_index[kin.ACTUATED_COLUMNS]
         self.passive_v = np.setdiff1d(np.arange(model.nv), self.actuated_v)
         self.lower = model.lowerPositionLimit[self.q_index].copy()
         self.upper = model.upperPositionLimit[self.q_index].copy()
+        self._lower, self._upper = self.lower.tolist(), self.upper.tolist()
         self.reference_configurations = {
             name: self.forward_kinematics(
                 np.array([state[n] for n in kin.ACTUATED_NAMES])).q
@@ -156,10 +160,7 @@ class Robot(RobotWrapper):
     # ------------------------------------------------------------------ configurations
     def q_from_joints(self, joints: np.ndarray) -> np.ndarray:
         """Pinocchio configurations from joint values in ``JOINT_NAMES`` order, (24,) or (N, 24)."""
-        joints = np.asarray(joints, dtype=float)
-        q = np.empty(joints.shape[:-1] + (self.model.nq,))
-        q[..., self.q_index] = joints
-        return q
+        return np.asarray(joints, dtype=float)[..., self._from_joints]
 
     def joints_from_q(self, q: np.ndarray) -> np.ndarray:
         """Joint values in ``JOINT_NAMES`` order from Pinocchio configurations."""
@@ -183,13 +184,13 @@ class Robot(RobotWrapper):
         """Largest loop-closure error at ``q`` (max-norm of the stacked log6, m or rad)."""
         return closure.closure_residual(self.model, self.data, self.closures, self._check_q(q))
 
-    def violations(self, joints: np.ndarray) -> list[Violation]:
-        """Joint-range violations of one joint vector in ``JOINT_NAMES`` order."""
+    def violations(self, joints) -> list[Violation]:
+        """Joint-range violations of one joint vector in ``JOINT_NAMES`` order (NaN violates)."""
         out = []
-        for k, name in enumerate(kin.JOINT_NAMES):
-            v = float(joints[k])
-            if not self.lower[k] <= v <= self.upper[k]:
-                out.append(Violation(name, v, float(self.lower[k]), float(self.upper[k])))
+        for name, v, lo, hi in zip(kin.JOINT_NAMES, joints, self._lower, self._upper,
+                                   strict=True):
+            if not lo <= v <= hi:
+                out.append(Violation(name, float(v), lo, hi))
         return out
 
     # ------------------------------------------------------------------ inverse kinematics
@@ -209,16 +210,21 @@ class Robot(RobotWrapper):
         """
         if not isinstance(pose, pin.SE3):
             raise InvalidInput("pose", f"expected a pinocchio.SE3, got {type(pose).__name__}")
-        p, r = kin.check_poses(pose.translation[None], pose.rotation[None])
-        prev = None if previous is None else _check_vector("previous", previous, 6)[None]
-        sol = kin.inverse(self.geometry, p, r, prev)
-        joints = sol.joints[0]
+        p, r = check_pose(pose.translation, pose.rotation)
+        prev = None if previous is None else _check_vector("previous", previous, 6)
+        try:
+            joints = kin.inverse_one(self.geometry, p, r, prev)
+        except ZeroDivisionError:
+            raise Unreachable([], "degenerate pose: the wrist centre lies in the base plane "
+                              "or a leg has zero length") from None
         if check_limits:
             bad = self.violations(joints)
             if bad:
                 raise Unreachable(bad)
-        return InverseResult(sol.a[0].copy(), sol.s[0].copy(), self.q_from_joints(joints),
-                             bool(sol.singular_wrist[0]))
+        joints = np.array(joints)
+        return InverseResult(joints[kin.ACTUATED_COLUMNS], joints[kin.SERIAL_COLUMNS],
+                             self.q_from_joints(joints),
+                             abs(math.sin(joints[kin.COLUMN["wrist_pitch"]])) < kin.SINGULAR_SIN)
 
     def inverse_kinematics_batch(self, positions: np.ndarray, rotations: np.ndarray, *,
                                  previous: np.ndarray | None = None) -> InverseBatch:
@@ -229,10 +235,18 @@ class Robot(RobotWrapper):
             rotations: (N, 3, 3) tool rotations R06.
             previous: optional (N, 6) actuated coordinates of nearby solutions.
         """
-        p, r = kin.check_poses(positions, rotations)
-        sol = kin.inverse(self.geometry, p, r, previous)
-        lim = kin.check_limits(sol.joints, self.lower, self.upper)
-        return InverseBatch(sol.a, sol.s, sol.joints, lim.reachable, lim.reason, lim.violated)
+        p, r = check_poses(positions, rotations)
+        if previous is not None:
+            previous = np.asarray(previous, dtype=float)
+            if previous.shape != (len(p), 6):
+                raise InvalidInput("previous", f"expected shape ({len(p)}, 6), "
+                                   f"got {previous.shape}")
+        res = kin.inverse_batch(self.geometry, p, r, previous, lower=self.lower,
+                                upper=self.upper)
+        reason = np.array(kin.JOINT_NAMES + ("",))[res.first]
+        return InverseBatch(res.joints[:, kin.ACTUATED_COLUMNS],
+                            res.joints[:, kin.SERIAL_COLUMNS], res.joints, res.reachable,
+                            reason, res.violated)
 
     # ------------------------------------------------------------------ forward kinematics
     def forward_kinematics(self, a: np.ndarray, *, guess: np.ndarray | None = None,
@@ -249,31 +263,41 @@ class Robot(RobotWrapper):
             Unreachable: a joint of the assembled configuration is out of its range.
         """
         a = _check_vector("a", a, 6)
-        g = None if guess is None else _check_vector("guess", guess, 3)[None]
-        sol, axis = kin.forward(self.geometry, a[None], g)
-        if not axis.converged[0]:
-            raise NoConvergence(axis.iterations, float(axis.residual[0]),
-                                what="forward kinematics (Newton on eq. 2)")
-        joints = sol.joints[0]
+        g = None if guess is None else _check_vector("guess", guess, 3)
+        try:
+            joints, pos, rot, residual, it = kin.forward_one(self.geometry, a, g)
+        except ZeroDivisionError:
+            raise NoConvergence(0, math.inf, what="forward kinematics (singular Newton "
+                                "Jacobian)") from None
+        if not (residual < 1e-12 and joints[kin.COLUMN["central_slide"]] > 0):
+            raise NoConvergence(it, float(residual), what="forward kinematics (Newton on eq. 2)")
         if check_limits:
             bad = self.violations(joints)
             if bad:
                 raise Unreachable(bad)
-        o6, r06 = kin.tcp_pose(self.geometry, sol)
-        return ForwardResult(pin.SE3(r06[0], o6[0]), a.copy(), sol.s[0].copy(),
-                             self.q_from_joints(joints), axis.iterations)
+        joints = np.array(joints)
+        return ForwardResult(pin.SE3(np.array(rot).reshape(3, 3), np.array(pos)), np.array(a),
+                             joints[kin.SERIAL_COLUMNS], self.q_from_joints(joints), it)
 
     def forward_kinematics_batch(self, a: np.ndarray, *,
                                  guess: np.ndarray | None = None) -> ForwardBatch:
-        """Vectorised forward kinematics of N actuated coordinate vectors (N, 6)."""
+        """Vectorised forward kinematics of N actuated coordinate vectors (N, 6).
+
+        ``guess``: optional (N, 3) central-axis coordinates to start Newton from. Rows that do
+        not converge are flagged in ``converged`` and hold NaN. No joint-range checks.
+        """
         a = np.asarray(a, dtype=float)
         if a.ndim != 2 or a.shape[1] != 6:
             raise InvalidInput("a", f"expected shape (N, 6), got {a.shape}")
         if not np.all(np.isfinite(a)):
             raise InvalidInput("a", "non-finite value")
-        sol, axis = kin.forward(self.geometry, a, guess)
-        o6, r06 = kin.tcp_pose(self.geometry, sol)
-        return ForwardBatch(o6, r06, sol.s, sol.joints, axis.converged, axis.residual)
+        if guess is not None:
+            guess = np.asarray(guess, dtype=float)
+            if guess.shape != (len(a), 3):
+                raise InvalidInput("guess", f"expected shape ({len(a)}, 3), got {guess.shape}")
+        res = kin.forward_batch(self.geometry, a, guess)
+        return ForwardBatch(res.positions, res.rotations, res.joints[:, kin.SERIAL_COLUMNS],
+                            res.joints, res.converged, res.residual)
 
     def close_loops(self, q: np.ndarray, **kwargs) -> np.ndarray:
         """Close the loops from ``q`` with Pinocchio's constraint Jacobian (actuated held).
@@ -301,15 +325,16 @@ class Robot(RobotWrapper):
                                   self.collision_data, self._check_q(q))
 
 
-def _check_vector(name: str, value, n: int) -> np.ndarray:
+def _check_vector(name: str, value, n: int) -> list[float]:
+    """``value`` as a list of ``n`` finite floats, or :class:`InvalidInput`."""
     try:
-        v = np.asarray(value, dtype=float)
+        v = [float(x) for x in value]
     except (TypeError, ValueError):
-        raise InvalidInput(name, f"expected {n} numbers") from None
-    if v.shape != (n,):
-        raise InvalidInput(name, f"expected {n} values, got shape {v.shape}")
-    if not np.all(np.isfinite(v)):
-        raise InvalidInput(name, "non-finite value")
+        raise InvalidInput(name, f"expected {n} numbers, got {value!r}") from None
+    if len(v) != n:
+        raise InvalidInput(name, f"expected {n} values, got {len(v)}")
+    if not all(math.isfinite(x) for x in v):
+        raise InvalidInput(name, f"non-finite value in {v}")
     return v
 
 

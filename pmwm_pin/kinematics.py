@@ -393,7 +393,8 @@ def inverse_batch(g: Geometry, positions: np.ndarray, rotations: np.ndarray,
         positions: (N, 3) finite TCP positions in {0} [m].
         rotations: (N, 3, 3) finite tool rotations R06, each checked to be in SO(3).
         previous: optional (N, 6) actuated coordinates of nearby solutions.
-        lower, upper: optional (24,) joint ranges in ``JOINT_NAMES`` order.
+        lower: optional (24,) lower joint bounds in ``JOINT_NAMES`` order.
+        upper: optional (24,) upper joint bounds, given with ``lower``.
 
     Raises:
         InvalidInput: a rotation is not in SO(3) (the first such pose is named).

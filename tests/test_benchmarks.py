@@ -1,0 +1,21 @@
+"""The benchmark scripts run and print a ratio for every operation (no timing is asserted)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_kinematics_benchmark_runs_and_reports_ratios():
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_kinematics.py"),
+                          "--n", "4000", "--baseline-n", "5"], capture_output=True, text=True,
+                         check=True).stdout
+    assert "baseline: per-pose loop closing" in out
+    for op in ("batched IK", "batched FK", "single-pose IK", "single-pose FK"):
+        line = next(line for line in out.splitlines() if line.startswith(op))
+        assert "(met)" in line or "(MISSED)" in line
+        rate, per_pose, ratio = (float(x.replace(",", "")) for x in line[33:].split()[:3])
+        assert rate > 0 and ratio > 0
+        assert abs(per_pose - 1e6 / rate) <= 0.01 + 1e-3 * per_pose
+    assert "batched FK vs baseline" in out

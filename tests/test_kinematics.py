@@ -1,0 +1,252 @@
+"""Kinematics against independent routes: composed SE3 products, Pinocchio, the closure equation."""
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import pmwm_pin
+from pmwm_pin import InvalidInput, NoConvergence, Unreachable
+from pmwm_pin.kinematics import ACTUATED_NAMES, COLUMN, JOINT_NAMES
+
+SETTINGS = settings(max_examples=40, deadline=None,
+                    suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+def rx(t):
+    return pin.SE3(pin.utils.rotate("x", t), np.zeros(3))
+
+
+def ry(t):
+    return pin.SE3(pin.utils.rotate("y", t), np.zeros(3))
+
+
+def rz(t):
+    return pin.SE3(pin.utils.rotate("z", t), np.zeros(3))
+
+
+def tz(d):
+    return pin.SE3(np.eye(3), np.array([0.0, 0.0, d]))
+
+
+def tool_pose(design, s):
+    """TCP pose in {0} composed from the conventions: Rx Ry Tz(θ3) Tz(d4) Rz Tz(d5) Ry Rz Tz(d6)."""
+    t1, t2, t3, t4, t5, t6 = s
+    return (rx(t1) * ry(t2) * tz(t3) * tz(design.d4) * rz(t4) * tz(design.d5) * ry(t5) * rz(t6)
+            * tz(design.d6))
+
+
+def mid_depth(d):
+    mid = d.l_min + d.stroke / 2
+    return math.sqrt(mid**2 - (d.r_B - d.r_P) ** 2)
+
+
+@st.composite
+def serial(draw, case):
+    d = pmwm_pin.Design.case(case)
+    return np.array([
+        draw(st.floats(-0.12, 0.12)), draw(st.floats(-0.12, 0.12)),
+        mid_depth(d) + draw(st.floats(-0.12, 0.12)),
+        draw(st.floats(-3.1, 3.1)), draw(st.floats(0.05, 1.5)), draw(st.floats(-3.1, 3.1)),
+    ])
+
+
+def rotation_distance(a, b):
+    return float(np.linalg.norm(pin.log3(a.T @ b)))
+
+
+@pytest.mark.parametrize("case", ["I", "II", "III"])
+@SETTINGS
+@given(data=st.data())
+def test_ik_fk_round_trip_and_pinocchio_agree(robots, case, data):
+    robot = robots[case]
+    s = data.draw(serial(case))
+    pose = tool_pose(robot.design, s)
+    batch = robot.inverse_kinematics_batch(pose.translation[None], pose.rotation[None])
+    assume(batch.reachable[0])
+    ik = robot.inverse_kinematics(pose)
+    # the closed form recovers the serial coordinates it was built from (θ5 > 0 branch)
+    assert np.allclose(ik.s, s, atol=1e-12)
+    # FK(IK(pose)) = pose
+    fk = robot.forward_kinematics(ik.a)
+    assert np.abs(fk.pose.translation - pose.translation).max() < 1e-9
+    assert rotation_distance(fk.pose.rotation, pose.rotation) < 1e-9
+    assert np.allclose(fk.q, ik.q, atol=1e-9)
+    # IK's q closes the loops and Pinocchio puts the TCP at the pose
+    assert robot.closure_residual(ik.q) < 1e-10
+    tool = robot.tool_placement(ik.q)
+    assert np.abs(tool.translation - pose.translation).max() < 1e-9
+    assert rotation_distance(tool.rotation, pose.rotation) < 1e-9
+    # batched and single agree to rounding
+    assert np.allclose(batch.a[0], ik.a, rtol=0, atol=1e-13)
+    assert np.allclose(robot.q_from_joints(batch.joints[0]), ik.q, rtol=0, atol=1e-13)
+    fkb = robot.forward_kinematics_batch(ik.a[None])
+    assert fkb.converged[0]
+    assert np.allclose(fkb.positions[0], fk.pose.translation, rtol=0, atol=1e-13)
+    assert np.allclose(fkb.rotations[0], fk.pose.rotation, rtol=0, atol=1e-13)
+    assert np.allclose(fkb.joints[0], robot.joints_from_q(fk.q), rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("case", ["I", "II", "III"])
+@SETTINGS
+@given(data=st.data())
+def test_passive_angles_satisfy_the_closure_equation(robots, case, data):
+    robot = robots[case]
+    d = robot.design
+    s = data.draw(serial(case))
+    pose = tool_pose(d, s)
+    ik = robot.inverse_kinematics(pose, check_limits=False)
+    ang = robot.passive_angles(ik.q)
+    r03 = pin.utils.rotate("x", s[0]) @ pin.utils.rotate("y", s[1])
+    o3 = s[2] * r03[:, 2]
+    for i, phi in enumerate(np.radians([0, 120, 240]), start=1):
+        mount = rz(phi).rotation
+        chain = (mount @ rx(ang[f"leg{i}_sx"]).rotation @ ry(ang[f"leg{i}_sy"]).rotation
+                 @ rz(ang[f"leg{i}_sz"]).rotation @ rx(ang[f"leg{i}_ux"]).rotation
+                 @ ry(ang[f"leg{i}_uy"]).rotation)
+        assert np.abs(chain - r03 @ mount).max() < 1e-13
+        b = d.r_B * np.array([math.cos(phi), math.sin(phi), 0])
+        p = o3 + r03 @ (d.r_P * np.array([math.cos(phi), math.sin(phi), 0]))
+        length = ik.a[i - 1]
+        assert length == pytest.approx(np.linalg.norm(p - b), abs=1e-14)  # eq. (2)
+        leg_axis = (mount @ rx(ang[f"leg{i}_sx"]).rotation @ ry(ang[f"leg{i}_sy"]).rotation)[:, 2]
+        assert np.abs(b + length * leg_axis - p).max() < 1e-13
+
+
+@pytest.mark.parametrize("case", ["I", "II", "III"])
+def test_pinocchio_constraint_projection_gives_the_same_q(robots, case):
+    robot = robots[case]
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        s = np.array([*rng.uniform(-0.1, 0.1, 2), mid_depth(robot.design) + rng.uniform(-.1, .1),
+                      *rng.uniform(-2, 2, 1), rng.uniform(0.2, 1.2), *rng.uniform(-2, 2, 1)])
+        ik = robot.inverse_kinematics(tool_pose(robot.design, s))
+        start = ik.q.copy()
+        start[robot.passive_v] += rng.normal(0, 0.05, len(robot.passive_v))
+        closed = robot.close_loops(start)
+        assert robot.closure_residual(closed) < 1e-12
+        assert np.abs(closed - ik.q).max() < 1e-9
+
+
+def test_unreachable_names_each_violated_joint(robots):
+    robot = robots["II"]
+    d = robot.design
+    far = tool_pose(d, [0, 0, 1.9, 0, math.pi / 4, 0])  # legs beyond l_max = 1.7 m
+    with pytest.raises(Unreachable) as err:
+        robot.inverse_kinematics(far)
+    names = [v.name for v in err.value.violations]
+    assert {"leg1_slide", "leg2_slide", "leg3_slide"} <= set(names)
+    v = err.value.violations[0]
+    assert v.upper == pytest.approx(1.7) and v.value > 1.7
+    assert "leg1_slide at 1.9" in str(err.value) and "> 1.7000 m" in str(err.value)
+    # platform away from leg 1: its spherical joint leaves ±25°, the leg lengths stay in stroke
+    tilted = tool_pose(d, [0.0, -0.3, 1.0, 0, math.pi / 4, 0])
+    with pytest.raises(Unreachable) as err:
+        robot.inverse_kinematics(tilted)
+    assert [v.name for v in err.value.violations] == ["leg1_sy"]
+    assert str(err.value) == "unreachable: leg1_sy at -28.41° < -25.00°"
+    batch = robot.inverse_kinematics_batch(np.array([far.translation, tilted.translation]),
+                                           np.array([far.rotation, tilted.rotation]))
+    assert not batch.reachable.any()
+    first_far = JOINT_NAMES[int(np.argmax(batch.violated[0]))]
+    assert batch.reason[0] == first_far == "leg1_slide"
+    assert batch.reason[1] == JOINT_NAMES[int(np.argmax(batch.violated[1]))]
+
+
+def test_batch_reason_and_reachable_match_single(robots):
+    robot = robots["III"]
+    rng = np.random.default_rng(3)
+    n = 3000
+    pos = np.column_stack([rng.uniform(-0.6, 0.6, n), rng.uniform(-0.6, 0.6, n),
+                           rng.uniform(1.0, 2.6, n)])
+    rot = np.broadcast_to(ry(math.pi / 4).rotation, (n, 3, 3))
+    batch = robot.inverse_kinematics_batch(pos, rot)
+    assert 0.05 < batch.reachable.mean() < 0.95
+    for k in range(0, n, 97):
+        pose = pin.SE3(rot[k], pos[k])
+        try:
+            res = robot.inverse_kinematics(pose)
+            assert batch.reachable[k] and batch.reason[k] == ""
+            assert np.allclose(batch.a[k], res.a, atol=1e-13)
+        except Unreachable as err:
+            assert not batch.reachable[k]
+            assert batch.reason[k] == err.violations[0].name
+
+
+def test_wrist_branch_rules(robots):
+    robot = robots["II"]
+    d = robot.design
+    s = np.array([0.05, -0.03, 1.25, 0.4, 0.6, -0.5])
+    pose = tool_pose(d, s)
+    assert np.allclose(robot.inverse_kinematics(pose).s, s, atol=1e-12)  # θ5 ≥ 0 by default
+    flipped = s.copy()
+    flipped[3:] = [0.4 - math.pi, -0.6, -0.5 + math.pi]
+    prev = np.array([1.3, 1.3, 1.3, *flipped[3:]])
+    res = robot.inverse_kinematics(pose, previous=prev)
+    assert np.allclose(res.s, flipped, atol=1e-12)
+    assert robot.tool_placement(res.q).isApprox(pose, 1e-12)
+    # at the wrist singularity θ4 keeps its previous value, θ6 takes the rest
+    sing = tool_pose(d, [0.05, -0.03, 1.25, 0.3, 0.0, 0.5])
+    res = robot.inverse_kinematics(sing, previous=np.array([1.3, 1.3, 1.3, 0.3, 0.0, 0.0]))
+    assert res.singular_wrist
+    assert res.s[3:] == pytest.approx([0.3, 0.0, 0.5], abs=1e-12)
+    res = robot.inverse_kinematics(sing)
+    assert res.s[3:] == pytest.approx([0.0, 0.0, 0.8], abs=1e-12)
+    assert robot.tool_placement(res.q).isApprox(sing, 1e-12)
+
+
+def test_forward_kinematics_warm_start_and_no_convergence(robots):
+    robot = robots["II"]
+    a = np.array([robot.q0[robot.q_index[COLUMN[n]]] for n in ACTUATED_NAMES])
+    cold = robot.forward_kinematics(a + [0.1, -0.05, 0.02, 0, 0, 0])
+    warm = robot.forward_kinematics(a + [0.1, -0.05, 0.02, 0, 0, 0], guess=cold.s[:3])
+    assert warm.iterations == 0 and cold.iterations > 0
+    assert warm.pose.isApprox(cold.pose, 1e-12)
+    with pytest.raises(NoConvergence) as err:
+        robot.forward_kinematics([0.1, 0.1, 3.0, 0, 0, 0], check_limits=False)
+    assert err.value.iterations >= 1 and err.value.residual > 1e-12
+    batch = robot.forward_kinematics_batch(np.array([a, [0.1, 0.1, 3.0, 0, 0, 0]]))
+    assert batch.converged.tolist() == [True, False]
+    assert np.isnan(batch.positions[1]).all() and np.isfinite(batch.positions[0]).all()
+    with pytest.raises(Unreachable, match="leg1_slide at 1.8000 m > 1.7000 m"):
+        robot.forward_kinematics([1.8, 1.8, 1.8, 0, 0.5, 0])
+
+
+@pytest.mark.parametrize(
+    ("call", "needle"),
+    [
+        (lambda r: r.inverse_kinematics(np.eye(4)), "pinocchio.SE3"),
+        (lambda r: r.inverse_kinematics(pin.SE3(np.eye(3), np.array([0, 0, np.nan]))),
+         "non-finite"),
+        (lambda r: r.inverse_kinematics_batch(np.zeros((2, 3)), np.zeros((3, 3, 3))),
+         "rotations: expected shape (2, 3, 3)"),
+        (lambda r: r.inverse_kinematics_batch(np.zeros((2, 2)), np.zeros((2, 3, 3))),
+         "positions: expected shape (N, 3)"),
+        (lambda r: r.inverse_kinematics_batch(np.zeros((2, 3)), np.stack([np.eye(3),
+                                                                          2 * np.eye(3)])),
+         "pose 1 is not a rotation matrix"),
+        (lambda r: r.inverse_kinematics_batch(np.full((1, 3), np.inf), np.eye(3)[None]),
+         "non-finite value in pose 0"),
+        (lambda r: r.forward_kinematics([1, 1, 1, 0, 0]), "expected 6 values"),
+        (lambda r: r.forward_kinematics([1, 1, np.nan, 0, 0, 0]), "non-finite"),
+        (lambda r: r.forward_kinematics("abcdef"), "expected 6 numbers"),
+        (lambda r: r.forward_kinematics_batch(np.zeros((2, 5))), "expected shape (N, 6)"),
+        (lambda r: r.inverse_kinematics(r.tool_placement(r.q0), previous=[0, 0]),
+         "previous: expected 6 values"),
+        (lambda r: r.passive_angles(np.zeros(3)), "q: expected shape (24,)"),
+    ],
+)
+def test_malformed_input_gets_a_specific_error(robots, call, needle):
+    with pytest.raises(InvalidInput) as err:
+        call(robots["II"])
+    assert needle in str(err.value)
+
+
+def test_mirror_reflection_is_not_a_rotation(robots):
+    pose = pin.SE3.Identity()
+    pose.rotation = np.diag([1.0, 1.0, -1.0])  # orthonormal but left-handed
+    with pytest.raises(InvalidInput, match="not a rotation matrix"):
+        robots["II"].inverse_kinematics(pose)

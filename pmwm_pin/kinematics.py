@@ -475,3 +475,17 @@ def forward_batch(g: Geometry, actuated: np.ndarray, guess: np.ndarray | None = 
     rotations[~converged] = np.nan
     return ForwardBatch(joints, positions, rotations.reshape(n, 3, 3), converged, residual,
                         iterations)
+
+
+def leg_mismatch(g: Geometry, joints: np.ndarray) -> np.ndarray:
+    """How far the leg joints of ``joints`` (N, 24) are from closing the loops, (N,).
+
+    The largest difference between each leg's joint values and those the closed form gives
+    for the same central axis (m or rad, angles wrapped): zero for a closed configuration.
+    """
+    j = np.asarray(joints, dtype=float)
+    t1, t2, t3 = j[:, COLUMN["central_ux"]], j[:, COLUMN["central_uy"]], \
+        j[:, COLUMN["central_slide"]]
+    with np.errstate(all="ignore"):
+        legs = np.stack(_legs(_Arrays, g, *_platform_axes(_Arrays, t1, t2), t3), axis=1)
+        return np.abs(wrap(legs - j[:, :18])).max(axis=1)

@@ -24,10 +24,17 @@ import numpy as np
 import pinocchio as pin
 from pinocchio.robot_wrapper import RobotWrapper
 
-from . import closure, collision, description
+from . import closure, collision, description, statics
+from . import jacobian as jac
 from . import kinematics as kin
 from .design import Design
-from .exceptions import InvalidInput, NoConvergence, Unreachable, Violation
+from .exceptions import (
+    InvalidInput,
+    NoConvergence,
+    SingularConfiguration,
+    Unreachable,
+    Violation,
+)
 from .poses import check_pose, check_poses
 
 GRAVITY_W = np.array([0.0, 0.0, 9.81])  # m/s², along z_W (working plane horizontal)
@@ -150,6 +157,7 @@ class Robot(RobotWrapper):
         self.lower = model.lowerPositionLimit[self.q_index].copy()
         self.upper = model.upperPositionLimit[self.q_index].copy()
         self._lower, self._upper = self.lower.tolist(), self.upper.tolist()
+        self._length = design.d4 + design.d5 + design.d6  # L of the singularity measures
         self.reference_configurations = {
             name: self.forward_kinematics(
                 np.array([state[n] for n in kin.ACTUATED_NAMES])).q
@@ -308,6 +316,116 @@ class Robot(RobotWrapper):
         q, _ = closure.close_loops(self.model, self.data, self.closures, self._check_q(q),
                                    self.passive_v, **kwargs)
         return q
+
+    # ------------------------------------------------------------------ Jacobian and statics
+    def closed_joints(self, q: np.ndarray, *, tol: float = 1e-8) -> np.ndarray:
+        """Joint values (N, 24) of configurations ``q`` ((24,) or (N, 24)) that close the loops.
+
+        Raises:
+            InvalidInput: a configuration is malformed or does not close the loops (its leg
+                joints differ from the closed form by more than ``tol``, m or rad).
+        """
+        q = np.asarray(q, dtype=float)
+        if q.ndim == 1:
+            q = q[None]
+        if q.ndim != 2 or q.shape[1] != self.model.nq:
+            raise InvalidInput("q", f"expected shape ({self.model.nq},) or (N, "
+                               f"{self.model.nq}), got {q.shape}")
+        if not np.isfinite(q).all():
+            raise InvalidInput("q", "non-finite value")
+        joints = self.joints_from_q(q)
+        err = kin.leg_mismatch(self.geometry, joints)
+        if not (err <= tol).all():
+            k = int(np.argmax(~(err <= tol)))
+            raise InvalidInput("q", f"configuration {k} does not close the loops (leg joints "
+                               f"off by {err[k]:.2e}); close them with forward_kinematics")
+        return joints
+
+    def jacobian(self, q: np.ndarray, *, method: str = "paper") -> np.ndarray:
+        """The 6×6 Jacobian J with ȧ = J ξ at a closed configuration ``q``.
+
+        ξ = [v; ω] of the TCP in base axes (LOCAL_WORLD_ALIGNED). ``method``: ``"paper"``
+        (motor vectors, J = A B J_c⁻¹) or ``"pinocchio"`` (constraint Jacobian null space and
+        the tool frame Jacobian).
+
+        Raises:
+            SingularConfiguration: J is unbounded (serial singularity, e.g. wrist_pitch = 0)
+                or undefined (parallel singularity).
+        """
+        joints = self.closed_joints(q)
+        if method == "paper":
+            j, serial = jac.paper_jacobian(self.geometry, joints)
+            if serial[0]:
+                raise SingularConfiguration(float(self.singularity(q).sigma_min_serial),
+                                            "serial")
+            return j[0]
+        if method == "pinocchio":
+            return jac.pinocchio_jacobian(self.model, self.data, self.closures,
+                                          np.asarray(q, float), self.actuated_v, self.passive_v,
+                                          self.model.getFrameId("tool"), self._length)
+        raise InvalidInput("method", f"{method!r} is not 'paper' or 'pinocchio'")
+
+    def jacobian_batch(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """J at N closed configurations (N, 24).
+
+        Returns ``(J, serial)``: J (N, 6, 6), NaN where serial singular, and that (N,) mask.
+        """
+        return jac.paper_jacobian(self.geometry, self.closed_joints(q))
+
+    def singularity(self, q: np.ndarray) -> jac.Singularity:
+        """Singularity measures at ``q`` ((24,): scalar fields; (N, 24): arrays).
+
+        See :class:`pmwm_pin.jacobian.Singularity`: det J, and the smallest singular value and
+        condition number of the scaled serial part J_c and parallel part K (lengths divided
+        by L = d4 + d5 + d6).
+        """
+        res = jac.singularity(self.geometry, self.closed_joints(q))
+        if np.ndim(q) == 1:
+            for name, value in vars(res).items():
+                if isinstance(value, np.ndarray):
+                    setattr(res, name, value[0].item())
+        return res
+
+    def actuator_efforts(self, q: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+        """Efforts τ (leg forces N, wrist torques N·m) that balance the tool wrench, eq. (12).
+
+        ``wrench`` = [F; N] the tool applies to the work, at O6 in base axes. With ``q`` of
+        shape (N, 24) the result is (N, 6) (``wrench`` (6,) or (N, 6)).
+
+        Raises:
+            SingularConfiguration: at a parallel singularity.
+        """
+        tau = statics.efforts(self.geometry, self.closed_joints(q), wrench)
+        return tau[0] if np.ndim(q) == 1 else tau
+
+    def tool_wrench(self, q: np.ndarray, efforts: np.ndarray) -> np.ndarray:
+        """The tool wrench [F; N] = Jᵀ τ (at O6, base axes) balanced by ``efforts``.
+
+        Raises:
+            SingularConfiguration: at a serial singularity (the wrench is not unique).
+        """
+        w = statics.tool_wrench(self.geometry, self.closed_joints(q), efforts)
+        return w[0] if np.ndim(q) == 1 else w
+
+    def central_axis_wrench(self, q: np.ndarray,
+                            wrench: np.ndarray) -> statics.CentralAxisWrench:
+        """The wrench the central axis applies to the platform under a tool wrench.
+
+        At O3 in axes {3}: shear, bending and torsion, to size the central axis.
+        """
+        return statics.central_axis_wrench(self.geometry, self.closed_joints(q), wrench)
+
+    def equilibrium(self, q: np.ndarray, wrench: np.ndarray) -> statics.Equilibrium:
+        """Static equilibrium of the full Pinocchio tree under a tool wrench.
+
+        Efforts, closure forces and the central wrench: the independent check of
+        :meth:`actuator_efforts`.
+        """
+        self.closed_joints(q)
+        return statics.pinocchio_equilibrium(self.model, self.closures, np.asarray(q, float),
+                                             _check_vector("wrench", wrench, 6),
+                                             self.actuated_v, self.passive_v,
+                                             self.model.getFrameId("tool"))
 
     # ------------------------------------------------------------------ placements
     def tool_placement(self, q: np.ndarray) -> pin.SE3:

@@ -1,0 +1,333 @@
+"""The 6×6 Jacobian of the PMWM, ȧ = J ξ, by the paper's motor vectors and by Pinocchio.
+
+Conventions (``shared/design/conventions.md``): ξ = [v; ω] is the twist of the TCP, v the
+velocity of O6 and ω the angular velocity, both in base axes {0} (Pinocchio's
+``LOCAL_WORLD_ALIGNED`` at the ``tool`` frame); ȧ = (l̇1, l̇2, l̇3 [m/s], θ̇4, θ̇5, θ̇6 [rad/s]).
+
+Paper route (section 3.2, eq. 3-11). A *motor vector* is the unit twist [v; ω] that one joint's
+unit rate gives a reference point of the distal body: [s × (o - r); s] for a revolute joint of
+axis s through r, [s; 0] for a prismatic joint along s (:func:`motor_vectors`, generic).
+
+- ``J_c`` (eq. 4-5): motor vectors of the central axis and wrist (θ1 … θ6) at O6, so that
+  ξ = J_c ṡ.
+- ``O4J_c`` (eq. 6-7): the motor vectors of θ1, θ2, θ3 at O4 (platform twist at O4).
+- ``O4J_i`` (eq. 8): the motor vectors of the six joints of leg i at O4; the platform twist is
+  also ``O4J_i`` times the leg's joint rates, so the slide rate is ``S_i3 · V_O4`` with
+  ``S_i3`` the slide row of ``O4J_i⁻¹`` (eq. 9).
+- ``A`` (6×21) places the ``S_i3`` rows and the wrist identity, ``B`` (21×6) stacks ``O4J_c``
+  three times beside the wrist identity, and ``J = A B J_c⁻¹`` (eq. 10-11).
+
+``A B`` is block diagonal: ``blockdiag(K, I3)`` with the 3×3 ``K = [S_i3 O4J_c]``, so
+``ȧ_legs = K (θ̇1, θ̇2, θ̇3)``. Hence two kinds of singularity:
+
+- *serial*: ``J_c`` singular (the wrist at θ5 = 0, the paper's "θ4 = 0"; cos θ2 = 0; or the
+  wrist centre at O0). ``det J_c = -ρ² cos θ2 sin θ5`` with ρ = θ3 + d4 + d5. There J is
+  unbounded.
+- *parallel*: ``K`` singular: the platform moves with the actuators locked.
+
+Pinocchio route: the constraint Jacobian of the three loop closures ``[J_a  J_p]`` (actuated
+and passive columns) gives ``q̇ = S ȧ`` with ``S_p = -J_p⁻¹ J_a``; the tool frame Jacobian
+``J_tool`` (LOCAL_WORLD_ALIGNED) gives ``ξ = J_tool S ȧ`` and ``J = (J_tool S)⁻¹``.
+
+Dimensionally consistent measures: lengths are divided by a characteristic length L (default
+``d4 + d5 + d6``, the platform-to-TCP distance): ``J_c`` and ``K`` are scaled to
+``diag(1/L, 1/L, 1/L, 1, 1, 1) J_c diag(1, 1, 1/L, 1, 1, 1)`` … see :func:`scaled`; their
+smallest singular values and condition numbers are dimensionless.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from . import closure
+from .exceptions import SingularConfiguration
+from .kinematics import COLUMN, Geometry
+
+SINGULAR_TOL = 1e-9  #: smallest scaled singular value below which a matrix is singular
+LEG_JOINTS = ("sx", "sy", "sz", "slide", "ux", "uy")
+SLIDE_ROW = LEG_JOINTS.index("slide")
+
+
+# ---------------------------------------------------------------------------- rotations
+def rot(axis: int, t: np.ndarray) -> np.ndarray:
+    """Rotations about the base axis ``axis`` (0, 1, 2 for x, y, z) by angles (N,) -> (N, 3, 3)."""
+    c, s = np.cos(t), np.sin(t)
+    out = np.zeros(np.shape(t) + (3, 3))
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    out[..., axis, axis] = 1.0
+    out[..., i, i] = c
+    out[..., j, j] = c
+    out[..., i, j] = -s
+    out[..., j, i] = s
+    return out
+
+
+# ---------------------------------------------------------------------------- motor vectors
+def motor_vectors(kinds: Sequence[str], axes: np.ndarray, points: np.ndarray,
+                  ref: np.ndarray) -> np.ndarray:
+    """Motor vectors [v; ω] at ``ref`` of a chain of joints, batched: (N, 6, n).
+
+    Args:
+        kinds: ``"R"`` (revolute) or ``"P"`` (prismatic) per joint, n entries.
+        axes: (N, n, 3) unit joint axes, in the frame of the result.
+        points: (N, n, 3) a point on each axis (ignored for prismatic joints).
+        ref: (N, 3) reference point whose velocity is v.
+    """
+    revolute = np.array([k == "R" for k in kinds])
+    if not np.all(revolute | np.array([k == "P" for k in kinds])):
+        raise ValueError(f"joint kinds must be 'R' or 'P', got {list(kinds)}")
+    lever = ref[:, None, :] - points
+    v = np.where(revolute[None, :, None], np.cross(axes, lever), axes)
+    w = np.where(revolute[None, :, None], axes, 0.0)
+    return np.concatenate([v, w], axis=2).transpose(0, 2, 1)
+
+
+# ---------------------------------------------------------------------------- the chains
+@dataclass
+class Chains:
+    """Joint axes of the PMWM at N configurations, from the conventions' closed form.
+
+    Attributes:
+        r03: (N, 3, 3) platform rotations; o3, o4, o5, o6: (N, 3) points of the central axis.
+        central_axes, central_points: (N, 6, 3) axes and points of θ1 … θ6.
+        leg_axes, leg_points: (N, 3 legs, 6, 3) axes and points of each leg's joints.
+        leg_dirs: (N, 3, 3) unit leg directions u_i; platform_points: (N, 3, 3) P_i in {0}.
+    """
+
+    r03: np.ndarray
+    o3: np.ndarray
+    o4: np.ndarray
+    o5: np.ndarray
+    o6: np.ndarray
+    central_axes: np.ndarray
+    central_points: np.ndarray
+    leg_axes: np.ndarray
+    leg_points: np.ndarray
+    leg_dirs: np.ndarray
+    platform_points: np.ndarray
+
+
+def chains(g: Geometry, joints: np.ndarray) -> Chains:
+    """Joint axes and points of closed configurations ``joints`` (N, 24), in {0}."""
+    j = np.asarray(joints, dtype=float)
+    n = len(j)
+    t1, t2, t3, t4, t5, t6 = (j[:, COLUMN[c]] for c in (
+        "central_ux", "central_uy", "central_slide", "wrist_roll", "wrist_pitch", "tool_roll"))
+    rx1 = rot(0, t1)
+    r03 = rx1 @ rot(1, t2)
+    z3 = r03[:, :, 2]
+    o3 = t3[:, None] * z3
+    o4 = o3 + g.d4 * z3
+    o5 = o4 + g.d5 * z3
+    r04 = r03 @ rot(2, t4)
+    r06 = r04 @ rot(1, t5) @ rot(2, t6)
+    o6 = o5 + g.d6 * r06[:, :, 2]
+    zero = np.zeros((n, 3))
+    ex = np.broadcast_to([1.0, 0.0, 0.0], (n, 3))
+    central_axes = np.stack([ex, rx1[:, :, 1], z3, z3, r04[:, :, 1], r06[:, :, 2]], axis=1)
+    central_points = np.stack([zero, zero, o3, o4, o5, o5], axis=1)
+    leg_axes = np.empty((n, 3, 6, 3))
+    leg_points = np.empty((n, 3, 6, 3))
+    dirs = np.empty((n, 3, 3))
+    base = g.base_points
+    for i in range(3):
+        sx, sy, sz, length, ux, uy = (j[:, COLUMN[f"leg{i + 1}_{k}"]] for k in LEG_JOINTS)
+        mount = rot(2, np.full(n, np.arctan2(g.sin_phi[i], g.cos_phi[i])))
+        a1 = mount @ rot(0, sx)
+        a2 = a1 @ rot(1, sy)
+        a3 = a2 @ rot(2, sz)
+        a4 = a3 @ rot(0, ux)
+        u = a2[:, :, 2]
+        dirs[:, i] = u
+        b = np.broadcast_to(base[i], (n, 3))
+        p = b + length[:, None] * u
+        leg_axes[:, i] = np.stack([mount[:, :, 0], a1[:, :, 1], u, u, a3[:, :, 0], a4[:, :, 1]],
+                                  axis=1)
+        leg_points[:, i] = np.stack([b, b, b, b, p, p], axis=1)
+    platform = o3[:, None, :] + np.einsum("nij,kj->nki", r03, g.platform_points)
+    return Chains(r03, o3, o4, o5, o6, central_axes, central_points, leg_axes, leg_points,
+                  dirs, platform)
+
+
+# ---------------------------------------------------------------------------- paper route
+@dataclass
+class PaperJacobian:
+    """The matrices of eq. (4)-(11) at N configurations.
+
+    Attributes:
+        J_c: (N, 6, 6) central axis and wrist motor vectors at O6, ξ = J_c ṡ.
+        O4J_c: (N, 6, 3) motor vectors of θ1, θ2, θ3 at O4.
+        O4J_legs: (N, 3, 6, 6) motor vectors of each leg's joints at O4.
+        S: (N, 3, 6) slide rows S_i3 of O4J_i⁻¹.
+        A: (N, 6, 21) and B: (N, 21, 6) as in eq. (10).
+        K: (N, 3, 3) = [S_i3 O4J_c]: leg rates from central-axis rates.
+    """
+
+    J_c: np.ndarray
+    O4J_c: np.ndarray
+    O4J_legs: np.ndarray
+    S: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    K: np.ndarray
+
+
+CENTRAL_KINDS = ("R", "R", "P", "R", "R", "R")
+LEG_KINDS = ("R", "R", "R", "P", "R", "R")
+
+
+def paper_matrices(g: Geometry, joints: np.ndarray) -> PaperJacobian:
+    """Motor-vector matrices of eq. (4)-(10) at closed configurations ``joints`` (N, 24)."""
+    c = chains(g, joints)
+    n = len(c.o3)
+    j_c = motor_vectors(CENTRAL_KINDS, c.central_axes, c.central_points, c.o6)
+    o4j_c = motor_vectors(CENTRAL_KINDS[:3], c.central_axes[:, :3], c.central_points[:, :3], c.o4)
+    legs = np.stack([motor_vectors(LEG_KINDS, c.leg_axes[:, i], c.leg_points[:, i], c.o4)
+                     for i in range(3)], axis=1)
+    # S_i3 = row SLIDE_ROW of O4J_i⁻¹:  O4J_iᵀ S_i3ᵀ = e_slide
+    e = np.zeros((n, 3, 6, 1))
+    e[:, :, SLIDE_ROW, 0] = 1.0
+    with np.errstate(all="ignore"):
+        s = np.linalg.solve(np.swapaxes(legs, -1, -2), e)[..., 0]
+    a = np.zeros((n, 6, 21))
+    b = np.zeros((n, 21, 6))
+    for i in range(3):
+        a[:, i, 6 * i: 6 * i + 6] = s[:, i]
+        b[:, 6 * i: 6 * i + 6, :3] = o4j_c
+    a[:, 3:, 18:] = np.eye(3)
+    b[:, 18:, 3:] = np.eye(3)
+    k = np.einsum("nik,nkj->nij", s, o4j_c)
+    return PaperJacobian(j_c, o4j_c, legs, s, a, b, k)
+
+
+def paper_jacobian(g: Geometry, joints: np.ndarray, *, length: float | None = None,
+                   tol: float = SINGULAR_TOL) -> tuple[np.ndarray, np.ndarray]:
+    """J = A B J_c⁻¹ (eq. 11) at N closed configurations.
+
+    Returns:
+        ``(J, serial)``: J (N, 6, 6), NaN where J_c is singular, and that (N,) mask (smallest
+        singular value of the scaled J_c below ``tol``; ``length`` as in :func:`scaled`).
+    """
+    m = paper_matrices(g, joints)
+    jcs, _ = scaled(m.J_c, m.K, _length(g, length))
+    serial = ~(np.linalg.svd(jcs, compute_uv=False)[:, -1] >= tol)
+    j_c = np.where(serial[:, None, None], np.eye(6), m.J_c)
+    with np.errstate(all="ignore"):
+        jac = np.swapaxes(np.linalg.solve(np.swapaxes(j_c, -1, -2),
+                                          np.swapaxes(m.A @ m.B, -1, -2)), -1, -2)
+    jac[serial] = np.nan
+    return jac, serial
+
+
+def _length(g: Geometry, length: float | None) -> float:
+    """The characteristic length L [m]: ``length`` or, by default, d4 + d5 + d6."""
+    return float(g.d4 + g.d5 + g.d6 if length is None else length)
+
+
+# ---------------------------------------------------------------------------- pinocchio route
+def pinocchio_forward_jacobian(model: pin.Model, data: pin.Data, closures: closure.Closures,
+                               q: np.ndarray, actuated_v: np.ndarray, passive_v: np.ndarray,
+                               tool_frame: int) -> np.ndarray:
+    """G = J_tool S: the TCP twist (LOCAL_WORLD_ALIGNED) from the actuated rates, ξ = G ȧ.
+
+    ``S`` spans the null space of the constraint Jacobian: ``S_a = I``, ``S_p = -J_p⁻¹ J_a``.
+
+    Raises:
+        SingularConfiguration: the passive block J_p is singular (a parallel singularity).
+    """
+    jc = closure.constraint_jacobian(model, data, closures, q)  # also computeJointJacobians
+    jp, ja = jc[:, passive_v], jc[:, actuated_v]
+    sv = np.linalg.svd(jp, compute_uv=False)
+    if sv[-1] < SINGULAR_TOL * max(sv[0], 1.0):
+        raise SingularConfiguration(float(sv[-1]), "parallel")
+    s = np.zeros((model.nv, len(actuated_v)))
+    s[actuated_v] = np.eye(len(actuated_v))
+    s[passive_v] = -np.linalg.solve(jp, ja)
+    pin.updateFramePlacements(model, data)
+    j_tool = pin.getFrameJacobian(model, data, tool_frame, pin.LOCAL_WORLD_ALIGNED)
+    return j_tool @ s
+
+
+def pinocchio_jacobian(model: pin.Model, data: pin.Data, closures: closure.Closures,
+                       q: np.ndarray, actuated_v: np.ndarray, passive_v: np.ndarray,
+                       tool_frame: int, length: float, tol: float = SINGULAR_TOL) -> np.ndarray:
+    """J = (J_tool S)⁻¹ by Pinocchio (see :func:`pinocchio_forward_jacobian`).
+
+    Raises:
+        SingularConfiguration: the scaled ``G = J_tool S`` (v rows and leg columns divided and
+            multiplied by ``length``) has a singular value below ``tol`` (serial singularity),
+            or the passive block of the constraint Jacobian is singular (parallel).
+    """
+    g = pinocchio_forward_jacobian(model, data, closures, q, actuated_v, passive_v, tool_frame)
+    d = np.array([length] * 3 + [1.0] * 3)
+    sv = np.linalg.svd(g * d[None, :] / d[:, None], compute_uv=False)
+    if sv[-1] < tol:
+        raise SingularConfiguration(float(sv[-1]), "serial")
+    return np.linalg.inv(g)
+
+
+# ---------------------------------------------------------------------------- measures
+def scaled(j_c: np.ndarray, k: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """Dimensionless ``J_c`` and ``K``: lengths divided by the characteristic length L [m].
+
+    ``J_c`` maps (rad/s, rad/s, m/s, rad/s …) to (m/s, rad/s): its v rows are divided by L and
+    its θ3 column by L. ``K`` maps (rad/s, rad/s, m/s) to m/s: divided by L, θ3 column times L.
+    """
+    jcs = j_c.copy()
+    jcs[..., :3, :] /= length
+    jcs[..., :, 2] *= length
+    ks = k / length
+    ks[..., :, 2] *= length
+    return jcs, ks
+
+
+@dataclass
+class Singularity:
+    """Singularity measures at N configurations (arrays of shape (N,)).
+
+    Attributes:
+        det_J: det J (mixed units; ±inf where J_c is singular).
+        det_J_c, det_K: determinants of the serial and parallel parts (unscaled).
+        sigma_min_serial, cond_serial: smallest singular value and condition number of the
+            scaled J_c (dimensionless).
+        sigma_min_parallel, cond_parallel: the same for the scaled K.
+        sigma_min: the smaller of the two; ``singular`` where it is below the tolerance.
+        kind: "serial", "parallel", "serial+parallel" or "" per configuration.
+        length_scale: L [m].
+    """
+
+    det_J: np.ndarray
+    det_J_c: np.ndarray
+    det_K: np.ndarray
+    sigma_min_serial: np.ndarray
+    cond_serial: np.ndarray
+    sigma_min_parallel: np.ndarray
+    cond_parallel: np.ndarray
+    sigma_min: np.ndarray
+    singular: np.ndarray
+    kind: np.ndarray
+    length_scale: float
+
+
+def singularity(g: Geometry, joints: np.ndarray, *, length: float | None = None,
+                tol: float = SINGULAR_TOL) -> Singularity:
+    """Singularity measures of closed configurations ``joints`` (N, 24) (see module doc)."""
+    length = _length(g, length)
+    m = paper_matrices(g, joints)
+    jcs, ks = scaled(m.J_c, m.K, length)
+    sv_s = np.linalg.svd(jcs, compute_uv=False)
+    sv_p = np.linalg.svd(ks, compute_uv=False)
+    det_jc, det_k = np.linalg.det(m.J_c), np.linalg.det(m.K)
+    with np.errstate(all="ignore"):
+        det_j = np.where(det_jc == 0, np.copysign(np.inf, det_k), det_k / det_jc)
+        cond_s = sv_s[:, 0] / sv_s[:, -1]
+        cond_p = sv_p[:, 0] / sv_p[:, -1]
+    ser, par = sv_s[:, -1] < tol, sv_p[:, -1] < tol
+    kind = np.array(["", "serial", "parallel", "serial+parallel"])[ser + 2 * par]
+    smin = np.minimum(sv_s[:, -1], sv_p[:, -1])
+    return Singularity(det_j, det_jc, det_k, sv_s[:, -1], cond_s, sv_p[:, -1], cond_p, smin,
+                       ser | par, kind, length)

@@ -1,0 +1,219 @@
+"""Statics of the PMWM: eq. (12) [F; N] = Jᵀ τ, and the wrench the central axis carries.
+
+Conventions: the wrench ``w = [F; N]`` is what the tool applies to the work, at O6 in base
+axes {0} (N, N·m). ``τ`` holds the three leg forces (N, positive when the actuator pushes,
+i.e. extends) and the three wrist torques (N·m). No gravity or inertia here (see the dynamics).
+
+Three routes, each checkable against the others:
+
+- eq. (12) through the paper's matrices: with ``J = K̂ J_c⁻¹`` (``K̂ = blockdiag(K, I3)``),
+  ``τ = J⁻ᵀ w = K̂⁻ᵀ J_cᵀ w``. This needs only K invertible, so the efforts are defined at the
+  wrist (serial) singularity; the inverse map ``w = Jᵀ τ`` needs J_c invertible.
+- equilibrium of the platform and wrist (:func:`central_axis_wrench`): each S-P-U leg is a
+  two-force member (force τ_i along its axis u_i at P_i); the U-P central axis applies a
+  wrench with no component along its three joint motions; the work pushes back with -w.
+- Pinocchio (:func:`pinocchio_equilibrium`): the full tree with its loop-closure forces,
+  ``S_aᵀ τ + Jcᵀ λ = J_toolᵀ w``, and the joint wrenches of ``rnea`` with those forces.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from . import closure
+from .exceptions import SingularConfiguration
+from .jacobian import SINGULAR_TOL, paper_matrices, scaled
+from .kinematics import Geometry
+
+#: The working load of the conventions: the tool pushes on the work with 10 kN along +z6.
+WORKING_FORCE = 10_000.0
+
+
+def working_wrench(tool_rotation: np.ndarray, force: float = WORKING_FORCE) -> np.ndarray:
+    """Wrench [F; N] (6,) of a push ``force`` [N] along the tool axis +z6, no moment."""
+    return np.concatenate([force * np.asarray(tool_rotation)[:, 2], np.zeros(3)])
+
+
+def _as_batch(wrench: np.ndarray, n: int, name: str) -> np.ndarray:
+    from .exceptions import InvalidInput
+
+    w = np.asarray(wrench, dtype=float)
+    if w.shape == (6,):
+        w = np.broadcast_to(w, (n, 6))
+    if w.shape != (n, 6):
+        raise InvalidInput(name, f"expected shape (6,) or ({n}, 6), got {w.shape}")
+    if not np.isfinite(w).all():
+        raise InvalidInput(name, "non-finite value")
+    return w
+
+
+def efforts(g: Geometry, joints: np.ndarray, wrench: np.ndarray, *,
+            length: float | None = None, tol: float = SINGULAR_TOL) -> np.ndarray:
+    """Actuator efforts τ (N, 6) for tool wrenches ``wrench`` ((6,) or (N, 6)), eq. (12).
+
+    Raises:
+        SingularConfiguration: K is singular (parallel singularity) at some configuration:
+            the legs cannot balance every wrench there.
+    """
+    m = paper_matrices(g, joints)
+    w = _as_batch(wrench, len(m.K), "wrench")
+    _, ks = scaled(m.J_c, m.K, _l(g, length))
+    smin = np.linalg.svd(ks, compute_uv=False)[:, -1]
+    bad = ~(smin >= tol)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise SingularConfiguration(float(smin[k]), "parallel")
+    jw = np.einsum("nji,nj->ni", m.J_c, w)  # J_cᵀ w: generalized forces on θ1 … θ6
+    legs = np.linalg.solve(np.swapaxes(m.K, -1, -2), jw[:, :3, None])[..., 0]
+    return np.concatenate([legs, jw[:, 3:]], axis=1)
+
+
+def tool_wrench(g: Geometry, joints: np.ndarray, tau: np.ndarray, *,
+                length: float | None = None, tol: float = SINGULAR_TOL) -> np.ndarray:
+    """The tool wrench w = Jᵀ τ (N, 6) that efforts ``tau`` ((6,) or (N, 6)) balance.
+
+    Raises:
+        SingularConfiguration: J_c is singular (serial singularity): there the wrench
+            balanced by given efforts is not unique.
+    """
+    m = paper_matrices(g, joints)
+    t = _as_batch(tau, len(m.K), "efforts")
+    jcs, _ = scaled(m.J_c, m.K, _l(g, length))
+    smin = np.linalg.svd(jcs, compute_uv=False)[:, -1]
+    bad = ~(smin >= tol)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise SingularConfiguration(float(smin[k]), "serial")
+    gen = np.concatenate([np.einsum("nji,nj->ni", m.K, t[:, :3]), t[:, 3:]], axis=1)  # K̂ᵀ τ
+    return np.linalg.solve(np.swapaxes(m.J_c, -1, -2), gen[..., None])[..., 0]
+
+
+def _l(g: Geometry, length: float | None) -> float:
+    return float(g.d4 + g.d5 + g.d6 if length is None else length)
+
+
+@dataclass
+class CentralAxisWrench:
+    """The wrench the central axis (tube) applies to the platform, from its equilibrium.
+
+    All arrays have a leading axis N. ``force`` and ``moment`` are at O3 in platform axes {3}
+    (N, N·m); the axial force ``force[:, 2]`` is zero (the slide is passive).
+
+    Attributes:
+        force: (N, 3) force on the platform in {3}: shear (x3, y3) and axial (z3, zero).
+        moment: (N, 3) moment about O3 in {3}: bending (x3, y3) and torsion (z3).
+        leg_forces: (N, 3) leg forces (N, positive pushing) from the same equilibrium.
+        shear, bending, torsion: (N,) |force_xy|, |moment_xy| at O3, and moment_z [N, N·m].
+    """
+
+    force: np.ndarray
+    moment: np.ndarray
+    leg_forces: np.ndarray
+
+    @property
+    def shear(self) -> np.ndarray:
+        """Magnitude of the shear force [N]."""
+        return np.hypot(self.force[:, 0], self.force[:, 1])
+
+    @property
+    def bending(self) -> np.ndarray:
+        """Magnitude of the bending moment at O3 [N·m] (zero at O0, where the U joint is)."""
+        return np.hypot(self.moment[:, 0], self.moment[:, 1])
+
+    @property
+    def torsion(self) -> np.ndarray:
+        """Torsion about the central axis [N·m]."""
+        return self.moment[:, 2]
+
+
+def central_axis_wrench(g: Geometry, joints: np.ndarray, wrench: np.ndarray) -> CentralAxisWrench:
+    """Equilibrium of the platform and wrist under the tool wrench (see module doc).
+
+    Unknowns: the leg forces τ_i and the central-axis wrench ``[α x3 + β y3; μ n]`` at O0,
+    ``n = e_x × y3``: no force along z3 (passive slide) and no moment about the U-joint axes
+    e_x and y3 (passive universal joint). Six equations: the wrenches on the platform sum to
+    zero, the work pushing on the tool with -w.
+    """
+    from .jacobian import chains
+
+    c = chains(g, joints)
+    n = len(c.o3)
+    w = _as_batch(wrench, n, "wrench")
+    x3, y3 = c.r03[:, :, 0], c.r03[:, :, 1]
+    nvec = np.cross(np.broadcast_to([1.0, 0.0, 0.0], (n, 3)), y3)
+    m = np.zeros((n, 6, 6))
+    for i in range(3):
+        m[:, :3, i] = c.leg_dirs[:, i]
+        m[:, 3:, i] = np.cross(c.platform_points[:, i], c.leg_dirs[:, i])
+    m[:, :3, 3], m[:, :3, 4], m[:, 3:, 5] = x3, y3, nvec
+    rhs = np.concatenate([w[:, :3], w[:, 3:] + np.cross(c.o6, w[:, :3])], axis=1)
+    x = np.linalg.solve(m, rhs[..., None])[..., 0]
+    f0 = x[:, 3:4] * x3 + x[:, 4:5] * y3
+    m0 = x[:, 5:6] * nvec
+    m3 = m0 - np.cross(c.o3, f0)
+    to3 = np.swapaxes(c.r03, -1, -2)
+    return CentralAxisWrench(np.einsum("nij,nj->ni", to3, f0), np.einsum("nij,nj->ni", to3, m3),
+                             x[:, :3])
+
+
+@dataclass
+class Equilibrium:
+    """Static equilibrium of the full Pinocchio tree under a tool wrench.
+
+    Attributes:
+        efforts: (6,) actuated generalized forces (leg forces N, wrist torques N·m).
+        multipliers: (18,) loop-closure forces λ (legacy LOCAL convention, frame of leg end).
+        central_wrench: the spatial force the central tube applies to the platform through
+            ``central_slide``, at O3 in {3} ([force; moment]).
+        passive_residual: max |generalized force| at the passive joints after ``rnea`` with
+            the closure and tool forces (zero when the equilibrium is consistent).
+    """
+
+    efforts: np.ndarray
+    multipliers: np.ndarray
+    central_wrench: np.ndarray
+    passive_residual: float
+
+
+def pinocchio_equilibrium(model: pin.Model, closures: closure.Closures, q: np.ndarray,
+                          wrench: np.ndarray, actuated_v: np.ndarray, passive_v: np.ndarray,
+                          tool_frame: int) -> Equilibrium:
+    """Solve ``S_aᵀ τ + Jcᵀ λ = J_toolᵀ w`` at ``q`` and the joint wrenches it implies.
+
+    ``J_tool`` is the LOCAL_WORLD_ALIGNED Jacobian of the tool frame, so ``J_toolᵀ w`` is the
+    generalized force balancing the work's reaction -w on the tool. Gravity is not applied.
+    """
+    data = model.createData()
+    jc = closure.constraint_jacobian(model, data, closures, q)
+    pin.updateFramePlacements(model, data)
+    j_tool = pin.getFrameJacobian(model, data, tool_frame, pin.LOCAL_WORLD_ALIGNED)
+    sel = np.zeros((model.nv, len(actuated_v)))
+    sel[actuated_v] = np.eye(len(actuated_v))
+    w = np.asarray(wrench, dtype=float)
+    sol = np.linalg.solve(np.hstack([sel, jc.T]), j_tool.T @ w)
+    tau, lam = sol[: len(actuated_v)], sol[len(actuated_v):]
+
+    # the same forces as external forces on the bodies, then rnea without gravity
+    fext = pin.StdVec_Force()
+    for _ in range(model.njoints):
+        fext.append(pin.Force.Zero())
+    for k, cm in enumerate(closures.rigid_models):
+        f = pin.Force(lam[6 * k: 6 * k + 6])
+        fext[cm.joint1_id] += cm.joint1_placement.act(f)       # on the leg end
+        fext[cm.joint2_id] += cm.joint2_placement.act(-f)      # on the platform
+    frame = model.frames[tool_frame]
+    o_tool = data.oMf[tool_frame]
+    at_tool = pin.SE3(np.eye(3), o_tool.translation)  # LOCAL_WORLD_ALIGNED -> world
+    fext[frame.parentJoint] += data.oMi[frame.parentJoint].actInv(at_tool.act(pin.Force(-w)))
+    gravity = model.gravity.copy()
+    model.gravity = pin.Motion.Zero()
+    try:
+        gen = pin.rnea(model, data, q, np.zeros(model.nv), np.zeros(model.nv), fext)
+    finally:
+        model.gravity = gravity
+    jid = model.getJointId("central_slide")
+    residual = float(np.abs(gen[passive_v]).max())
+    return Equilibrium(tau, lam, data.f[jid].vector.copy(), residual)

@@ -227,18 +227,18 @@ def _wrist(xp, r00, r10, r11, r02, r12, r22, r20, r21, previous):
     return t4, t5, t6
 
 
-def _inverse(xp, g: Geometry, p, r, previous) -> list:
-    """All 24 joint values of one TCP pose (or a chunk): ``p`` (x, y, z), ``r`` 9 entries of R06."""
+def _along_axis(xp, g: Geometry, ax, ay, az, reach, r, previous) -> list:
+    """All 24 joint values when the central axis points along (ax, ay, az) (any length).
+
+    ``reach`` is |O0 O3| = θ3; ``r`` the 9 entries of R06 (row-major).
+    """
+    # axis = |axis| (sin θ2, -sin θ1 cos θ2, cos θ1 cos θ2): the axes need no trigonometry
+    ryz = xp.sqrt(ay * ay + az * az)
+    dist = xp.sqrt(ax * ax + ryz * ryz)
+    t2 = xp.arcsin(ax / dist)
+    t1 = xp.arctan2(-ay, az)
+    x3, y3, z3 = _axes(az / ryz, -ay / ryz, ryz / dist, ax / dist)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
-    o5x, o5y, o5z = p[0] - g.d6 * r02, p[1] - g.d6 * r12, p[2] - g.d6 * r22
-    # O5 = |O5| (sin θ2, -sin θ1 cos θ2, cos θ1 cos θ2): the axes need no trigonometry
-    ryz = xp.sqrt(o5y * o5y + o5z * o5z)
-    dist = xp.sqrt(o5x * o5x + ryz * ryz)
-    t2 = xp.arcsin(o5x / dist)
-    t1 = xp.arctan2(-o5y, o5z)
-    # θ3 < 0 when the wrist centre is too close to O0: the central_slide range flags it
-    t3 = dist - (g.d4 + g.d5)
-    x3, y3, z3 = _axes(o5z / ryz, -o5y / ryz, ryz / dist, o5x / dist)
     # R36 = R03ᵀ R06: entry (i, j) is (column i of R03) · (column j of R06)
     c0, c1, c2 = (r00, r10, r20), (r01, r11, r21), (r02, r12, r22)
 
@@ -247,35 +247,70 @@ def _inverse(xp, g: Geometry, p, r, previous) -> list:
 
     wrist = _wrist(xp, dot(x3, c0), dot(y3, c0), dot(y3, c1), dot(x3, c2), dot(y3, c2),
                    dot(z3, c2), dot(z3, c0), dot(z3, c1), previous)
-    return _legs(xp, g, x3, y3, z3, t3) + [t1, t2, t3, *wrist]
+    return _legs(xp, g, x3, y3, z3, reach) + [t1, t2, reach, *wrist]
+
+
+def _inverse(xp, g: Geometry, p, r, previous) -> list:
+    """All 24 joint values of one TCP pose (or a chunk): ``p`` (x, y, z), ``r`` 9 entries of R06."""
+    o5x, o5y, o5z = p[0] - g.d6 * r[2], p[1] - g.d6 * r[5], p[2] - g.d6 * r[8]
+    # θ3 < 0 when the wrist centre is too close to O0: the central_slide range flags it
+    reach = xp.sqrt(o5x * o5x + o5y * o5y + o5z * o5z) - (g.d4 + g.d5)
+    return _along_axis(xp, g, o5x, o5y, o5z, reach, r, previous)
+
+
+def _platform(xp, g: Geometry, o3, r) -> list:
+    """All 24 joint values with the platform centre at ``o3`` and the tool at R06 = ``r``."""
+    reach = xp.sqrt(o3[0] * o3[0] + o3[1] * o3[1] + o3[2] * o3[2])
+    return _along_axis(xp, g, o3[0], o3[1], o3[2], reach, r, None)
+
+
+def _leg_gradients(xp, g: Geometry, x3, y3, z3, t3) -> list:
+    """Per leg: ``(c·∂P/∂θ1, c·∂P/∂θ2, c·∂P/∂θ3, |c|²)`` with c = B_i -> P_i.
+
+    ``∂P_i/∂θ`` are the velocities of the platform point P_i per unit rate of θ1, θ2, θ3:
+    ``e_x × P_i``, ``(Rx(θ1) e_y) × P_i`` and ``z3``. Hence ``∂l_i/∂θ_j = c·∂P_i/∂θ_j / l_i``.
+    """
+    rp, rb = g.r_P, g.r_B
+    c1, s1 = y3[1], y3[2]
+    out = []
+    for cf, sf in zip(g.cos_phi, g.sin_phi, strict=True):
+        wx = t3 * z3[0] + rp * (cf * x3[0] + sf * y3[0])  # P_i in {0}
+        wy = t3 * z3[1] + rp * (cf * x3[1] + sf * y3[1])
+        wz = t3 * z3[2] + rp * (cf * x3[2] + sf * y3[2])
+        cx, cy, cz = wx - rb * cf, wy - rb * sf, wz
+        out.append((cz * wy - cy * wz,                                      # e_x × P
+                    cx * (c1 * wz - s1 * wy) + cy * s1 * wx - cz * c1 * wx,  # (Rx e_y) × P
+                    cx * z3[0] + cy * z3[1] + cz * z3[2],                    # z3
+                    cx * cx + cy * cy + cz * cz))
+    return out
+
+
+def _leg_rates(xp, g: Geometry, x3, y3, z3, t3) -> list:
+    """The 9 entries (row-major) of K = ∂(l1, l2, l3)/∂(θ1, θ2, θ3), units m/rad and 1."""
+    out = []
+    for a, b, c, sq in _leg_gradients(xp, g, x3, y3, z3, t3):
+        inv = 1.0 / xp.sqrt(sq)
+        out += [a * inv, b * inv, c * inv]
+    return out
 
 
 def _central_axis(xp, g: Geometry, lengths, theta, tol: float, max_iter: int):
     """Newton's method on eq. (2); returns (θ1, θ2, θ3, residual, iterations).
 
-    Residual ``f_i = |c_i|² - l_i²`` with ``c_i = O3 + R03 p_i - b_i``. Its gradient is
-    ``2 c_iᵀ [e_x × (c_i + b_i), (Rx(θ1) e_y) × (c_i + b_i), z3]``; the 3×3 system is solved by
-    Cramer's rule. ``residual`` is max_i | |c_i| - l_i | [m] at the returned iterate.
+    Residual ``f_i = |c_i|² - l_i²`` with ``c_i = O3 + R03 p_i - b_i``; its gradient is twice
+    :func:`_leg_gradients`; the 3×3 system is solved by Cramer's rule. ``residual`` is
+    max_i | |c_i| - l_i | [m] at the returned iterate.
     """
     t1, t2, t3 = theta
-    rp, rb = g.r_P, g.r_B
     it = 0
     while True:
         x3, y3, z3 = _platform_axes(xp, t1, t2)
-        c1, s1 = y3[1], y3[2]
         rows, f = [], []
         residual = 0.0 * t1
-        for (cf, sf), length in zip(zip(g.cos_phi, g.sin_phi, strict=True), lengths,
-                                    strict=True):
-            wx = t3 * z3[0] + rp * (cf * x3[0] + sf * y3[0])  # P_i in {0}
-            wy = t3 * z3[1] + rp * (cf * x3[1] + sf * y3[1])
-            wz = t3 * z3[2] + rp * (cf * x3[2] + sf * y3[2])
-            cx, cy, cz = wx - rb * cf, wy - rb * sf, wz
-            sq = cx * cx + cy * cy + cz * cz
+        for (da, db, dc, sq), length in zip(_leg_gradients(xp, g, x3, y3, z3, t3), lengths,
+                                            strict=True):
             residual = xp.maximum(residual, abs(xp.sqrt(sq) - length))
-            rows.append((2.0 * (cz * wy - cy * wz),                                  # e_x × w
-                         2.0 * (cx * (c1 * wz - s1 * wy) + cy * s1 * wx - cz * c1 * wx),
-                         2.0 * (cx * z3[0] + cy * z3[1] + cz * z3[2])))
+            rows.append((2.0 * da, 2.0 * db, 2.0 * dc))
             f.append(sq - length * length)
         if it == max_iter or xp.all(residual < tol):
             return t1, t2, t3, residual, it

@@ -8,6 +8,7 @@ closure) are removed. Distances are in metres.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,4 +61,32 @@ def contacts(model: pin.Model, data: pin.Data, geom: pin.GeometryModel,
         if geom_data.collisionResults[k].isCollision():
             out.append(Contact(link_of(model, geom, pair.first), link_of(model, geom, pair.second),
                                float(geom_data.distanceResults[k].min_distance)))
+    return out
+
+
+def in_collision_batch(robot, q: np.ndarray, *, threads: int | None = None,
+                       progress: bool = False, chunk: int = 20_000) -> np.ndarray:
+    """Self-collision of N configurations (N, nq), in parallel threads (coal broad phase).
+
+    Uses Pinocchio's ``BroadPhaseManagerPool`` (dynamic AABB tree) with
+    ``computeCollisionsInParallel``; ``threads`` defaults to every core. Returns (N,) bools.
+    """
+    q = np.asarray(q, dtype=float)
+    out = np.zeros(len(q), dtype=bool)
+    if not len(q):
+        return out
+    threads = threads or (os.cpu_count() or 1)
+    pool = robot.__dict__.get("_broadphase_pool")
+    if pool is None or robot.__dict__.get("_broadphase_threads") != threads:
+        pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(
+            robot.model, robot.collision_model, threads)
+        robot._broadphase_pool, robot._broadphase_threads = pool, threads
+    starts = range(0, len(q), chunk)
+    if progress:
+        from tqdm import tqdm
+
+        starts = tqdm(starts, desc="self-collision", unit="chunk", leave=False)
+    for s in starts:
+        block = np.asfortranarray(q[s:s + chunk].T)
+        out[s:s + chunk] = pin.computeCollisionsInParallel(threads, pool, block, True, False)
     return out

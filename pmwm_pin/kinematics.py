@@ -227,17 +227,21 @@ def _wrist(xp, r00, r10, r11, r02, r12, r22, r20, r21, previous):
     return t4, t5, t6
 
 
+def _axis_frame(xp, ax, ay, az):
+    """θ1, θ2 and the columns of R03 for a central axis along (ax, ay, az) (any length)."""
+    # axis = |axis| (sin θ2, -sin θ1 cos θ2, cos θ1 cos θ2): the axes need no trigonometry
+    ryz = xp.sqrt(ay * ay + az * az)
+    dist = xp.sqrt(ax * ax + ryz * ryz)
+    return (xp.arctan2(-ay, az), xp.arcsin(ax / dist),
+            _axes(az / ryz, -ay / ryz, ryz / dist, ax / dist))
+
+
 def _along_axis(xp, g: Geometry, ax, ay, az, reach, r, previous) -> list:
     """All 24 joint values when the central axis points along (ax, ay, az) (any length).
 
     ``reach`` is |O0 O3| = θ3; ``r`` the 9 entries of R06 (row-major).
     """
-    # axis = |axis| (sin θ2, -sin θ1 cos θ2, cos θ1 cos θ2): the axes need no trigonometry
-    ryz = xp.sqrt(ay * ay + az * az)
-    dist = xp.sqrt(ax * ax + ryz * ryz)
-    t2 = xp.arcsin(ax / dist)
-    t1 = xp.arctan2(-ay, az)
-    x3, y3, z3 = _axes(az / ryz, -ay / ryz, ryz / dist, ax / dist)
+    t1, t2, (x3, y3, z3) = _axis_frame(xp, ax, ay, az)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
     # R36 = R03ᵀ R06: entry (i, j) is (column i of R03) · (column j of R06)
     c0, c1, c2 = (r00, r10, r20), (r01, r11, r21), (r02, r12, r22)

@@ -1,0 +1,650 @@
+"""Positional workspace of the platform centre O3, singularity loci and the desired workspace.
+
+The paper's section 3.3 and Fig. 3 in the conventions of ``shared/design/conventions.md``.
+A point is the platform centre O3 in {0} [m]; the platform orientation follows from it (the
+central axis points at O3) and the tool is held at the working orientation R06 = Ry(45°), so
+every joint of the closed chain, wrist included, is a function of the point.
+
+Constraints of a point (:data:`CONSTRAINTS`): the lower and upper bound of every joint range
+(leg lengths, Table II's spherical, universal and central ranges, the central slide, the
+wrist), two singularity thresholds, and self-collision:
+
+- ``parallel singularity``: σ_min of the scaled K = ∂(l1, l2, l3)/∂(θ1, θ2, θ3) (the leg part,
+  lengths divided by L = d4 + d5 + d6) below ``sigma_threshold``;
+- ``wrist singularity``: σ_min of the matrix of the three wrist axes, √(1 - |cos θ5|), below
+  ``sigma_threshold`` (J_c is singular exactly when this vanishes: det J_c ∝ sin θ5);
+- ``self-collision``: coal through Pinocchio with the SRDF pairs, at the closed configuration.
+
+Margins are made comparable as *first-order distances* to each constraint's boundary:
+``margin / |∇ margin|`` [m], the gradient by forward differences (step 10 µm). The smallest is
+the point's *clearance*; the constraint that gives it *binds* there (negative: violated).
+
+Two independent routes for the workspace: :func:`sweep` classifies a dense grid of points,
+:func:`sections` follows Gosselin: in each plane, along rays from the z0 axis, the boundary of
+the intersection of all constraint regions is found by bisection (to 1e-9 m).
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import os
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import kinematics as kin
+from .kinematics import JOINT_NAMES, Geometry, _Arrays
+
+#: Names of the constraints, in the order of the ``binding`` indices.
+CONSTRAINTS: tuple[str, ...] = tuple(
+    f"{name} {side}" for name in JOINT_NAMES for side in ("lower", "upper")
+) + ("parallel singularity", "wrist singularity", "self-collision")
+COLLISION = CONSTRAINTS.index("self-collision")
+SIGMA_THRESHOLD = 0.05  #: default threshold on the scaled smallest singular values
+FD_STEP = 1e-5  #: forward-difference step for the margin gradients [m]
+CHUNK = 4096
+DESIRED_RADIUS = 0.3  #: desired cylinder of the paper: diameter 0.6 m …
+DESIRED_HEIGHT = 0.4  #: … and height 0.4 m, axis on z0
+
+
+def working_rotation() -> np.ndarray:
+    """The working tool orientation of the conventions, R06 = Ry(45°) in {0}."""
+    c = math.cos(math.pi / 4)
+    return np.array([[c, 0.0, c], [0.0, 1.0, 0.0], [-c, 0.0, c]])
+
+
+# ---------------------------------------------------------------------------- evaluation
+@dataclass(frozen=True)
+class Problem:
+    """Everything a point evaluation needs (picklable, for worker processes).
+
+    Attributes:
+        geometry: design geometry.
+        lower, upper: (24,) joint ranges in ``JOINT_NAMES`` order.
+        tool_rotation: (3, 3) tool orientation R06 held at every point.
+        sigma_threshold: singularity threshold on the scaled σ_min (dimensionless).
+        length: L, the characteristic length of the scaled measures [m].
+    """
+
+    geometry: Geometry
+    lower: np.ndarray
+    upper: np.ndarray
+    tool_rotation: np.ndarray
+    sigma_threshold: float = SIGMA_THRESHOLD
+    length: float = 0.55
+
+    @classmethod
+    def from_robot(cls, robot, *, tool_rotation: np.ndarray | None = None,
+                   sigma_threshold: float = SIGMA_THRESHOLD) -> Problem:
+        """The problem of a loaded robot at the working orientation (or ``tool_rotation``)."""
+        d = robot.design
+        rot = working_rotation() if tool_rotation is None else np.asarray(tool_rotation, float)
+        return cls(robot.geometry, robot.lower.copy(), robot.upper.copy(), rot,
+                   float(sigma_threshold), d.d4 + d.d5 + d.d6)
+
+
+def _sigma_min_3x3(k: Sequence) -> np.ndarray:
+    """Smallest singular value of 3×3 matrices given by their 9 entries (row-major arrays).
+
+    The smallest eigenvalue of the Gram matrix KᵀK by the trigonometric solution of its
+    characteristic cubic (symmetric 3×3), vectorised.
+    """
+    k00, k01, k02, k10, k11, k12, k20, k21, k22 = k
+    a00 = k00 * k00 + k10 * k10 + k20 * k20
+    a11 = k01 * k01 + k11 * k11 + k21 * k21
+    a22 = k02 * k02 + k12 * k12 + k22 * k22
+    a01 = k00 * k01 + k10 * k11 + k20 * k21
+    a02 = k00 * k02 + k10 * k12 + k20 * k22
+    a12 = k01 * k02 + k11 * k12 + k21 * k22
+    q = (a00 + a11 + a22) / 3.0
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)
+    p = np.sqrt(p2 / 6.0)
+    det_b = (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+             + a02 * (a01 * a12 - b11 * a02))
+    with np.errstate(all="ignore"):
+        r = np.clip(det_b / (2.0 * p * p * p), -1.0, 1.0)
+    r = np.where(p > 0, r, 0.0)
+    phi = np.arccos(r) / 3.0
+    smallest = q + 2.0 * p * np.cos(phi + 2.0 * math.pi / 3.0)
+    return np.sqrt(np.maximum(smallest, 0.0))
+
+
+def _measures(prob: Problem, pts: np.ndarray) -> np.ndarray:
+    """The 24 joint values and the two singularity measures (26, n) of points ``pts`` (3, n)."""
+    g = prob.geometry
+    r = tuple(float(x) for x in prob.tool_rotation.ravel())
+    out = np.empty((26, pts.shape[1]))
+    out[:24] = kin._platform(_Arrays, g, pts, r)
+    _, _, axes = kin._axis_frame(_Arrays, pts[0], pts[1], pts[2])
+    k = kin._leg_rates(_Arrays, g, *axes, out[kin.COLUMN["central_slide"]])
+    out[24] = _sigma_min_3x3([x / prob.length if j % 3 < 2 else x for j, x in enumerate(k)])
+    out[25] = np.sqrt(np.maximum(1.0 - np.abs(np.cos(out[kin.COLUMN["wrist_pitch"]])), 0.0))
+    return out
+
+
+def _margins(prob: Problem, measures: np.ndarray) -> np.ndarray:
+    """Raw margins (n_constraints - 1, n) from :func:`_measures`: ≥ 0 where satisfied.
+
+    Joint bounds in m or rad, singularity measures minus the threshold (dimensionless); the
+    self-collision row is not included (coal is called separately).
+    """
+    out = np.empty((len(CONSTRAINTS) - 1, measures.shape[1]))
+    out[0:48:2] = measures[:24] - prob.lower[:, None]
+    out[1:48:2] = prob.upper[:, None] - measures[:24]
+    out[48:50] = measures[24:26] - prob.sigma_threshold
+    return out
+
+
+#: rows of :func:`_measures` that can jump by 2π (the two roll angles, ranges ±π)
+_ROLL_ROWS = [kin.COLUMN["wrist_roll"], kin.COLUMN["tool_roll"]]
+
+
+@dataclass
+class Evaluation:
+    """Evaluation of N points (arrays of shape (N,), except ``distances``).
+
+    Attributes:
+        clearance: smallest first-order distance to a constraint boundary [m]; < 0: violated.
+        binding: index in :data:`CONSTRAINTS` of the constraint giving the clearance.
+        reachable: every joint within its range.
+        singular: below a singularity threshold (parallel or wrist).
+        sigma_parallel, sigma_wrist: the two scaled singularity measures.
+        distances: (n_constraints - 1, N) first-order distances per constraint [m], when asked.
+    """
+
+    clearance: np.ndarray
+    binding: np.ndarray
+    reachable: np.ndarray
+    singular: np.ndarray
+    sigma_parallel: np.ndarray
+    sigma_wrist: np.ndarray
+    distances: np.ndarray | None = None
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """Reachable and away from singularities (self-collision is checked separately)."""
+        return self.clearance >= 0
+
+    def binding_names(self) -> np.ndarray:
+        """Names of the binding constraints."""
+        return np.array(CONSTRAINTS)[self.binding]
+
+
+def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool) -> tuple:
+    with np.errstate(all="ignore"):
+        v0 = _measures(prob, pts)
+        grad2 = np.zeros_like(v0)
+        for axis in range(3):
+            shifted = pts.copy()
+            shifted[axis] += FD_STEP
+            diff = _measures(prob, shifted) - v0
+            diff[_ROLL_ROWS] = kin.wrap(diff[_ROLL_ROWS])  # a jump of 2π is not motion
+            grad2 += diff * diff
+        norm = np.sqrt(grad2) / FD_STEP
+        m0 = _margins(prob, v0)
+        dist = m0 / np.concatenate([np.repeat(norm[:24], 2, axis=0), norm[24:]])
+        dist[~np.isfinite(m0)] = -np.inf  # NaN joint values: outside every range
+        dist[np.isnan(dist)] = np.inf  # 0/0: a constraint the point does not move
+    binding = np.argmin(dist, axis=0)
+    clearance = dist[binding, np.arange(dist.shape[1])]
+    reachable = (m0[:48] >= 0).all(axis=0)
+    return (clearance, binding.astype(np.int16), reachable,
+            (m0[48] < 0) | (m0[49] < 0), v0[24], v0[25],
+            dist.astype(np.float32) if keep else None)
+
+
+def _evaluate_serial(prob: Problem, points: np.ndarray, keep: bool) -> Evaluation:
+    parts = [_evaluate_chunk(prob, points[s:s + CHUNK].T.copy(), keep)
+             for s in range(0, len(points), CHUNK)]
+    if not parts:
+        parts = [_evaluate_chunk(prob, np.zeros((3, 0)), keep)]
+    cols = list(zip(*parts, strict=True))
+    return Evaluation(*(np.concatenate(c, axis=-1) if c[0] is not None else None
+                        for c in cols))
+
+
+def _worker(args):
+    prob, points, keep = args
+    return _evaluate_serial(prob, points, keep)
+
+
+def evaluate(prob: Problem, points: np.ndarray, *, distances: bool = False,
+             workers: int | None = None) -> Evaluation:
+    """Evaluate every constraint but self-collision at points ``points`` (N, 3) [m].
+
+    Args:
+        prob: the problem (design, ranges, tool orientation, thresholds).
+        points: (N, 3) platform centres O3 in {0}.
+        distances: also return the per-constraint distances (memory: 200 bytes a point).
+        workers: processes to use (default: every core for N ≥ 200,000, else one).
+    """
+    pts = np.ascontiguousarray(points, dtype=float)
+    n = len(pts)
+    if workers is None:
+        workers = (os.cpu_count() or 1) if n >= 200_000 else 1
+    if workers <= 1 or n < 2 * CHUNK:
+        return _evaluate_serial(prob, pts, distances)
+    bounds = np.linspace(0, n, workers + 1).astype(int)
+    jobs = [(prob, pts[a:b], distances) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
+        parts = list(pool.map(_worker, jobs))
+    return Evaluation(*(np.concatenate([getattr(p, f) for p in parts], axis=-1)
+                        if getattr(parts[0], f) is not None else None
+                        for f in Evaluation.__dataclass_fields__))
+
+
+def platform_configurations(robot, points: np.ndarray, *,
+                            tool_rotation: np.ndarray | None = None) -> np.ndarray:
+    """Closed configurations q (N, nq) with O3 at ``points`` and the tool at R06."""
+    rot = working_rotation() if tool_rotation is None else np.asarray(tool_rotation, float)
+    r = tuple(float(x) for x in rot.ravel())
+    pts = np.asarray(points, dtype=float).T.copy()
+    with np.errstate(all="ignore"):
+        joints = np.stack(kin._platform(_Arrays, robot.geometry, pts, r), axis=1)
+    return robot.q_from_joints(joints)
+
+
+# ---------------------------------------------------------------------------- dense sweep
+@dataclass
+class Sweep:
+    """A dense grid over the candidate region, classified.
+
+    Attributes:
+        axes: the grid's x, y, z coordinates [m] (1-D arrays).
+        spacing: grid spacing [m].
+        evaluation: per-point evaluation, in C order of (x, y, z).
+        collision: per-point self-collision (False where not checked: unreachable points).
+        volume: volume of the feasible set (reachable, not singular, no collision) [m³].
+    """
+
+    axes: tuple[np.ndarray, np.ndarray, np.ndarray]
+    spacing: float
+    evaluation: Evaluation
+    collision: np.ndarray
+    volume: float
+
+    @property
+    def points(self) -> np.ndarray:
+        """(N, 3) grid points."""
+        return grid_points(self.axes)
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """Feasible points: reachable, not singular, collision-free."""
+        return self.evaluation.feasible & ~self.collision
+
+
+def candidate_box(design) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Bounds ((-R, R), (z_lo, z_hi)) [m] that contain every reachable O3 of ``design``."""
+    reach = design.l_max + design.r_B
+    return (-reach * math.sin(math.radians(40)), reach * math.sin(math.radians(40))), \
+        (0.0, design.l_max + design.r_P)
+
+
+def grid_points(axes) -> np.ndarray:
+    """(N, 3) points of the grid with 1-D ``axes`` (x, y, z), C order."""
+    x, y, z = np.meshgrid(*axes, indexing="ij")
+    return np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+
+
+def sweep(robot, *, spacing: float = 0.02, collision: bool = True,
+          sigma_threshold: float = SIGMA_THRESHOLD, workers: int | None = None,
+          progress: bool = False) -> Sweep:
+    """Classify a dense grid of spacing ``spacing`` [m] over :func:`candidate_box`.
+
+    Self-collision (coal, both cores) is checked at the reachable, non-singular points.
+    """
+    from .collision import in_collision_batch
+
+    (lo, hi), (zlo, zhi) = candidate_box(robot.design)
+    axes = (np.arange(lo, hi + 1e-12, spacing), np.arange(lo, hi + 1e-12, spacing),
+            np.arange(zlo + spacing / 2, zhi, spacing))
+    pts = grid_points(axes)
+    prob = Problem.from_robot(robot, sigma_threshold=sigma_threshold)
+    ev = evaluate(prob, pts, workers=workers)
+    coll = np.zeros(len(pts), dtype=bool)
+    if collision:
+        idx = np.flatnonzero(ev.feasible)
+        coll[idx] = in_collision_batch(robot, platform_configurations(robot, pts[idx]),
+                                       progress=progress)
+        ev.binding[coll] = COLLISION
+    feasible = ev.feasible & ~coll
+    return Sweep(axes, spacing, ev, coll, float(feasible.sum()) * spacing**3)
+
+
+# ---------------------------------------------------------------------------- sections
+@dataclass
+class Section:
+    """A horizontal section z = const of the workspace, by rays (Gosselin's method).
+
+    Attributes:
+        z: plane depth [m].
+        angles: (n_rays,) ray directions ψ from x0 [rad].
+        intervals: per ray, a list of (r_in, r_out) feasible radial intervals [m].
+        binding: per ray, the constraint names binding at each interval end.
+        area: section area [m²].
+        extents: (x_min, x_max, y_min, y_max) of the section [m] (NaN if empty).
+    """
+
+    z: float
+    angles: np.ndarray
+    intervals: list[list[tuple[float, float]]]
+    binding: list[list[tuple[str, str]]]
+    area: float
+    extents: tuple[float, float, float, float]
+
+    def boundary_points(self) -> np.ndarray:
+        """(M, 3) points of the section's boundary (every interval end)."""
+        out = []
+        for psi, ivs in zip(self.angles, self.intervals, strict=True):
+            for a, b in ivs:
+                for r in (a, b):
+                    out.append((r * math.cos(psi), r * math.sin(psi), self.z))
+        return np.array(out).reshape(-1, 3)
+
+
+def _feasibility(prob: Problem, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The smallest raw margin (continuous; ≥ 0 where feasible) and its constraint."""
+    with np.errstate(all="ignore"):
+        m = _margins(prob, _measures(prob, pts))
+    m[~np.isfinite(m)] = -np.inf
+    arg = np.argmin(m, axis=0)
+    return m[arg, np.arange(m.shape[1])], arg
+
+
+def sections(robot, depths: Sequence[float], *, n_rays: int = 360, samples: int = 400,
+             r_max: float | None = None, sigma_threshold: float = SIGMA_THRESHOLD,
+             tol: float = 1e-9) -> list[Section]:
+    """Sections of the workspace at the planes z = ``depths`` [m], by rays and bisection.
+
+    Along each ray the feasibility function (the smallest raw margin, continuous) is sampled
+    at ``samples`` radii in [0, r_max]; each sign change is refined by bisection to ``tol`` [m].
+    Self-collision is not part of the sections (it is checked by :func:`sweep`).
+    """
+    prob = Problem.from_robot(robot, sigma_threshold=sigma_threshold)
+    (lo, hi), _ = candidate_box(robot.design)
+    r_max = hi if r_max is None else r_max
+    psi = np.linspace(0.0, 2 * math.pi, n_rays, endpoint=False)
+    radii = np.linspace(0.0, r_max, samples)
+    out = []
+    for z in depths:
+        rr, pp = np.meshgrid(radii, psi)  # (n_rays, samples)
+        pts = np.stack([rr * np.cos(pp), rr * np.sin(pp), np.full_like(rr, z)]).reshape(3, -1)
+        f, _ = _feasibility(prob, pts)
+        ok = (f >= 0).reshape(n_rays, samples)
+        change = np.flatnonzero((ok[:, 1:] != ok[:, :-1]).ravel())
+        ray, k = np.divmod(change, samples - 1)
+        a, b = radii[k], radii[k + 1]
+        inside_a = ok[ray, k]
+        for _ in range(int(math.ceil(math.log2(max(r_max / samples / tol, 2))))):
+            mid = 0.5 * (a + b)
+            fm, _ = _feasibility(prob, np.stack([mid * np.cos(psi[ray]), mid * np.sin(psi[ray]),
+                                                 np.full_like(mid, z)]))
+            same = (fm >= 0) == inside_a
+            a, b = np.where(same, mid, a), np.where(same, b, mid)
+        root = 0.5 * (a + b)
+        # the constraint binding at each root: evaluated just outside the feasible side
+        out_r = np.where(inside_a, b, a)
+        _, arg = _feasibility(prob, np.stack([out_r * np.cos(psi[ray]),
+                                              out_r * np.sin(psi[ray]), np.full_like(out_r, z)]))
+        names = np.array(CONSTRAINTS)[arg]
+        intervals, binding = [], []
+        area = 0.0
+        xs, ys = [], []
+        for j in range(n_rays):
+            sel = np.flatnonzero(ray == j)
+            ends = list(root[sel])
+            tags = list(names[sel])
+            start_ok, end_ok = ok[j, 0], ok[j, -1]
+            if start_ok:
+                ends.insert(0, 0.0)
+                tags.insert(0, "")
+            if end_ok:
+                ends.append(r_max)
+                tags.append("candidate region")
+            ivs = [(ends[i], ends[i + 1]) for i in range(0, len(ends) - 1, 2)]
+            tg = [(tags[i], tags[i + 1]) for i in range(0, len(tags) - 1, 2)]
+            intervals.append(ivs)
+            binding.append(tg)
+            for r0, r1 in ivs:
+                area += 0.5 * (r1 * r1 - r0 * r0) * (2 * math.pi / n_rays)
+                for r in (r0, r1):
+                    xs.append(r * math.cos(psi[j]))
+                    ys.append(r * math.sin(psi[j]))
+        ext = (min(xs), max(xs), min(ys), max(ys)) if xs else (math.nan,) * 4
+        out.append(Section(float(z), psi, intervals, binding, area, ext))
+    return out
+
+
+def volume_from_sections(secs: Sequence[Section]) -> float:
+    """Volume [m³] by the trapezoidal rule over equally spaced sections."""
+    z = np.array([s.z for s in secs])
+    a = np.array([s.area for s in secs])
+    return float(np.trapezoid(a, z)) if len(secs) > 1 else 0.0
+
+
+# ---------------------------------------------------------------------------- desired fit
+@dataclass
+class CylinderCheck:
+    """Whether the desired cylinder at one centre depth fits.
+
+    Attributes:
+        depth: centre depth z_c [m].
+        fits: no sample violates a constraint (joint ranges, singularity, self-collision).
+        clearance: smallest clearance over the samples [m] (negative when it does not fit).
+        worst_point: (3,) sample with that clearance.
+        binding: the constraint giving it.
+        samples: number of points evaluated.
+        unresolved: cells of the finest spacing whose sample is feasible but closer than the
+            cell size to a boundary (a violation, if any, is within that cell).
+        distances: per constraint, the smallest first-order distance over the samples [m].
+    """
+
+    depth: float
+    fits: bool
+    clearance: float
+    worst_point: np.ndarray
+    binding: str
+    samples: int
+    unresolved: int
+    distances: dict[str, float] = field(default_factory=dict)
+
+
+SAFETY = 1.25  #: a cell is certified when its sample's clearance ≥ SAFETY × half-diagonal
+
+
+def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRED_RADIUS,
+                   height: float = DESIRED_HEIGHT, coarse: float = 0.04,
+                   finest: float = 0.001, collision: bool = True) -> CylinderCheck:
+    """Check the cylinder (``radius``, ``height``, axis z0, centre depth ``depth``) [m].
+
+    Adaptive cells: the cylinder's bounding box is cut into cells of about ``coarse`` [m];
+    each cell is represented by its centre projected onto the cylinder (every point of the
+    cylinder in the cell lies within the cell's half-diagonal ρ of it). A sample with
+    negative clearance is a violation: the cylinder does not fit. A sample whose clearance
+    is at least 1.25 ρ certifies its cell (the clearance is a first-order distance to the
+    nearest constraint boundary). Other cells are split in eight, down to ``finest``.
+    Self-collision is checked by coal at every sample.
+    """
+    from .collision import in_collision_batch
+
+    n_xy = max(1, math.ceil(2 * radius / coarse))
+    n_z = max(1, math.ceil(height / coarse))
+    size = np.array([2 * radius / n_xy, 2 * radius / n_xy, height / n_z])
+    c = (np.arange(n_xy) + 0.5) * size[0] - radius
+    cz = (np.arange(n_z) + 0.5) * size[2] + depth - height / 2
+    centres = grid_points((c, c, cz))
+    total, unresolved = 0, 0
+    worst = (math.inf, np.zeros(3), "")
+    dmin = np.full(len(CONSTRAINTS) - 1, np.inf)
+    while len(centres):
+        # keep cells that meet the cylinder: nearest point of the xy-rectangle within radius
+        nx = np.maximum(np.abs(centres[:, 0]) - size[0] / 2, 0.0)
+        ny = np.maximum(np.abs(centres[:, 1]) - size[1] / 2, 0.0)
+        centres = centres[nx * nx + ny * ny <= radius * radius]
+        r = np.hypot(centres[:, 0], centres[:, 1])
+        scale = np.where(r > radius, radius / np.maximum(r, 1e-300), 1.0)
+        samples = centres * np.column_stack([scale, scale, np.ones_like(scale)])
+        ev = evaluate(prob, samples, distances=True, workers=1)
+        total += len(samples)
+        dmin = np.minimum(dmin, ev.distances.min(axis=1, initial=np.inf))
+        k = int(np.argmin(ev.clearance))
+        if ev.clearance[k] < worst[0]:
+            worst = (float(ev.clearance[k]), samples[k], CONSTRAINTS[ev.binding[k]])
+        if worst[0] < 0:
+            return CylinderCheck(depth, False, worst[0], worst[1], worst[2], total,
+                                 unresolved, _named(dmin))
+        if collision:  # every sample is reachable here
+            hit = in_collision_batch(robot, platform_configurations(
+                robot, samples, tool_rotation=prob.tool_rotation))
+            if hit.any():
+                k = int(np.argmax(hit))
+                return CylinderCheck(depth, False, -math.inf, samples[k], "self-collision",
+                                     total, unresolved, _named(dmin))
+        rho = 0.5 * float(np.linalg.norm(size))
+        open_cells = centres[ev.clearance < SAFETY * rho]
+        if size.max() <= finest * (1 + 1e-9):
+            unresolved += len(open_cells)
+            break
+        size = size / 2
+        offsets = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
+                            for sz in (-1, 1)]) * size / 2
+        centres = (open_cells[:, None, :] + offsets[None]).reshape(-1, 3)
+    return CylinderCheck(depth, True, worst[0], worst[1], worst[2], total, unresolved,
+                         _named(dmin))
+
+
+def _best_attempt(prob: Problem, depths: np.ndarray, radius: float,
+                  height: float, spacing: float = 0.02) -> CylinderCheck:
+    """The depth where the cylinder misses least.
+
+    The largest smallest clearance over a fixed grid of samples (every ``spacing`` [m], rim
+    and faces included), without stopping at the first violation.
+    """
+    n_xy = max(1, math.ceil(2 * radius / spacing))
+    c = (np.arange(n_xy) + 0.5) * (2 * radius / n_xy) - radius
+    x, y = np.meshgrid(c, c)
+    inside = x * x + y * y <= radius * radius
+    ring = np.linspace(0, 2 * math.pi, max(8, math.ceil(2 * math.pi * radius / spacing)),
+                       endpoint=False)
+    xy = np.vstack([np.column_stack([x[inside], y[inside]]),
+                    radius * np.column_stack([np.cos(ring), np.sin(ring)])])
+    n_z = max(2, math.ceil(height / spacing) + 1)
+    best = None
+    for depth in depths:
+        z = np.linspace(depth - height / 2, depth + height / 2, n_z)
+        pts = np.column_stack([np.tile(xy, (n_z, 1)), np.repeat(z, len(xy))])
+        ev = evaluate(prob, pts, distances=True, workers=1)
+        k = int(np.argmin(ev.clearance))
+        if best is None or ev.clearance[k] > best.clearance:
+            best = CylinderCheck(float(depth), False, float(ev.clearance[k]), pts[k],
+                                 CONSTRAINTS[ev.binding[k]], len(pts), 0,
+                                 _named(ev.distances.min(axis=1)))
+    return best
+
+
+def _named(dmin: np.ndarray) -> dict[str, float]:
+    return {CONSTRAINTS[i]: float(v) for i, v in enumerate(dmin) if math.isfinite(v)}
+
+
+@dataclass
+class DesiredFit:
+    """Whether the desired workspace fits a design, and where.
+
+    Attributes:
+        meets: some centre depth z_c lets the whole cylinder fit.
+        depth_band: (lo, hi) of the feasible centre depths [m] (the widest band), or None.
+        bands: every feasible band found.
+        working_depth: middle of ``depth_band`` [m], or None.
+        resolution: resolution of the band ends [m].
+        working: the check at the working depth (margins per constraint), or None.
+        limits: the checks just outside the band ends (what stops it), or the best failing
+            check when the cylinder never fits.
+        radius, height: the cylinder [m].
+    """
+
+    meets: bool
+    depth_band: tuple[float, float] | None
+    bands: list[tuple[float, float]]
+    working_depth: float | None
+    resolution: float
+    working: CylinderCheck | None
+    limits: list[CylinderCheck]
+    radius: float = DESIRED_RADIUS
+    height: float = DESIRED_HEIGHT
+
+    def margins(self) -> dict[str, float]:
+        """Smallest distance [m] to each constraint over the cylinder at the working depth."""
+        return dict(sorted(self.working.distances.items(), key=lambda kv: kv[1])) \
+            if self.working else {}
+
+
+def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
+                height: float = DESIRED_HEIGHT, resolution: float = 0.001,
+                scan_step: float = 0.01, sigma_threshold: float = SIGMA_THRESHOLD,
+                collision: bool = True, progress: bool = False) -> DesiredFit:
+    """Find the band of centre depths at which the desired cylinder fits (see module doc).
+
+    Centre depths are scanned every ``scan_step`` [m] with cells refined to 5 mm; the ends of
+    each feasible run are then bisected to ``resolution`` with cells refined to ``resolution``
+    (so a violation larger than a ``resolution`` cell anywhere in the cylinder is found).
+    """
+    from .design import Design
+    from .robot import load
+
+    robot = load(design_or_robot) if isinstance(design_or_robot, Design | str) \
+        else design_or_robot
+    prob = Problem.from_robot(robot, sigma_threshold=sigma_threshold)
+    d = robot.design
+    z_lo = height / 2 + 0.05
+    z_hi = d.l_max + d.r_P - height / 2
+    depths = np.arange(z_lo, z_hi + 1e-12, scan_step)
+    it = depths
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(depths, desc=f"desired fit {d.name}", unit="depth", leave=False)
+    coarse = [check_cylinder(robot, prob, float(z), radius=radius, height=height,
+                             finest=0.005, collision=collision) for z in it]
+    ok = np.array([c.fits for c in coarse])
+
+    def fine(z: float) -> CylinderCheck:
+        return check_cylinder(robot, prob, z, radius=radius, height=height, finest=resolution,
+                              collision=collision)
+
+    bands, limits = [], []
+    runs = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(int), [0]])))
+    for start, stop in zip(runs[::2], runs[1::2], strict=True):
+        first, last = start, stop - 1
+        while first <= last and not fine(float(depths[first])).fits:
+            first += 1
+        while last >= first and not fine(float(depths[last])).fits:
+            last -= 1
+        if first > last:
+            continue
+        ends = []
+        for inside, step in ((first, -1), (last, +1)):
+            a, b = float(depths[inside]), float(depths[inside]) + step * scan_step
+            fail = coarse[inside + step] if 0 <= inside + step < len(coarse) else fine(b)
+            while abs(b - a) > resolution:
+                mid = 0.5 * (a + b)
+                res = fine(mid)
+                if res.fits:
+                    a = mid
+                else:
+                    b, fail = mid, res
+            ends.append(a)
+            limits.append(fail)
+        bands.append((ends[0], ends[1]))
+    if not bands:  # where does it miss least? coarse over every depth, then finer near it
+        best = _best_attempt(prob, depths, radius, height, spacing=0.05)
+        near = depths[np.abs(depths - best.depth) <= 3.5 * scan_step]
+        best = _best_attempt(prob, near, radius, height, spacing=0.02)
+        return DesiredFit(False, None, [], None, resolution, None, [best], radius, height)
+    band = max(bands, key=lambda b: b[1] - b[0])
+    mid = 0.5 * (band[0] + band[1])
+    return DesiredFit(True, band, bands, mid, resolution, fine(mid), limits, radius, height)

@@ -142,6 +142,76 @@ def _cmd_fk(args: argparse.Namespace) -> int:
     return 0
 
 
+def workspace_report(robot, *, spacing: float, collision: bool, progress: bool) -> dict:
+    """The workspace figures of one design as a JSON-ready dict (SI units)."""
+    from . import workspace as ws
+
+    fit = ws.desired_fit(robot, collision=collision, progress=progress)
+    sw = ws.sweep(robot, spacing=spacing, collision=collision, progress=progress)
+    zc = fit.working_depth or robot.design.l_min + robot.design.stroke / 2
+    depths = [zc - 0.2, zc, zc + 0.2]
+    secs = ws.sections(robot, depths)
+    ev = sw.evaluation
+    return {
+        "design": robot.design.name,
+        "volume_sweep": sw.volume,
+        "sweep_spacing": spacing,
+        "sections": [{"z": s.z, "area": s.area, "extents": list(s.extents)} for s in secs],
+        "singular_points": int((ev.singular & ev.reachable).sum()),
+        "colliding_points": int(sw.collision.sum()),
+        "meets_desired_workspace": fit.meets,
+        "depth_band": list(fit.depth_band) if fit.depth_band else None,
+        "working_depth": fit.working_depth,
+        "band_limits": [{"depth": c.depth, "binding": c.binding, "clearance": c.clearance}
+                        for c in fit.limits],
+        "margins": fit.margins(),
+        "fit": fit,
+    }
+
+
+def _cmd_workspace(args: argparse.Namespace) -> int:
+    from .robot import load
+
+    if not args.spacing > 0:
+        raise InvalidInput("--spacing", f"must be positive, got {args.spacing}")
+    robot = load(_design(args))
+    rep = workspace_report(robot, spacing=args.spacing, collision=not args.no_collision,
+                           progress=not args.json)
+    fit = rep.pop("fit")
+    if args.plot:
+        from .figures import workspace_figure
+
+        workspace_figure(robot, args.plot, working_depth=fit.working_depth)
+    if args.json:
+        print(json.dumps(rep, indent=2))
+        return 0
+    print(f"design {rep['design']}: workspace volume {rep['volume_sweep']:.4f} m³ "
+          f"(dense sweep, {rep['sweep_spacing'] * 1e3:.0f} mm grid)")
+    for sec in rep["sections"]:
+        x0, x1, y0, y1 = sec["extents"]
+        print(f"  section z = {sec['z']:.3f} m: area {sec['area']:.4f} m², x [{x0:.3f}, "
+              f"{x1:.3f}] m, y [{y0:.3f}, {y1:.3f}] m")
+    print(f"  singular points {rep['singular_points']}, colliding points "
+          f"{rep['colliding_points']}")
+    if fit.meets:
+        lo, hi = fit.depth_band
+        print(f"desired cylinder ⌀{2 * fit.radius:.1f} × {fit.height:.1f} m: MEETS; centre depth "
+              f"band [{lo:.4f}, {hi:.4f}] m, working depth {fit.working_depth:.4f} m")
+        for lim, end in zip(fit.limits, ("shallow", "deep"), strict=False):
+            print(f"  {end} end limited by {lim.binding}")
+        print("  smallest margins at the working depth:")
+        for name, value in list(rep["margins"].items())[:6]:
+            print(f"    {name:28s} {value * 1e3:9.2f} mm")
+    else:
+        best = fit.limits[0]
+        print(f"desired cylinder ⌀{2 * fit.radius:.1f} × {fit.height:.1f} m: DOES NOT MEET; "
+              f"closest at centre depth {best.depth:.3f} m, where {best.binding} is violated "
+              f"by {-best.clearance * 1e3:.1f} mm")
+    if args.plot:
+        print(f"figure: {args.plot}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``pmwm`` argument parser."""
     parser = _Parser(prog="pmwm", description="Design and analysis of the PMWM machining robot "
@@ -172,6 +242,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="leg lengths [m] and wrist angles [rad]")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_fk)
+
+    p = sub.add_parser("workspace", help="workspace, singularities, collisions and the "
+                       "desired-workspace test (Fig. 3)")
+    _add_design_flags(p)
+    p.add_argument("--spacing", type=float, default=0.02, help="dense sweep grid [m]")
+    p.add_argument("--no-collision", action="store_true", help="skip the coal checks")
+    p.add_argument("--plot", help="write the Fig. 3-like PNG here")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_workspace)
     return parser
 
 

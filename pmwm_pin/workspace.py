@@ -89,8 +89,9 @@ class Problem:
 def _sigma_min_3x3(k: Sequence) -> np.ndarray:
     """Smallest singular value of 3×3 matrices given by their 9 entries (row-major arrays).
 
-    The smallest eigenvalue of the Gram matrix KᵀK by the trigonometric solution of its
-    characteristic cubic (symmetric 3×3), vectorised.
+    The two largest eigenvalues λ1 ≥ λ2 of the Gram matrix KᵀK come from the trigonometric
+    solution of its characteristic cubic; then σ_min = |det K| / √(λ1 λ2), accurate to
+    rounding even when K is nearly singular (vectorised, no SVD).
     """
     k00, k01, k02, k10, k11, k12, k20, k21, k22 = k
     a00 = k00 * k00 + k10 * k10 + k20 * k20
@@ -105,12 +106,15 @@ def _sigma_min_3x3(k: Sequence) -> np.ndarray:
     p = np.sqrt(p2 / 6.0)
     det_b = (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
              + a02 * (a01 * a12 - b11 * a02))
+    det_k = (k00 * (k11 * k22 - k12 * k21) - k01 * (k10 * k22 - k12 * k20)
+             + k02 * (k10 * k21 - k11 * k20))
     with np.errstate(all="ignore"):
-        r = np.clip(det_b / (2.0 * p * p * p), -1.0, 1.0)
-    r = np.where(p > 0, r, 0.0)
-    phi = np.arccos(r) / 3.0
-    smallest = q + 2.0 * p * np.cos(phi + 2.0 * math.pi / 3.0)
-    return np.sqrt(np.maximum(smallest, 0.0))
+        r = np.where(p > 0, np.clip(det_b / (2.0 * p * p * p), -1.0, 1.0), 0.0)
+        phi = np.arccos(r) / 3.0
+        l1 = q + 2.0 * p * np.cos(phi)
+        l3 = q + 2.0 * p * np.cos(phi + 2.0 * math.pi / 3.0)
+        l12 = l1 * (3.0 * q - l1 - l3)
+        return np.where(l12 > 0, np.abs(det_k) / np.sqrt(l12), 0.0)
 
 
 def _measures(prob: Problem, pts: np.ndarray) -> np.ndarray:
@@ -198,13 +202,9 @@ def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool) -> tuple:
 
 
 def _evaluate_serial(prob: Problem, points: np.ndarray, keep: bool) -> Evaluation:
-    parts = [_evaluate_chunk(prob, points[s:s + CHUNK].T.copy(), keep)
+    parts = [Evaluation(*_evaluate_chunk(prob, points[s:s + CHUNK].T.copy(), keep))
              for s in range(0, len(points), CHUNK)]
-    if not parts:
-        parts = [_evaluate_chunk(prob, np.zeros((3, 0)), keep)]
-    cols = list(zip(*parts, strict=True))
-    return Evaluation(*(np.concatenate(c, axis=-1) if c[0] is not None else None
-                        for c in cols))
+    return _concatenate(parts or [Evaluation(*_evaluate_chunk(prob, np.zeros((3, 0)), keep))])
 
 
 def _worker(args):
@@ -231,7 +231,11 @@ def evaluate(prob: Problem, points: np.ndarray, *, distances: bool = False,
     bounds = np.linspace(0, n, workers + 1).astype(int)
     jobs = [(prob, pts[a:b], distances) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
-        parts = list(pool.map(_worker, jobs))
+        return _concatenate(list(pool.map(_worker, jobs)))
+
+
+def _concatenate(parts: Sequence[Evaluation]) -> Evaluation:
+    """One evaluation from the evaluations of consecutive blocks of points."""
     return Evaluation(*(np.concatenate([getattr(p, f) for p in parts], axis=-1)
                         if getattr(parts[0], f) is not None else None
                         for f in Evaluation.__dataclass_fields__))
@@ -305,7 +309,12 @@ def sweep(robot, *, spacing: float = 0.02, collision: bool = True,
             np.arange(zlo + spacing / 2, zhi, spacing))
     pts = grid_points(axes)
     prob = Problem.from_robot(robot, sigma_threshold=sigma_threshold)
-    ev = evaluate(prob, pts, workers=workers)
+    blocks = range(0, len(pts), 500_000)
+    if progress:
+        from tqdm import tqdm
+
+        blocks = tqdm(blocks, desc="workspace sweep", unit="block", leave=False)
+    ev = _concatenate([evaluate(prob, pts[s:s + 500_000], workers=workers) for s in blocks])
     coll = np.zeros(len(pts), dtype=bool)
     if collision:
         idx = np.flatnonzero(ev.feasible)

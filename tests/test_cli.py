@@ -101,3 +101,22 @@ def test_ik_table_and_unreachable(capsys):
 def test_fk_table_reports_degrees(capsys):
     code, out, _ = run(capsys, "fk", "--actuated", "1.3", "1.3", "1.3", "0", str(math.pi / 4), "0")
     assert code == 0 and "45.0000°" in out
+
+
+def test_workspace_json_and_plot(tmp_path, capsys):
+    png = tmp_path / "ws.png"
+    code, out, _ = run(capsys, "workspace", "--case", "III", "--spacing", "0.06",
+                       "--no-collision", "--json", "--plot", str(png))
+    assert code == 0
+    rep = json.loads(out)
+    assert rep["meets_desired_workspace"] is True
+    lo, hi = rep["depth_band"]
+    assert lo < rep["working_depth"] < hi
+    assert rep["volume_sweep"] > 0.3 and len(rep["sections"]) == 3
+    assert all(v > 0 for v in rep["margins"].values())
+    assert png.stat().st_size > 20_000
+
+
+def test_workspace_bad_spacing(capsys):
+    code, _, err = run(capsys, "workspace", "--spacing", "-1")
+    assert code == 2 and "--spacing" in err

@@ -1,0 +1,153 @@
+"""Figures a designer reads: workspace sections (the paper's Fig. 3), saved as PNG files.
+
+Matplotlib with the non-interactive Agg backend; every file is written atomically. Lengths on
+the axes are in mm, angles in degrees, forces in kN (labelled).
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from .description import write_atomic
+from .workspace import (
+    CONSTRAINTS,
+    DESIRED_HEIGHT,
+    DESIRED_RADIUS,
+    Problem,
+    candidate_box,
+    evaluate,
+    sections,
+)
+
+#: constraint families shown in one colour each, in legend order
+FAMILIES: tuple[tuple[str, str], ...] = (
+    ("leg length (l_min)", "#1f77b4"),
+    ("leg length (l_max)", "#6baed6"),
+    ("spherical joint ±25°", "#2ca02c"),
+    ("universal joint ±20°", "#98df8a"),
+    ("central U joint ±25°", "#ff7f0e"),
+    ("central slide", "#ffbb78"),
+    ("wrist joint", "#9467bd"),
+    ("singularity", "#d62728"),
+    ("self-collision", "#8c564b"),
+)
+
+
+def family(constraint: str) -> int:
+    """Index in :data:`FAMILIES` of a constraint name of :data:`CONSTRAINTS`."""
+    name, _, side = constraint.rpartition(" ")
+    if constraint.endswith("singularity"):
+        return 7
+    if constraint == "self-collision":
+        return 8
+    if name.endswith("_slide") and name.startswith("leg"):
+        return 0 if side == "lower" else 1
+    if name.startswith("leg") and name[-2:] in ("sx", "sy", "sz"):
+        return 2
+    if name.startswith("leg"):
+        return 3
+    if name in ("central_ux", "central_uy"):
+        return 4
+    if name == "central_slide":
+        return 5
+    return 6
+
+
+_FAMILY_OF = np.array([family(c) for c in CONSTRAINTS])
+
+
+def _save(fig, path: str | Path) -> Path:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return write_atomic(path, buf.getvalue())
+
+
+def _plane(ax, prob: Problem, pts: np.ndarray, u: np.ndarray, v: np.ndarray, shape,
+           coords: tuple[int, int]) -> None:
+    """Colour a planar grid: feasible points by binding family, others light grey.
+
+    ``coords``: the two point coordinates (0 x, 1 y, 2 z) along ``u`` and ``v``.
+    """
+    from matplotlib.colors import ListedColormap
+
+    ev = evaluate(prob, pts)
+    fam = _FAMILY_OF[ev.binding].astype(float)
+    fam[~ev.feasible] = len(FAMILIES)  # infeasible
+    colors = [c for _, c in FAMILIES] + ["#eeeeee"]
+    ax.pcolormesh(u * 1e3, v * 1e3, fam.reshape(shape), cmap=ListedColormap(colors),
+                  vmin=-0.5, vmax=len(FAMILIES) + 0.5, shading="nearest", rasterized=True)
+    sing = ev.singular & ev.reachable  # singular points the joint ranges would allow
+    if sing.any():
+        ax.plot(pts[sing, coords[0]] * 1e3, pts[sing, coords[1]] * 1e3, "kx", ms=3)
+
+
+def workspace_figure(robot, path: str | Path, *, working_depth: float | None = None,
+                     spacing: float = 0.006, radius: float = DESIRED_RADIUS,
+                     height: float = DESIRED_HEIGHT, n_rays: int = 180) -> Path:
+    """Fig. 3-like figure: horizontal sections and a vertical section of the workspace.
+
+    Feasible points are coloured by the constraint family that binds there (the nearest
+    boundary), infeasible points are grey, singular points are crosses, and the boundary found
+    by the sections' ray method is drawn in black on the horizontal sections. The desired
+    cylinder is drawn at ``working_depth`` (when given).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle, Patch, Rectangle
+
+    d = robot.design
+    prob = Problem.from_robot(robot)
+    (lo, hi), (zlo, zhi) = candidate_box(d)
+    zc = working_depth if working_depth is not None else d.l_min + d.stroke / 2
+    depths = [zc - height / 2, zc, zc + height / 2, zc + height / 2 + 0.15]
+    fig = plt.figure(figsize=(15, 8.5))
+    grid = fig.add_gridspec(2, 4, height_ratios=[1, 1.15])
+    xs = np.arange(lo, hi + 1e-12, spacing)
+    secs = sections(robot, depths, n_rays=n_rays, samples=240)
+    for k, (z, sec) in enumerate(zip(depths, secs, strict=True)):
+        ax = fig.add_subplot(grid[0, k])
+        x, y = np.meshgrid(xs, xs, indexing="xy")
+        pts = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, z)])
+        _plane(ax, prob, pts, xs, xs, x.shape, (0, 1))
+        b = sec.boundary_points()
+        ax.plot(b[:, 0] * 1e3, b[:, 1] * 1e3, "k.", ms=1.2)
+        inside = abs(z - zc) <= height / 2 + 1e-9
+        ax.add_patch(Circle((0, 0), radius * 1e3, fill=False, lw=1.8,
+                            ls="-" if inside else ":", color="k"))
+        ax.set_title(f"z = {z * 1e3:.0f} mm, area {sec.area:.3f} m²", fontsize=10)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x0 [mm]")
+        ax.set_ylabel("y0 [mm]")
+    ax = fig.add_subplot(grid[1, :3])
+    zs = np.arange(zlo + spacing / 2, zhi, spacing)
+    x, z = np.meshgrid(xs, zs, indexing="xy")
+    pts = np.column_stack([x.ravel(), np.zeros(x.size), z.ravel()])
+    _plane(ax, prob, pts, xs, zs, x.shape, (0, 2))
+    ax.add_patch(Rectangle((-radius * 1e3, (zc - height / 2) * 1e3), 2 * radius * 1e3,
+                           height * 1e3, fill=False, lw=1.8, color="k"))
+    ax.invert_yaxis()
+    ax.set_aspect("equal")
+    ax.set_xlabel("x0 [mm]")
+    ax.set_ylabel("z0 (depth) [mm]")
+    ax.set_title("vertical section y0 = 0 (z0 points down, toward the work)", fontsize=10)
+    lax = fig.add_subplot(grid[1, 3])
+    lax.axis("off")
+    handles = [Patch(color=c, label=f"binds: {n}") for n, c in FAMILIES]
+    handles.append(Patch(color="#eeeeee", label="unreachable"))
+    handles.append(plt.Line2D([], [], color="k", lw=1.8, label="desired cylinder ⌀600×400"))
+    handles.append(plt.Line2D([], [], color="k", marker=".", ls="", label="boundary by rays"))
+    handles.append(plt.Line2D([], [], color="k", marker="x", ls="",
+                             label="singular (joint ranges met)"))
+    lax.legend(handles=handles, loc="center left", fontsize=9, frameon=False)
+    fig.suptitle(f"PMWM design {d.name}: positional workspace of the platform centre O3 "
+                 f"(tool at the working orientation)", fontsize=12)
+    fig.tight_layout()
+    return _save(fig, path)

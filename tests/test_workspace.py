@@ -1,0 +1,232 @@
+"""Workspace: closed-form measures vs SVD, sweep vs Gosselin sections, the desired fit."""
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import pmwm_pin
+from pmwm_pin import workspace as ws
+from pmwm_pin.jacobian import paper_matrices, scaled
+from pmwm_pin.kinematics import JOINT_NAMES
+
+
+@pytest.fixture(scope="module")
+def fits(robots):
+    return {c: ws.desired_fit(robots[c]) for c in robots}
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-10, 10), min_size=9, max_size=9))
+def test_closed_form_sigma_min_equals_svd(entries):
+    k = np.array(entries).reshape(3, 3)
+    expected = np.linalg.svd(k, compute_uv=False)[-1]
+    got = ws._sigma_min_3x3([np.array([x]) for x in entries])[0]
+    scale = max(1.0, np.abs(k).max())
+    assert got == pytest.approx(expected, rel=1e-9, abs=1e-12 * scale)
+
+
+def test_parallel_measure_equals_the_paper_matrices(robots):
+    """K from the leg-length gradients equals S_i3 · O4J_c of eq. (9), and σ_min matches."""
+    robot = robots["II"]
+    rng = np.random.default_rng(2)
+    pts = np.column_stack([rng.uniform(-0.3, 0.3, 50), rng.uniform(-0.3, 0.3, 50),
+                           rng.uniform(1.1, 1.6, 50)])
+    q = ws.platform_configurations(robot, pts)
+    m = paper_matrices(robot.geometry, robot.joints_from_q(q))
+    _, ks = scaled(m.J_c, m.K, 0.55)
+    expected = np.linalg.svd(ks, compute_uv=False)[:, -1]
+    ev = ws.evaluate(ws.Problem.from_robot(robot), pts)
+    assert np.allclose(ev.sigma_parallel, expected, atol=1e-7)
+    # and the wrist measure vanishes with sin θ5
+    t5 = robot.joints_from_q(q)[:, JOINT_NAMES.index("wrist_pitch")]
+    assert np.allclose(ev.sigma_wrist, np.sqrt(1 - np.abs(np.cos(t5))), atol=1e-12)
+
+
+def test_evaluation_agrees_with_tcp_inverse_kinematics(robots):
+    robot = robots["III"]
+    rng = np.random.default_rng(4)
+    n = 4000
+    pts = np.column_stack([rng.uniform(-0.7, 0.7, n), rng.uniform(-0.7, 0.7, n),
+                           rng.uniform(0.5, 2.2, n)])
+    ev = ws.evaluate(ws.Problem.from_robot(robot), pts)
+    # independent: the TCP pose of each point, through the robot's inverse kinematics
+    r06 = ws.working_rotation()
+    d = robot.design
+    z3 = pts / np.linalg.norm(pts, axis=1, keepdims=True)
+    tcp = pts + (d.d4 + d.d5) * z3 + d.d6 * r06[:, 2]
+    ik = robot.inverse_kinematics_batch(tcp, np.broadcast_to(r06, (n, 3, 3)))
+    assert 0.02 < ik.reachable.mean() < 0.9
+    assert np.array_equal(ev.reachable, ik.reachable)
+    # the binding constraint of an unreachable point is violated there
+    bad = ~ev.reachable
+    names = ev.binding_names()[bad]
+    joints = ik.joints[bad]
+    for name, row in zip(names[:200], joints[:200], strict=False):
+        joint, side = name.rsplit(" ", 1)
+        k = JOINT_NAMES.index(joint)
+        if side == "lower":
+            assert row[k] < robot.lower[k]
+        else:
+            assert row[k] > robot.upper[k]
+
+
+def test_first_order_distance_is_the_distance_to_the_boundary(robots):
+    """From points 5-30 mm inside, walk down the binding margin: the boundary is where predicted.
+
+    The first-order distance m / |∇m| matches the distance along the steepest descent of the
+    binding constraint's margin to within 2 % (the boundaries are smooth and barely curved at
+    that scale).
+    """
+    robot = robots["II"]
+    prob = ws.Problem.from_robot(robot)
+    rng = np.random.default_rng(8)
+    pts = np.column_stack([rng.uniform(-0.4, 0.4, 3000), rng.uniform(-0.4, 0.4, 3000),
+                           rng.uniform(1.1, 1.6, 3000)])
+    ev = ws.evaluate(prob, pts)
+    pick = np.flatnonzero((ev.clearance > 0.005) & (ev.clearance < 0.03))[:25]
+    assert len(pick) >= 10
+
+    def margin(x, c):
+        return ws._margins(prob, ws._measures(prob, np.asarray(x, float).reshape(3, -1)))[c]
+
+    for k in pick:
+        c, p = int(ev.binding[k]), pts[k]
+        h = 1e-7
+        grad = np.array([(margin(p + h * e, c) - margin(p - h * e, c))[0] / (2 * h)
+                         for e in np.eye(3)])
+        step = -grad / np.linalg.norm(grad)
+        a, b = 0.0, 3 * ev.clearance[k]
+        assert margin(p + b * step, c)[0] < 0
+        for _ in range(60):
+            mid = 0.5 * (a + b)
+            a, b = (mid, b) if margin(p + mid * step, c)[0] >= 0 else (a, mid)
+        assert a == pytest.approx(ev.clearance[k], rel=0.02)
+
+
+def test_points_either_side_of_every_section_boundary(robots):
+    robot = robots["II"]
+    prob = ws.Problem.from_robot(robot)
+    sec = ws.sections(robot, [1.2, 1.45], n_rays=72)
+    for s in sec:
+        checked = set()
+        for psi, ivs, tags in zip(s.angles, s.intervals, s.binding, strict=True):
+            u = np.array([math.cos(psi), math.sin(psi), 0.0])
+            for (r0, r1), (_, outer) in zip(ivs, tags, strict=True):
+                inside = ws.evaluate(prob, (u * (r1 - 1e-5) + [0, 0, s.z])[None])
+                outside = ws.evaluate(prob, (u * (r1 + 1e-5) + [0, 0, s.z])[None],
+                                      distances=True)
+                assert inside.feasible[0] and not outside.feasible[0]
+                # the section's binding constraint is the violated one (ties are exact:
+                # leg1_sx ≡ central_ux, and legs 2 and 3 mirror each other on y0 = 0)
+                got = outside.distances[ws.CONSTRAINTS.index(outer), 0]
+                assert got == pytest.approx(outside.clearance[0], rel=1e-5)
+                checked.add(outer.rsplit(" ", 1)[0].rstrip("123"))
+                if r0 > 0:
+                    assert not ws.evaluate(prob, (u * (r0 - 1e-5) + [0, 0, s.z])[None]).feasible[0]
+        assert len(checked) >= 2  # several different constraints bound the section
+
+
+def test_sections_and_the_dense_sweep_agree(robots):
+    robot = robots["III"]
+    prob = ws.Problem.from_robot(robot)
+    h = 0.004
+    for z in (1.3, 1.6, 1.9):
+        s = ws.sections(robot, [z], n_rays=720)[0]
+        xs = np.arange(-1.2, 1.2, h)
+        x, y = np.meshgrid(xs, xs)
+        ev = ws.evaluate(prob, np.column_stack([x.ravel(), y.ravel(), np.full(x.size, z)]))
+        area_grid = ev.feasible.sum() * h * h
+        b = s.boundary_points()
+        perimeter = np.linalg.norm(np.diff(np.vstack([b, b[:1]])[:, :2], axis=0), axis=1).sum()
+        assert abs(area_grid - s.area) <= perimeter * h, (z, area_grid, s.area)
+        assert s.area > 0.1
+    sweep = ws.sweep(robot, spacing=0.025, collision=False)
+    secs = ws.sections(robot, np.arange(0.0125, 2.3, 0.025), n_rays=180, samples=150)
+    assert sweep.volume == pytest.approx(ws.volume_from_sections(secs), rel=0.03)
+
+
+def test_desired_fit_matches_the_paper(fits):
+    assert not fits["I"].meets and fits["I"].depth_band is None
+    assert fits["II"].meets and fits["III"].meets
+    for case in ("II", "III"):
+        f = fits[case]
+        lo, hi = f.depth_band
+        assert lo < f.working_depth < hi and f.working_depth == pytest.approx((lo + hi) / 2)
+        assert f.resolution <= 0.001
+        assert f.working.fits and f.working.unresolved == 0
+        assert min(f.margins().values()) > 0
+        assert len(f.limits) == 2 and all(not c.fits for c in f.limits)
+    best = fits["I"].limits[0]
+    assert best.clearance < 0 and best.binding.rsplit(" ", 1)[1] in ("lower", "upper")
+
+
+def test_band_ends_are_confirmed_by_brute_force(robots, fits):
+    """Outside the band by 1.5 mm a dense fixed grid finds a violation; inside it finds none."""
+    robot = robots["III"]
+    prob = ws.Problem.from_robot(robot)
+    lo, hi = fits["III"].depth_band
+
+    def brute_min(zc):
+        ring = np.linspace(0, 2 * math.pi, 1200, endpoint=False)
+        zs = np.linspace(zc - 0.2, zc + 0.2, 201)
+        rim = np.column_stack([np.tile(0.3 * np.cos(ring), len(zs)),
+                               np.tile(0.3 * np.sin(ring), len(zs)), np.repeat(zs, len(ring))])
+        xs = np.arange(-0.3, 0.3001, 0.003)
+        x, y = np.meshgrid(xs, xs)
+        inside = x**2 + y**2 <= 0.09
+        faces = np.vstack([np.column_stack([x[inside], y[inside], np.full(inside.sum(), z)])
+                           for z in (zc - 0.2, zc + 0.2)])
+        ev = ws.evaluate(prob, np.vstack([rim, faces]))
+        return ev.clearance.min()
+
+    assert brute_min(lo + 0.0005) > -1e-4 and brute_min(hi - 0.0005) > -1e-4
+    assert brute_min(lo - 0.0015) < 0 and brute_min(hi + 0.0015) < 0
+
+
+def test_cylinder_check_reports_the_violation(robots):
+    robot = robots["II"]
+    prob = ws.Problem.from_robot(robot)
+    bad = ws.check_cylinder(robot, prob, 1.0)
+    assert not bad.fits and bad.clearance < 0
+    assert np.hypot(*bad.worst_point[:2]) <= 0.3 + 1e-12
+    assert abs(bad.worst_point[2] - 1.0) <= 0.2 + 1e-12
+    assert bad.binding in ws.CONSTRAINTS
+
+
+def test_sweep_classifies_and_collision_points_really_collide(robots):
+    robot = robots["II"]
+    sw = ws.sweep(robot, spacing=0.05)
+    assert sw.volume > 0.2
+    assert sw.evaluation.feasible.sum() > 1000
+    # no self-collision in the workspace; a leg swung across the axis collides, with distance < 0
+    q = np.repeat(robot.q0[None], 3, axis=0)
+    q[1, robot.q_index[1]] = -0.7
+    q[2, robot.q_index[7]] = -0.7
+    hit = pmwm_pin.collision.in_collision_batch(robot, q)
+    assert hit.tolist() == [False, True, True]
+    for qq, h in zip(q, hit, strict=True):
+        pin.computeDistances(robot.model, robot.data, robot.collision_model, robot.collision_data,
+                             qq)
+        dmin = min(r.min_distance for r in robot.collision_data.distanceResults)
+        assert (dmin < 0) == h
+        assert robot.in_collision(qq) == h
+
+
+def test_leg_one_spherical_x_angle_is_the_central_axis_angle(robots):
+    """A geometric identity the sections show: leg 1's sx equals θ1 (central_ux) everywhere.
+
+    B1 lies on x0 and the y-z part of the platform x-axis, s2 (s1, -c1), is parallel to that
+    of O3, θ3 c2 (-s1, c1): so B1 -> P1 has the direction angle of O3 about x0, and the two
+    ±25° ranges bind together.
+    """
+    robot = robots["III"]
+    rng = np.random.default_rng(1)
+    pts = np.column_stack([rng.uniform(-0.5, 0.5, 500), rng.uniform(-0.5, 0.5, 500),
+                           rng.uniform(1.0, 2.0, 500)])
+    j = robot.joints_from_q(ws.platform_configurations(robot, pts))
+    assert np.allclose(j[:, JOINT_NAMES.index("leg1_sx")],
+                       j[:, JOINT_NAMES.index("central_ux")], atol=1e-12)

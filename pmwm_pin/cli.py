@@ -212,6 +212,22 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_study(args: argparse.Namespace) -> int:
+    from .study import StudyConfig, run_study
+
+    settings = {"cases": args.cases, "force": args.force, "turns": args.turns,
+                "samples": args.samples, "resolution": args.resolution,
+                "sweep_spacing": args.sweep_spacing, "figure_spacing": args.figure_spacing,
+                "output": args.output, "collision": False if args.no_collision else None}
+    if args.config:
+        config = StudyConfig.from_file(args.config, **settings)
+    else:
+        config = StudyConfig.from_mapping({k: v for k, v in settings.items() if v is not None})
+    path = run_study(config, progress=not args.quiet)
+    print(f"report: {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``pmwm`` argument parser."""
     parser = _Parser(prog="pmwm", description="Design and analysis of the PMWM machining robot "
@@ -251,6 +267,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="write the Fig. 3-like PNG here")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_workspace)
+
+    p = sub.add_parser("study", help="the design study of the paper (main job): report, "
+                       "figures, URDFs, summary.json")
+    p.add_argument("--cases", nargs="+", metavar="CASE", help=f"cases of Table I "
+                   f"({', '.join(CASES)}); default all")
+    p.add_argument("--config", help="TOML or YAML file of settings and custom designs")
+    p.add_argument("--output", help="output folder (default study/)")
+    p.add_argument("--force", type=float, help="push along the tool axis [N] (default 10000)")
+    p.add_argument("--turns", type=float, help="helix turns (default 2)")
+    p.add_argument("--samples", type=int, help="helix samples (default 401)")
+    p.add_argument("--resolution", type=float, help="depth band resolution [m] (0.001)")
+    p.add_argument("--sweep-spacing", type=float, help="workspace sweep grid [m] (0.025)")
+    p.add_argument("--figure-spacing", type=float, help="workspace figure grid [m] (0.008)")
+    p.add_argument("--no-collision", action="store_true", help="skip the coal checks")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_study)
     return parser
 
 

@@ -110,6 +110,7 @@ def write_atomic(path: str | os.PathLike, text: str | bytes) -> Path:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp makes 0600; give the usual permissions
         os.replace(tmp, target)
     except BaseException:
         try:
@@ -118,6 +119,13 @@ def write_atomic(path: str | os.PathLike, text: str | bytes) -> Path:
             pass
         raise
     return target
+
+
+def current_umask() -> int:
+    """The process's file-creation mask."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def write_urdf(design: Design, path: str | os.PathLike) -> Path:

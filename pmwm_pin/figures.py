@@ -151,3 +151,87 @@ def workspace_figure(robot, path: str | Path, *, working_depth: float | None = N
                  f"(tool at the working orientation)", fontsize=12)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def _path_axis(motion) -> np.ndarray:
+    """Helix angle of each sample [turns], for the x axis of path plots."""
+    angle = np.unwrap(np.arctan2(motion.points[:, 1], motion.points[:, 0]))
+    return angle / (2 * np.pi)
+
+
+def efforts_figure(motions: dict, path: str | Path) -> Path:
+    """Fig. 4-like: leg forces [kN] and wrist torques [N·m] along the screw motion, per case."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    styles = ["-", "--", ":", "-."]
+    for (name, m), ls in zip(motions.items(), styles, strict=False):
+        t = _path_axis(m)
+        for i in range(3):
+            axes[0].plot(t, m.efforts[:, i] / 1e3, ls, color=f"C{i}",
+                         label=f"case {name}, leg {i + 1}")
+        for i, joint in enumerate(("wrist_roll", "wrist_pitch", "tool_roll")):
+            axes[1].plot(t, m.efforts[:, 3 + i], ls, color=f"C{3 + i}",
+                         label=f"case {name}, {joint}")
+    axes[0].set_ylabel("leg force [kN] (+ pushes)")
+    axes[0].set_title("actuator forces along the screw motion, 10 kN push along the tool axis")
+    axes[1].set_ylabel("wrist torque [N·m]")
+    axes[1].set_xlabel("helix angle [turns]")
+    peak = max(float(np.abs(m.efforts[:, 3:]).max()) for m in motions.values())
+    if peak < 1e-6:  # rounding noise only: say so instead of magnifying it
+        axes[1].set_ylim(-1, 1)
+        axes[1].text(0.5, 0.75, f"zero to rounding (|τ| < {peak:.0e} N·m): the push along the "
+                     "tool axis passes through the wrist centre", transform=axes[1].transAxes,
+                     ha="center", fontsize=9)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, ncol=3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def joints_figure(motion, path: str | Path, *, name: str = "") -> Path:
+    """Fig. 5-like: spherical, universal and central-axis joints along the screw motion."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .kinematics import COLUMN
+
+    t = _path_axis(motion)
+    deg = np.degrees(motion.joints)
+    fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
+    for i in (1, 2, 3):
+        for j, ls in zip(("sx", "sy", "sz"), ("-", "--", ":"), strict=True):
+            axes[0].plot(t, deg[:, COLUMN[f"leg{i}_{j}"]], ls, color=f"C{i - 1}",
+                         label=f"leg{i}_{j}")
+        for j, ls in zip(("ux", "uy"), ("-", "--"), strict=True):
+            axes[1].plot(t, deg[:, COLUMN[f"leg{i}_{j}"]], ls, color=f"C{i - 1}",
+                         label=f"leg{i}_{j}")
+    for ax, lim in ((axes[0], 25), (axes[1], 20)):
+        ax.axhline(lim, color="k", lw=0.8)
+        ax.axhline(-lim, color="k", lw=0.8)
+    axes[0].set_ylabel("spherical joints [°]")
+    axes[1].set_ylabel("universal joints [°]")
+    axes[2].plot(t, deg[:, COLUMN["central_ux"]], label="central_ux (θ1)")
+    axes[2].plot(t, deg[:, COLUMN["central_uy"]], label="central_uy (θ2)")
+    axes[2].axhline(25, color="k", lw=0.8)
+    axes[2].axhline(-25, color="k", lw=0.8)
+    axes[2].set_ylabel("central U joint [°]")
+    twin = axes[2].twinx()
+    twin.plot(t, motion.joints[:, COLUMN["central_slide"]] * 1e3, "k--",
+              label="central_slide (θ3)")
+    twin.set_ylabel("θ3 [mm]")
+    axes[2].set_xlabel("helix angle [turns]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, ncol=5, loc="upper right")
+    twin.legend(fontsize=8, loc="lower right")
+    fig.suptitle(f"joint motions along the screw motion{f', case {name}' if name else ''} "
+                 "(ranges of Table II in black)")
+    fig.tight_layout()
+    return _save(fig, path)

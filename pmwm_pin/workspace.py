@@ -283,10 +283,16 @@ class Sweep:
 
 
 def candidate_box(design) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Bounds ((-R, R), (z_lo, z_hi)) [m] that contain every reachable O3 of ``design``."""
-    reach = design.l_max + design.r_B
-    return (-reach * math.sin(math.radians(40)), reach * math.sin(math.radians(40))), \
-        (0.0, design.l_max + design.r_P)
+    """Bounds ((-R, R), (z_lo, z_hi)) [m] that contain every reachable O3 of ``design``.
+
+    P_i lies within l_max of B_i (in the base plane, |B_i| = r_B) and O3 within r_P of P_i, so
+    the depth of O3 is at most l_max + r_P and |O3| ≤ r_B + l_max + r_P; the central U joint
+    keeps |θ1|, |θ2| in its range, so |x|, |y| ≤ |O3| sin(max |central U|).
+    """
+    depth = design.l_max + design.r_P
+    tilt = max(abs(a) for a in design.central_u_range)
+    half = (depth + design.r_B) * math.sin(min(tilt, math.pi / 2)) + 0.02
+    return (-half, half), (0.0, depth)
 
 
 def grid_points(axes) -> np.ndarray:

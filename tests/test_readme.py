@@ -8,3 +8,10 @@ def test_ci_runs_the_readme_test_command_verbatim():
     readme = (ROOT / "README.md").read_text()
     assert "pytest" in ci
     assert f"\n{ci}\n" in readme
+
+
+def test_the_readme_main_job_is_the_design_study():
+    readme = (ROOT / "README.md").read_text()
+    main_job = next(line for line in readme.splitlines()
+                    if line.startswith("python3 -m venv") and "pytest" not in line)
+    assert main_job.endswith(".venv/bin/pmwm study")

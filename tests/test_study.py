@@ -1,0 +1,172 @@
+"""The design study end to end at reduced resolution, its files, and its config."""
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+import pmwm_pin
+from pmwm_pin import InvalidInput
+from pmwm_pin.cli import main
+from pmwm_pin.screw import helix, screw_motion
+from pmwm_pin.study import StudyConfig, run_study
+
+QUICK = {"samples": 61, "resolution": 0.004, "sweep_spacing": 0.06, "figure_spacing": 0.03}
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("s") / "study"
+    report = run_study(StudyConfig.from_mapping({**QUICK, "output": out}), progress=False)
+    return out, report, json.loads((out / "summary.json").read_text())
+
+
+def test_summary_has_the_documented_shape(study):
+    _, _, s = study
+    assert set(s) == {"cases", "comparison"}
+    assert list(s["cases"]) == ["I", "II", "III"]
+    for name, c in s["cases"].items():
+        assert isinstance(c["design"], dict) and c["design"]["r_B"] > 0
+        assert isinstance(c["meets_desired_workspace"], bool)
+        if c["meets_desired_workspace"]:
+            lo, hi = c["depth_band"]
+            assert lo < c["working_depth"] < hi
+            m = c["screw_motion"]
+            for key in ("peak_leg_force", "rms_leg_force", "peak_wrist_torque"):
+                assert isinstance(m[key], float) and m[key] >= 0
+            assert set(m["peak_abs_angle"]) == {"spherical", "universal", "central"}
+        else:
+            assert c["depth_band"] is None and "screw_motion" not in c, name
+    x = s["comparison"]["II_vs_III_peak_leg_force_percent_less"]
+    m2 = s["cases"]["II"]["screw_motion"]["peak_leg_force"]
+    m3 = s["cases"]["III"]["screw_motion"]["peak_leg_force"]
+    assert x == pytest.approx(100 * (m3 - m2) / m3)
+    assert x > 0  # the paper's direction: case II needs less
+
+
+def test_files_and_figures_are_real(study):
+    import matplotlib.image as mpimg
+
+    out, report, _ = study
+    assert report == out / "report.md"
+    for name in ("workspace_I", "workspace_II", "workspace_III", "joints_II", "joints_III",
+                 "efforts"):
+        img = mpimg.imread(out / "figures" / f"{name}.png")
+        colours = np.unique((img[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0)
+        assert img.shape[0] > 400 and len(colours) > 50, name
+    for case in ("I", "II", "III"):
+        import pinocchio as pin
+
+        model = pin.buildModelFromXML((out / "urdf" / f"pmwm_{case}.urdf").read_text())
+        assert model.nq == 24
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == 6 and 'src="figures/' not in html
+    assert oct((out / "summary.json").stat().st_mode & 0o777) in ("0o644", "0o664")
+
+
+def test_report_numbers_are_the_summary_numbers(study):
+    out, _, s = study
+    md = (out / "report.md").read_text()
+    rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]]
+            for line in md.splitlines() if re.match(r"\| (I|II|III) \|", line)}
+    for name, c in s["cases"].items():
+        row = rows[name]
+        if not c["meets_desired_workspace"]:
+            assert row[0] == "no"
+            continue
+        m = c["screw_motion"]
+        lo, hi = c["depth_band"]
+        assert row[1] == f"{lo * 1e3:.1f} – {hi * 1e3:.1f}"
+        assert row[2] == f"{c['working_depth'] * 1e3:.1f}"
+        assert row[3] == f"{m['peak_leg_force'] / 1e3:.2f}"
+        assert row[4] == f"{m['rms_leg_force'] / 1e3:.2f}"
+        assert row[6] == f"{math.degrees(m['peak_abs_angle']['spherical']):.2f}"
+    pct = s["comparison"]["II_vs_III_peak_leg_force_percent_less"]
+    assert f"{pct:.1f} % less peak leg force" in md
+    assert "Case I does not meet the desired workspace; the paper says it does not: agrees" in md
+
+
+def test_screw_motion_efforts_are_eq_12_and_pass_virtual_work(robots, study):
+    _, _, s = study
+    robot = robots["II"]
+    depth = s["cases"]["II"]["working_depth"]
+    m = screw_motion(robot, depth, samples=61)
+    assert np.allclose(m.points, helix(depth, samples=61))
+    assert m.points[0] == pytest.approx([0.3, 0.0, depth - 0.2])
+    assert m.points[-1] == pytest.approx([0.3, 0.0, depth + 0.2])
+    assert m.peak_leg_force == pytest.approx(s["cases"]["II"]["screw_motion"]["peak_leg_force"],
+                                             rel=1e-12)
+    rng = np.random.default_rng(0)
+    for k in (0, 17, 42, 60):
+        q = m.q[k]
+        assert np.allclose(m.efforts[k], robot.actuator_efforts(q, m.wrench), rtol=1e-12)
+        a = robot.joints_from_q(q)[pmwm_pin.kinematics.ACTUATED_COLUMNS]
+        da = rng.normal(size=6) * 1e-6
+        plus = robot.forward_kinematics(a + da, check_limits=False).pose
+        minus = robot.forward_kinematics(a - da, check_limits=False).pose
+        import pinocchio as pin
+
+        dxi = np.concatenate([plus.translation - minus.translation,
+                              pin.log3(plus.rotation @ minus.rotation.T)]) / 2
+        assert m.efforts[k] @ da == pytest.approx(m.wrench @ dxi, abs=1e-9)
+
+
+def test_a_failed_study_leaves_the_previous_one(tmp_path, monkeypatch):
+    out = tmp_path / "study"
+    out.mkdir()
+    (out / "report.md").write_text("previous")
+    import pmwm_pin.study as st
+
+    def boom(*_args, **_kw):
+        raise RuntimeError("interrupted")
+
+    monkeypatch.setattr(st, "run_case", boom)
+    with pytest.raises(RuntimeError, match="interrupted"):
+        run_study(StudyConfig.from_mapping({**QUICK, "output": out, "cases": ["II"]}),
+                  progress=False)
+    assert (out / "report.md").read_text() == "previous"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["study"]
+
+
+def test_config_files(tmp_path):
+    toml = tmp_path / "s.toml"
+    toml.write_text('cases = ["II"]\nforce = 5000.0\nsamples = 11\n'
+                    '[designs.wide]\ncase = "III"\nr_B = 0.55\n')
+    cfg = StudyConfig.from_file(toml, output=str(tmp_path / "o"))
+    assert list(cfg.designs) == ["II", "wide"]
+    assert cfg.designs["wide"].r_B == 0.55 and cfg.designs["wide"].l_min == 1.2
+    assert cfg.force == 5000.0 and cfg.samples == 11 and cfg.output == tmp_path / "o"
+    yml = tmp_path / "s.yaml"
+    yml.write_text("cases: [I]\nturns: 3\n")
+    assert StudyConfig.from_file(yml).turns == 3
+    bad = tmp_path / "b.toml"
+    bad.write_text("forse = 3\n")
+    with pytest.raises(InvalidInput, match="forse"):
+        StudyConfig.from_file(bad)
+    bad.write_text("force = -3\n")
+    with pytest.raises(InvalidInput, match="force"):
+        StudyConfig.from_file(bad)
+    bad.write_text("[designs.x]\nr_b = 3\n")
+    with pytest.raises(pmwm_pin.InvalidDesign, match="r_b"):
+        StudyConfig.from_file(bad)
+    bad.write_text("not = [toml\n")
+    with pytest.raises(InvalidInput, match="not valid"):
+        StudyConfig.from_file(bad)
+    (tmp_path / "x.json").write_text("{}")
+    with pytest.raises(InvalidInput, match="expected a .toml"):
+        StudyConfig.from_file(tmp_path / "x.json")
+    with pytest.raises(InvalidInput, match="cannot read"):
+        StudyConfig.from_file(tmp_path / "missing.toml")
+
+
+def test_cli_study_errors_are_one_line(tmp_path, capsys):
+    bad = tmp_path / "b.toml"
+    bad.write_text("forse = 3\n")
+    assert main(["study", "--config", str(bad), "--output", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "forse" in err
+    assert main(["study", "--cases", "IV", "--output", str(tmp_path / "o")]) == 2
+    assert "IV" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

@@ -212,6 +212,31 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .robot import load
+    from .viz import screw_motion_scene
+
+    robot = load(_design(args))
+    workspace = None
+    if args.workspace:
+        from .workspace import sweep
+
+        workspace = sweep(robot, spacing=0.04, collision=False)
+    viewer, qs = screw_motion_scene(robot, samples=args.samples, frames=args.frames,
+                                    cylinder=not args.no_cylinder, workspace=workspace)
+    try:
+        if args.html:
+            path = viewer.save_html(args.html)
+            print(f"wrote {path}")
+            return 0
+        print(f"meshcat: {viewer.url}  (Ctrl-C to stop)")
+        viewer.display(robot.q0)
+        viewer.play(qs, loop=True)
+        return 0
+    finally:
+        viewer.close()
+
+
 def _cmd_study(args: argparse.Namespace) -> int:
     from .study import StudyConfig, run_study
 
@@ -267,6 +292,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="write the Fig. 3-like PNG here")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_workspace)
+
+    p = sub.add_parser("view", help="meshcat: the robot playing the screw motion")
+    _add_design_flags(p)
+    p.add_argument("--html", help="write a self-contained page with the animation and exit")
+    p.add_argument("--samples", type=int, default=121, help="frames of the screw motion")
+    p.add_argument("--frames", action="store_true", help="show the loop-closure frames")
+    p.add_argument("--workspace", action="store_true", help="show the workspace points")
+    p.add_argument("--no-cylinder", action="store_true", help="hide the desired cylinder")
+    p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser("study", help="the design study of the paper (main job): report, "
                        "figures, URDFs, summary.json")

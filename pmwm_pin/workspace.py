@@ -89,9 +89,11 @@ class Problem:
 def _sigma_min_3x3(k: Sequence) -> np.ndarray:
     """Smallest singular value of 3×3 matrices given by their 9 entries (row-major arrays).
 
-    The two largest eigenvalues λ1 ≥ λ2 of the Gram matrix KᵀK come from the trigonometric
-    solution of its characteristic cubic; then σ_min = |det K| / √(λ1 λ2), accurate to
-    rounding even when K is nearly singular (vectorised, no SVD).
+    The largest eigenvalue λ1 of the Gram matrix A = KᵀK comes from the trigonometric solution
+    of its characteristic cubic (accurate to rounding relative to λ1); the other two solve
+    λ2 + λ3 = tr A - λ1, λ2 λ3 = det(K)² / λ1, and σ_min = |det K| / √(λ1 λ2). Vectorised,
+    no SVD. Error: rounding of σ_max, of σ_min times (σ_max / σ_mid)², and a relative 3e-8
+    when σ_mid ≈ σ_min; so it stays accurate when K is nearly singular.
     """
     k00, k01, k02, k10, k11, k12, k20, k21, k22 = k
     a00 = k00 * k00 + k10 * k10 + k20 * k20
@@ -110,11 +112,11 @@ def _sigma_min_3x3(k: Sequence) -> np.ndarray:
              + k02 * (k10 * k21 - k11 * k20))
     with np.errstate(all="ignore"):
         r = np.where(p > 0, np.clip(det_b / (2.0 * p * p * p), -1.0, 1.0), 0.0)
-        phi = np.arccos(r) / 3.0
-        l1 = q + 2.0 * p * np.cos(phi)
-        l3 = q + 2.0 * p * np.cos(phi + 2.0 * math.pi / 3.0)
-        l12 = l1 * (3.0 * q - l1 - l3)
-        return np.where(l12 > 0, np.abs(det_k) / np.sqrt(l12), 0.0)
+        l1 = q + 2.0 * p * np.cos(np.arccos(r) / 3.0)
+        rest = np.maximum(3.0 * q - l1, 0.0)  # λ2 + λ3
+        prod = det_k * det_k / l1  # λ2 λ3
+        l2 = 0.5 * (rest + np.sqrt(np.maximum(rest * rest - 4.0 * prod, 0.0)))
+        return np.where(l1 * l2 > 0, np.abs(det_k) / np.sqrt(l1 * l2), 0.0)
 
 
 def _measures(prob: Problem, pts: np.ndarray) -> np.ndarray:

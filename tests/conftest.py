@@ -20,3 +20,13 @@ def case(request):
 @pytest.fixture
 def robot(robots, case):
     return robots[case]
+
+# CI runs hypothesis derandomized, so that a submission's result does not depend on luck;
+# locally every run explores new examples.
+import os  # noqa: E402
+
+from hypothesis import settings  # noqa: E402
+
+settings.register_profile("ci", derandomize=True, deadline=None)
+if os.environ.get("CI"):
+    settings.load_profile("ci")

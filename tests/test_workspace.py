@@ -19,14 +19,16 @@ def fits(robots):
     return {c: ws.desired_fit(robots[c]) for c in robots}
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(st.lists(st.floats(-10, 10), min_size=9, max_size=9))
 def test_closed_form_sigma_min_equals_svd(entries):
+    """Error bound: rounding of σ_max; of σ_min amplified by (σ_max / σ_mid)²; and √eps of
+    σ_min when σ_mid ≈ σ_min (a double root of the quadratic)."""
     k = np.array(entries).reshape(3, 3)
-    expected = np.linalg.svd(k, compute_uv=False)[-1]
+    s_max, s_mid, s_min = np.linalg.svd(k, compute_uv=False)
     got = ws._sigma_min_3x3([np.array([x]) for x in entries])[0]
-    scale = max(1.0, np.abs(k).max())
-    assert got == pytest.approx(expected, rel=1e-9, abs=1e-12 * scale)
+    amplified = s_min * (s_max / s_mid) ** 2 if s_mid > 0 else 0.0  # s_mid = 0: s_min = 0
+    assert abs(got - s_min) <= 1e-14 * s_max + 1e-13 * amplified + 3e-8 * s_min
 
 
 def test_parallel_measure_equals_the_paper_matrices(robots):

@@ -237,10 +237,62 @@ def _cmd_view(args: argparse.Namespace) -> int:
         viewer.close()
 
 
+def _cmd_dynamics(args: argparse.Namespace) -> int:
+    from .dynamics import Payload
+    from .robot import load
+    from .screw import screw_dynamics
+    from .workspace import desired_fit
+
+    if not args.feed > 0:
+        raise InvalidInput("--feed", f"must be positive, got {args.feed}")
+    robot = load(_design(args))
+    fit = desired_fit(robot, collision=False)
+    if not fit.meets:
+        raise InvalidInput("--case", f"design {robot.design.name} does not meet the desired "
+                           "workspace: no working placement for the screw motion")
+    payload = None
+    if args.payload:
+        payload = Payload(args.payload, tuple(args.payload_com))
+    dyn = screw_dynamics(robot, fit.working_depth, feed=args.feed, force=args.force,
+                         payload=payload, samples=args.samples)
+    parts = {k: {"peak": np.abs(v).max(axis=0).tolist(),
+                 "rms": np.sqrt((v**2).mean(axis=0)).tolist()} for k, v in dyn.parts().items()}
+    rep = {"design": robot.design.name, "working_depth": fit.working_depth, "feed": args.feed,
+           "duration": float(dyn.t[-1]), "parts": parts,
+           "total": {"peak": np.abs(dyn.total).max(axis=0).tolist(),
+                     "rms": np.sqrt((dyn.total**2).mean(axis=0)).tolist()},
+           "requirements": dyn.requirements()}
+    if args.plot:
+        from .figures import dynamics_figure
+
+        dynamics_figure(dyn, args.plot, name=robot.design.name)
+    if args.json:
+        print(json.dumps(rep, indent=2))
+        return 0
+    print(f"design {rep['design']}: screw motion at {args.feed * 1e3:.0f} mm/s "
+          f"({rep['duration']:.1f} s), working depth {fit.working_depth:.4f} m")
+    print(f"  {'effort':12s} " + " ".join(f"{n:>14s}" for n in
+                                            ("leg1 [N]", "leg2 [N]", "leg3 [N]", "roll [N·m]",
+                                             "pitch [N·m]", "tool [N·m]")))
+    for name, values in list(parts.items()) + [("total", rep["total"])]:
+        print(f"  {name + ' peak':12s} " + " ".join(f"{v:14.2f}" for v in values["peak"]))
+    req = rep["requirements"]
+    for leg, r in req["legs"].items():
+        print(f"  {leg}: peak force {r['peak_force'] / 1e3:.2f} kN, peak power "
+              f"{r['peak_power']:.1f} W, peak speed {r['peak_speed'] * 1e3:.1f} mm/s")
+    for joint, r in req["wrist"].items():
+        print(f"  {joint}: peak torque {r['peak_torque']:.3f} N·m, peak speed "
+              f"{r['peak_speed']:.3f} rad/s")
+    if args.plot:
+        print(f"figure: {args.plot}")
+    return 0
+
+
 def _cmd_study(args: argparse.Namespace) -> int:
     from .study import StudyConfig, run_study
 
     settings = {"cases": args.cases, "force": args.force, "turns": args.turns,
+                "feed": args.feed,
                 "samples": args.samples, "resolution": args.resolution,
                 "sweep_spacing": args.sweep_spacing, "figure_spacing": args.figure_spacing,
                 "output": args.output, "collision": False if args.no_collision else None}
@@ -293,6 +345,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_workspace)
 
+    p = sub.add_parser("dynamics", help="inverse dynamics of the screw motion at a feed rate")
+    _add_design_flags(p)
+    p.add_argument("--feed", type=float, default=0.1, help="speed of O3 along the path [m/s]")
+    p.add_argument("--force", type=float, default=10_000.0, help="process push [N]")
+    p.add_argument("--payload", type=float, help="payload mass on the tool [kg]")
+    p.add_argument("--payload-com", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                   metavar=("X", "Y", "Z"), help="payload centre of mass in the tool frame [m]")
+    p.add_argument("--samples", type=int, default=201, help="samples along the path")
+    p.add_argument("--plot", help="write the PNG of the efforts here")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_dynamics)
+
     p = sub.add_parser("view", help="meshcat: the robot playing the screw motion")
     _add_design_flags(p)
     p.add_argument("--html", help="write a self-contained page with the animation and exit")
@@ -314,6 +378,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resolution", type=float, help="depth band resolution [m] (0.001)")
     p.add_argument("--sweep-spacing", type=float, help="workspace sweep grid [m] (0.025)")
     p.add_argument("--figure-spacing", type=float, help="workspace figure grid [m] (0.008)")
+    p.add_argument("--feed", type=float, help="O3 speed for the dynamics [m/s] (0.1)")
     p.add_argument("--no-collision", action="store_true", help="skip the coal checks")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_study)

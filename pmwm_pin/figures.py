@@ -235,3 +235,33 @@ def joints_figure(motion, path: str | Path, *, name: str = "") -> Path:
                  "(ranges of Table II in black)")
     fig.tight_layout()
     return _save(fig, path)
+
+
+def dynamics_figure(dyn, path: str | Path, *, name: str = "") -> Path:
+    """Leg forces along the timed screw motion split into their causes, and leg powers."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
+    for i in range(3):
+        c = f"C{i}"
+        axes[0].plot(dyn.t, dyn.total[:, i] / 1e3, color=c, label=f"leg {i + 1}, total")
+        axes[0].plot(dyn.t, dyn.process[:, i] / 1e3, "--", color=c, lw=0.9,
+                     label=f"leg {i + 1}, process only")
+        for part, ls in (("gravity", "-"), ("inertial", ":"), ("payload", "-.")):
+            axes[1].plot(dyn.t, getattr(dyn, part)[:, i], ls, color=c,
+                         label=f"leg {i + 1}, {part}")
+        axes[2].plot(dyn.t, dyn.total[:, i] * dyn.rates[:, i], color=c, label=f"leg {i + 1}")
+    axes[0].set_ylabel("leg force [kN]")
+    axes[1].set_ylabel("leg force parts [N]")
+    axes[2].set_ylabel("leg power [W]")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=3)
+    fig.suptitle(f"dynamics of the screw motion{f', case {name}' if name else ''} at "
+                 f"{dyn.feed * 1e3:.0f} mm/s: gravity (tilted mount), inertia, payload, process")
+    fig.tight_layout()
+    return _save(fig, path)

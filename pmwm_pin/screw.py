@@ -102,3 +102,154 @@ def screw_motion(robot, depth: float, *, force: float = WORKING_FORCE,
     w = working_wrench(rot, force)
     return ScrewMotion(pts, q, joints, w, robot.actuator_efforts(q, w),
                        robot.central_axis_wrench(q, w))
+
+
+# ---------------------------------------------------------------------------- dynamics
+def helix_length(*, radius: float = DESIRED_RADIUS, height: float = DESIRED_HEIGHT,
+                 turns: float = 2.0) -> float:
+    """Length [m] of the helix of the screw motion."""
+    return math.hypot(2 * math.pi * radius * turns, height)
+
+
+def helix_at(t: np.ndarray, depth: float, feed: float, *, radius: float = DESIRED_RADIUS,
+             height: float = DESIRED_HEIGHT, turns: float = 2.0) -> np.ndarray:
+    """O3 [m] at times ``t`` [s] when it runs along the helix at constant speed ``feed`` [m/s]."""
+    s = np.asarray(t, float) * feed / helix_length(radius=radius, height=height, turns=turns)
+    angle = 2 * math.pi * turns * s
+    return np.column_stack([radius * np.cos(angle), radius * np.sin(angle),
+                            depth - height / 2 + height * s])
+
+
+class HelixTrajectory:
+    """The timed screw motion in actuated coordinates: positions, rates and accelerations.
+
+    Rates and accelerations are 5-point central differences (time step ``step`` [s]) of the
+    closed-form inverse kinematics along the helix run at ``feed`` [m/s] (error ~ step⁴).
+    """
+
+    def __init__(self, robot, depth: float, feed: float, *, radius: float = DESIRED_RADIUS,
+                 height: float = DESIRED_HEIGHT, turns: float = 2.0, step: float = 1e-3):
+        self.robot, self.depth, self.feed, self.step = robot, depth, feed, step
+        self.shape = {"radius": radius, "height": height, "turns": turns}
+        self.rotation = working_rotation()
+
+    def configurations(self, t: np.ndarray) -> np.ndarray:
+        """Closed configurations q (N, nq) at times ``t`` [s]."""
+        return platform_configurations(self.robot, helix_at(t, self.depth, self.feed,
+                                                            **self.shape),
+                                       tool_rotation=self.rotation)
+
+    def actuated(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Actuated positions, rates and accelerations (each (N, 6)) at times ``t`` [s]."""
+        from .kinematics import ACTUATED_COLUMNS, wrap
+
+        t = np.atleast_1d(np.asarray(t, float))
+
+        def at(times):
+            return self.robot.joints_from_q(self.configurations(times))[:, ACTUATED_COLUMNS]
+
+        a0 = at(t)
+        h = self.step
+        d = {k: wrap(at(t + k * h) - a0) for k in (-2, -1, 1, 2)}
+        rates = (d[-2] - 8 * d[-1] + 8 * d[1] - d[2]) / (12 * h)
+        accel = (-d[-2] + 16 * d[-1] + 16 * d[1] - d[2]) / (12 * h * h)
+        return a0, rates, accel
+
+
+@dataclass
+class ScrewDynamics:
+    """Efforts along the screw motion run at a feed rate, split into their causes.
+
+    Attributes:
+        t: (N,) times [s]; feed: speed of O3 along the helix [m/s].
+        q: (N, nq) configurations; rates: (N, 6) actuated rates (l̇ [m/s], θ̇ [rad/s]).
+        gravity, inertial, payload, process: (N, 6) parts of the efforts [N, N·m]:
+            holding against gravity; inertia of the moving bodies (velocity terms
+            included); what the payload adds (gravity and inertia); the process wrench.
+        total: (N, 6) their sum, computed in one inverse-dynamics call.
+        central: (N, 6) the central tube's wrench on the platform (at O3, {3}), total case.
+    """
+
+    t: np.ndarray
+    feed: float
+    q: np.ndarray
+    rates: np.ndarray
+    gravity: np.ndarray
+    inertial: np.ndarray
+    payload: np.ndarray
+    process: np.ndarray
+    total: np.ndarray
+    central: np.ndarray
+
+    def requirements(self) -> dict:
+        """What the actuators must deliver.
+
+        Per leg: peak and RMS force [N], peak power [W] and speed [m/s]; per wrist joint: peak
+        torque [N·m] and speed [rad/s].
+        """
+        power = self.total[:, :3] * self.rates[:, :3]
+        legs = {f"leg{i + 1}": {"peak_force": float(np.abs(self.total[:, i]).max()),
+                                "rms_force": float(np.sqrt(np.mean(self.total[:, i] ** 2))),
+                                "peak_power": float(np.abs(power[:, i]).max()),
+                                "peak_speed": float(np.abs(self.rates[:, i]).max())}
+                for i in range(3)}
+        names = ("wrist_roll", "wrist_pitch", "tool_roll")
+        wrist = {n: {"peak_torque": float(np.abs(self.total[:, 3 + k]).max()),
+                     "peak_speed": float(np.abs(self.rates[:, 3 + k]).max())}
+                 for k, n in enumerate(names)}
+        return {"legs": legs, "wrist": wrist}
+
+    def parts(self) -> dict[str, np.ndarray]:
+        """The four parts by name."""
+        return {"gravity": self.gravity, "inertial": self.inertial, "payload": self.payload,
+                "process": self.process}
+
+
+def screw_dynamics(robot, depth: float, *, feed: float = 0.1, force: float = WORKING_FORCE,
+                   payload=None, samples: int = 201, radius: float = DESIRED_RADIUS,
+                   height: float = DESIRED_HEIGHT, turns: float = 2.0,
+                   step: float = 1e-3) -> ScrewDynamics:
+    """Inverse dynamics of the screw motion at ``feed`` [m/s] (see :class:`ScrewDynamics`).
+
+    Actuated rates and accelerations come from 5-point differences (time step ``step`` [s])
+    of the closed-form inverse kinematics along the timed helix; the passive ones from the
+    constraints (:func:`pmwm_pin.dynamics.complete_motion`).
+    """
+    from . import dynamics as dyn
+
+    if not feed > 0:
+        raise InvalidInput("feed", f"must be positive, got {feed}")
+    duration = helix_length(radius=radius, height=height, turns=turns) / feed
+    t = np.linspace(0.0, duration, samples)
+    rot = working_rotation()
+    traj = HelixTrajectory(robot, depth, feed, radius=radius, height=height, turns=turns,
+                           step=step)
+    _, rates, accel = traj.actuated(t)
+    q = platform_configurations(robot, helix_at(t, depth, feed, radius=radius, height=height,
+                                                turns=turns), tool_rotation=rot)
+    joints = robot.joints_from_q(q)
+    ok = (joints >= robot.lower) & (joints <= robot.upper)
+    if not ok.all():
+        k = int(np.argmax(~ok.all(axis=1)))
+        bad = [Violation(JOINT_NAMES[j], float(joints[k, j]), float(robot.lower[j]),
+                         float(robot.upper[j])) for j in np.flatnonzero(~ok[k])]
+        raise Unreachable(bad, f"screw motion at t = {t[k]:.3f} s")
+    w = working_wrench(rot, force)
+    parts = {name: np.empty((samples, 6)) for name in
+             ("gravity", "inertial", "payload", "process", "total")}
+    central = np.empty((samples, 6))
+    for k in range(samples):
+        moving = dyn.complete_motion(robot, q[k], rates[k], accel[k])
+        still = dyn.Motion(moving.q, np.zeros_like(moving.v), np.zeros_like(moving.a))
+        parts["gravity"][k] = dyn.inverse_dynamics(robot, still).efforts
+        parts["inertial"][k] = dyn.inverse_dynamics(robot, moving, gravity=False).efforts
+        parts["process"][k] = dyn.inverse_dynamics(robot, still, wrench=w,
+                                                   gravity=False).efforts
+        full = dyn.inverse_dynamics(robot, moving, wrench=w, payload=payload)
+        parts["total"][k] = full.efforts
+        central[k] = full.central_wrench
+        parts["payload"][k] = (dyn.inverse_dynamics(robot, moving, payload=payload).efforts
+                               - parts["gravity"][k] - parts["inertial"][k]) \
+            if payload is not None else 0.0
+    return ScrewDynamics(t, feed, q, rates, parts["gravity"], parts["inertial"],
+                         parts["payload"], parts["process"], parts["total"], central)

@@ -46,6 +46,7 @@ class StudyConfig:
         sweep_spacing: grid of the dense workspace sweep [m].
         figure_spacing: grid of the workspace figures [m].
         collision: check self-collision with coal.
+        feed: speed of O3 along the screw motion for the dynamics [m/s].
         output: output folder.
     """
 
@@ -60,11 +61,12 @@ class StudyConfig:
     sweep_spacing: float = 0.025
     figure_spacing: float = 0.008
     collision: bool = True
+    feed: float = 0.1
     output: Path = Path("study")
 
     def __post_init__(self) -> None:
         for name in ("force", "turns", "radius", "height", "resolution", "sweep_spacing",
-                     "figure_spacing"):
+                     "figure_spacing", "feed"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise InvalidInput(name, f"must be a positive number, got {value!r}")
@@ -143,6 +145,7 @@ class CaseResult:
     sweep: object
     motion: object | None
     cylinder_peaks: dict[str, float] | None
+    dynamics: object | None = None
 
 
 def _cylinder_peaks(robot, depth: float, radius: float, height: float) -> dict[str, float]:
@@ -171,7 +174,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     from . import workspace as ws
     from .description import write_urdf
     from .robot import load
-    from .screw import screw_motion
+    from .screw import screw_dynamics, screw_motion
 
     started = False
 
@@ -196,16 +199,23 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
                              working_depth=fit.working_depth, spacing=config.figure_spacing,
                              radius=config.radius, height=config.height)
     stage("screw motion")
-    motion = peaks = None
+    motion = peaks = dynamics = None
     if fit.meets:
         motion = screw_motion(robot, fit.working_depth, force=config.force,
                               radius=config.radius, height=config.height,
                               turns=config.turns, samples=config.samples)
         peaks = _cylinder_peaks(robot, fit.working_depth, config.radius, config.height)
         figures.joints_figure(motion, folder / "figures" / f"joints_{name}.png", name=name)
+        stage("dynamics")
+        dynamics = screw_dynamics(robot, fit.working_depth, feed=config.feed,
+                                  force=config.force, radius=config.radius,
+                                  height=config.height, turns=config.turns,
+                                  samples=min(config.samples, 201))
+        figures.dynamics_figure(dynamics, folder / "figures" / f"dynamics_{name}.png",
+                                name=name)
     if bar is not None:
-        bar.update(1)
-    return CaseResult(name, design, fit, sweep, motion, peaks)
+        bar.update(1 if fit.meets else 2)
+    return CaseResult(name, design, fit, sweep, motion, peaks, dynamics)
 
 
 def summary(results: list[CaseResult]) -> dict:
@@ -234,6 +244,14 @@ def summary(results: list[CaseResult]) -> dict:
             }
             entry["margins"] = f.margins()
             entry["peak_abs_angle_cylinder"] = r.cylinder_peaks
+        if r.dynamics is not None:
+            dyn = r.dynamics
+            entry["dynamics"] = {
+                "feed": dyn.feed, "duration": float(dyn.t[-1]),
+                "peak_leg_force": {k: float(np.abs(v[:, :3]).max()) for k, v in
+                                   {**dyn.parts(), "total": dyn.total}.items()},
+                "requirements": dyn.requirements(),
+            }
         cases[r.name] = entry
     comparison = {}
     meeting = [r for r in results if r.motion is not None]
@@ -326,7 +344,36 @@ def report_blocks(s: dict, config: StudyConfig) -> list[rp.Block]:
         blocks.append(rp.Heading("Actuator loads (Fig. 4)", 2))
         blocks.append(rp.Figure("figures/efforts.png", "Fig. 4: leg forces and wrist torques "
                                 "along the screw motion"))
+    blocks += _dynamics_blocks(s)
     blocks += _table_two(s, chosen)
+    return blocks
+
+
+def _dynamics_blocks(s: dict) -> list[rp.Block]:
+    dyn_cases = {n: c["dynamics"] for n, c in s["cases"].items() if "dynamics" in c}
+    if not dyn_cases:
+        return []
+    feed = next(iter(dyn_cases.values()))["feed"]
+    rows = []
+    for name, d in dyn_cases.items():
+        p = d["peak_leg_force"]
+        legs = d["requirements"]["legs"]
+        rows.append((name, _kn(p["total"]), f"{p['gravity']:.0f}", f"{p['inertial']:.1f}",
+                     _kn(p["process"]), f"{max(r['peak_power'] for r in legs.values()):.0f}",
+                     f"{max(r['peak_speed'] for r in legs.values()) * 1e3:.1f}"))
+    blocks: list[rp.Block] = [
+        rp.Heading("Dynamics (the paper's future work)", 2),
+        rp.Paragraph(f"The screw motion run with O3 at {feed * 1e3:.0f} mm/s along the helix, "
+                     "with gravity (base mounted at the tilt of the conventions), the inertia "
+                     "of every body and the process push; inverse dynamics of the closed chain "
+                     "with Pinocchio (see pmwm_pin.dynamics)."),
+        rp.Table(("case", "peak leg force [kN]", "gravity part [N]", "inertial part [N]",
+                  "process part [kN]", "peak leg power [W]", "peak leg speed [mm/s]"),
+                 tuple(rows)),
+    ]
+    for name in dyn_cases:
+        blocks.append(rp.Figure(f"figures/dynamics_{name}.png",
+                                f"Dynamics of the screw motion, design {name}"))
     return blocks
 
 
@@ -422,7 +469,7 @@ def run_study(config: StudyConfig | None = None, *, progress: bool = True) -> Pa
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=5 * len(config.designs), desc="study", unit="step")
+            bar = tqdm(total=6 * len(config.designs), desc="study", unit="step")
         results = [run_case(n, d, config, tmp, bar) for n, d in config.designs.items()]
         if bar is not None:
             bar.close()

@@ -120,3 +120,18 @@ def test_workspace_json_and_plot(tmp_path, capsys):
 def test_workspace_bad_spacing(capsys):
     code, _, err = run(capsys, "workspace", "--spacing", "-1")
     assert code == 2 and "--spacing" in err
+
+
+def test_dynamics_json_and_errors(tmp_path, capsys):
+    png = tmp_path / "dyn.png"
+    code, out, _ = run(capsys, "dynamics", "--case", "III", "--samples", "21", "--payload", "3",
+                       "--json", "--plot", str(png))
+    assert code == 0
+    rep = json.loads(out)
+    assert set(rep["parts"]) == {"gravity", "inertial", "payload", "process"}
+    assert rep["requirements"]["legs"]["leg1"]["peak_force"] > 1000
+    assert png.stat().st_size > 20_000
+    code, _, err = run(capsys, "dynamics", "--feed", "0")
+    assert code == 2 and "--feed" in err
+    code, _, err = run(capsys, "dynamics", "--case", "I", "--samples", "5")
+    assert code == 2 and "does not meet" in err

@@ -39,6 +39,14 @@ def test_summary_has_the_documented_shape(study):
             assert set(m["peak_abs_angle"]) == {"spherical", "universal", "central"}
         else:
             assert c["depth_band"] is None and "screw_motion" not in c, name
+    for name in ("II", "III"):
+        dyn = s["cases"][name]["dynamics"]
+        assert dyn["feed"] == 0.1
+        parts = dyn["peak_leg_force"]
+        assert parts["process"] == pytest.approx(
+            s["cases"][name]["screw_motion"]["peak_leg_force"], rel=1e-6)
+        assert parts["gravity"] > 100 and parts["inertial"] > 0
+    assert "dynamics" not in s["cases"]["I"]
     x = s["comparison"]["II_vs_III_peak_leg_force_percent_less"]
     m2 = s["cases"]["II"]["screw_motion"]["peak_leg_force"]
     m3 = s["cases"]["III"]["screw_motion"]["peak_leg_force"]
@@ -52,7 +60,7 @@ def test_files_and_figures_are_real(study):
     out, report, _ = study
     assert report == out / "report.md"
     for name in ("workspace_I", "workspace_II", "workspace_III", "joints_II", "joints_III",
-                 "efforts"):
+                 "efforts", "dynamics_II", "dynamics_III"):
         img = mpimg.imread(out / "figures" / f"{name}.png")
         colours = np.unique((img[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0)
         assert img.shape[0] > 400 and len(colours) > 50, name
@@ -62,15 +70,17 @@ def test_files_and_figures_are_real(study):
         model = pin.buildModelFromXML((out / "urdf" / f"pmwm_{case}.urdf").read_text())
         assert model.nq == 24
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 6 and 'src="figures/' not in html
+    assert html.count("data:image/png;base64,") == 8 and 'src="figures/' not in html
     assert oct((out / "summary.json").stat().st_mode & 0o777) in ("0o644", "0o664")
 
 
 def test_report_numbers_are_the_summary_numbers(study):
     out, _, s = study
     md = (out / "report.md").read_text()
+    results = md.split("## Results", 1)[1].split("##", 1)[0]  # the results table only
     rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]]
-            for line in md.splitlines() if re.match(r"\| (I|II|III) \|", line)}
+            for line in results.splitlines() if re.match(r"\| (I|II|III) \|", line)}
+    assert set(rows) == {"I", "II", "III"}
     for name, c in s["cases"].items():
         row = rows[name]
         if not c["meets_desired_workspace"]:

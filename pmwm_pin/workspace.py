@@ -365,12 +365,19 @@ class Section:
 
 
 def _feasibility(prob: Problem, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The smallest raw margin (continuous; ≥ 0 where feasible) and its constraint."""
-    with np.errstate(all="ignore"):
-        m = _margins(prob, _measures(prob, pts))
-    m[~np.isfinite(m)] = -np.inf
-    arg = np.argmin(m, axis=0)
-    return m[arg, np.arange(m.shape[1])], arg
+    """The smallest raw margin (continuous; ≥ 0 where feasible) and its constraint.
+
+    ``pts`` (3, n); evaluated in cache-sized chunks.
+    """
+    n = pts.shape[1]
+    value, arg = np.empty(n), np.empty(n, dtype=np.int64)
+    for s in range(0, n, CHUNK):
+        with np.errstate(all="ignore"):
+            m = _margins(prob, _measures(prob, np.ascontiguousarray(pts[:, s:s + CHUNK])))
+        m[~np.isfinite(m)] = -np.inf
+        arg[s:s + CHUNK] = np.argmin(m, axis=0)
+        value[s:s + CHUNK] = m[arg[s:s + CHUNK], np.arange(m.shape[1])]
+    return value, arg
 
 
 def sections(robot, depths: Sequence[float], *, n_rays: int = 360, samples: int = 400,
@@ -489,23 +496,16 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
     """
     from .collision import in_collision_batch
 
-    n_xy = max(1, math.ceil(2 * radius / coarse))
-    n_z = max(1, math.ceil(height / coarse))
-    size = np.array([2 * radius / n_xy, 2 * radius / n_xy, height / n_z])
-    c = (np.arange(n_xy) + 0.5) * size[0] - radius
-    cz = (np.arange(n_z) + 0.5) * size[2] + depth - height / 2
-    centres = grid_points((c, c, cz))
+    centres, size = _cylinder_cells(depth, radius, height, coarse)
     total, unresolved = 0, 0
     worst = (math.inf, np.zeros(3), "")
     dmin = np.full(len(CONSTRAINTS) - 1, np.inf)
     while len(centres):
-        # keep cells that meet the cylinder: nearest point of the xy-rectangle within radius
-        nx = np.maximum(np.abs(centres[:, 0]) - size[0] / 2, 0.0)
-        ny = np.maximum(np.abs(centres[:, 1]) - size[1] / 2, 0.0)
-        centres = centres[nx * nx + ny * ny <= radius * radius]
-        r = np.hypot(centres[:, 0], centres[:, 1])
-        scale = np.where(r > radius, radius / np.maximum(r, 1e-300), 1.0)
-        samples = centres * np.column_stack([scale, scale, np.ones_like(scale)])
+        centres, samples = _project(centres, size, radius)
+        raw, _ = _feasibility(prob, samples.T.copy())  # cheap: no gradients
+        if (raw < 0).any():  # a violating sample: no need to refine
+            k = int(np.argmin(raw))
+            return _violation(prob, depth, samples[k], total + len(samples), unresolved)
         ev = evaluate(prob, samples, distances=True, workers=1)
         total += len(samples)
         dmin = np.minimum(dmin, ev.distances.min(axis=1, initial=np.inf))
@@ -533,6 +533,62 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
         centres = (open_cells[:, None, :] + offsets[None]).reshape(-1, 3)
     return CylinderCheck(depth, True, worst[0], worst[1], worst[2], total, unresolved,
                          _named(dmin))
+
+
+def _cylinder_cells(depth: float, radius: float, height: float,
+                    coarse: float) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (M, 3) and size (3,) of cells of about ``coarse`` [m] tiling the cylinder's box."""
+    n_xy = max(1, math.ceil(2 * radius / coarse))
+    n_z = max(1, math.ceil(height / coarse))
+    size = np.array([2 * radius / n_xy, 2 * radius / n_xy, height / n_z])
+    c = (np.arange(n_xy) + 0.5) * size[0] - radius
+    cz = (np.arange(n_z) + 0.5) * size[2] + depth - height / 2
+    return grid_points((c, c, cz)), size
+
+
+def _project(centres: np.ndarray, size: np.ndarray,
+             radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Keep the cells that meet the cylinder; their centres projected onto it (samples)."""
+    # the nearest point of a cell's xy-rectangle must lie within the radius
+    nx = np.maximum(np.abs(centres[:, 0]) - size[0] / 2, 0.0)
+    ny = np.maximum(np.abs(centres[:, 1]) - size[1] / 2, 0.0)
+    centres = centres[nx * nx + ny * ny <= radius * radius]
+    r = np.hypot(centres[:, 0], centres[:, 1])
+    scale = np.where(r > radius, radius / np.maximum(r, 1e-300), 1.0)
+    return centres, centres * np.column_stack([scale, scale, np.ones_like(scale)])
+
+
+def _violation(prob: Problem, depth: float, sample: np.ndarray, total: int,
+               unresolved: int) -> CylinderCheck:
+    """The failed check of a cylinder whose ``sample`` violates a constraint."""
+    ev = evaluate(prob, sample[None], distances=True, workers=1)
+    return CylinderCheck(depth, False, float(min(ev.clearance[0], -0.0)), sample,
+                         CONSTRAINTS[ev.binding[0]], total, unresolved,
+                         _named(ev.distances[:, 0]))
+
+
+def _prescreen(prob: Problem, depths: np.ndarray, radius: float, height: float,
+               coarse: float = 0.06) -> list[CylinderCheck | None]:
+    """Reject in one vectorised pass the depths whose coarse samples violate a constraint.
+
+    Raw margins, no gradients; None for the depths that need a full check.
+    """
+    cells, size = _cylinder_cells(0.0, radius, height, coarse)
+    _, base = _project(cells, size, radius)
+    pts = (base[None] + np.asarray(depths)[:, None, None] * np.array([0.0, 0.0, 1.0]))
+    raw, _ = _feasibility(prob, pts.reshape(-1, 3).T.copy())
+    raw = raw.reshape(len(depths), len(base))
+    worst = np.argmin(raw, axis=1)
+    failed = np.flatnonzero(raw[np.arange(len(depths)), worst] < 0)
+    out: list[CylinderCheck | None] = [None] * len(depths)
+    if len(failed):  # one batched evaluation of every failing depth's worst sample
+        samples = pts[failed, worst[failed]]
+        ev = evaluate(prob, samples, distances=True, workers=1)
+        for j, i in enumerate(failed):
+            out[i] = CylinderCheck(float(depths[i]), False, float(min(ev.clearance[j], -0.0)),
+                                   samples[j], CONSTRAINTS[ev.binding[j]], len(base), 0,
+                                   _named(ev.distances[:, j]))
+    return out
 
 
 def _best_attempt(prob: Problem, depths: np.ndarray, radius: float,
@@ -606,7 +662,9 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
                 collision: bool = True, progress: bool = False) -> DesiredFit:
     """Find the band of centre depths at which the desired cylinder fits (see module doc).
 
-    Centre depths are scanned every ``scan_step`` [m] with cells refined to 5 mm; the ends of
+    Centre depths are scanned every ``scan_step`` [m] (first all at once on 60 mm cells without
+    gradients, then the survivors with cells refined to 10 mm, and coal on their 40 mm
+    samples in one batch); the ends of
     each feasible run are then bisected to ``resolution`` with cells refined to ``resolution``
     (so a violation larger than a ``resolution`` cell anywhere in the cylinder is found).
     """
@@ -625,9 +683,27 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
         from tqdm import tqdm
 
         it = tqdm(depths, desc=f"desired fit {d.name}", unit="depth", leave=False)
-    coarse = [check_cylinder(robot, prob, float(z), radius=radius, height=height,
-                             finest=0.005, collision=collision) for z in it]
+    screened = _prescreen(prob, depths, radius, height)
+    coarse = [c if c is not None else
+              check_cylinder(robot, prob, float(z), radius=radius, height=height, finest=0.01,
+                             collision=False) for z, c in zip(it, screened, strict=True)]
     ok = np.array([c.fits for c in coarse])
+    if collision and ok.any():  # one batched coal pass over the coarse samples of every survivor
+        from .collision import in_collision_batch
+
+        cells, size = _cylinder_cells(0.0, radius, height, 0.04)
+        _, base = _project(cells, size, radius)
+        idx = np.flatnonzero(ok)
+        pts = (base[None] + depths[idx, None, None] * np.array([0.0, 0.0, 1.0])).reshape(-1, 3)
+        hit = in_collision_batch(robot, platform_configurations(
+            robot, pts, tool_rotation=prob.tool_rotation)).reshape(len(idx), len(base))
+        for j, i in enumerate(idx):
+            if hit[j].any():
+                k = int(np.argmax(hit[j]))
+                coarse[i] = CylinderCheck(float(depths[i]), False, -math.inf,
+                                          pts[j * len(base) + k], "self-collision",
+                                          coarse[i].samples, 0, coarse[i].distances)
+                ok[i] = False
 
     def fine(z: float) -> CylinderCheck:
         return check_cylinder(robot, prob, z, radius=radius, height=height, finest=resolution,
@@ -658,7 +734,7 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
             limits.append(fail)
         bands.append((ends[0], ends[1]))
     if not bands:  # where does it miss least? coarse over every depth, then finer near it
-        best = _best_attempt(prob, depths, radius, height, spacing=0.05)
+        best = _best_attempt(prob, depths, radius, height, spacing=0.08)
         near = depths[np.abs(depths - best.depth) <= 3.5 * scan_step]
         best = _best_attempt(prob, near, radius, height, spacing=0.02)
         return DesiredFit(False, None, [], None, resolution, None, [best], radius, height)

@@ -27,7 +27,7 @@ def test_closed_form_sigma_min_equals_svd(entries):
     k = np.array(entries).reshape(3, 3)
     s_max, s_mid, s_min = np.linalg.svd(k, compute_uv=False)
     got = ws._sigma_min_3x3([np.array([x]) for x in entries])[0]
-    amplified = s_min * (s_max / s_mid) ** 2 if s_mid > 0 else 0.0  # s_mid = 0: s_min = 0
+    amplified = s_min * (s_max / s_mid) ** 2 if s_min > 0 else 0.0
     assert abs(got - s_min) <= 1e-14 * s_max + 1e-13 * amplified + 3e-8 * s_min
 
 

@@ -265,3 +265,27 @@ def dynamics_figure(dyn, path: str | Path, *, name: str = "") -> Path:
                  f"{dyn.feed * 1e3:.0f} mm/s: gravity (tilted mount), inertia, payload, process")
     fig.tight_layout()
     return _save(fig, path)
+
+
+def stiffness_figure(smap, path: str | Path, *, name: str = "") -> Path:
+    """Tool deflection under the working load and smallest stiffness over the cylinder."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    p = smap.points
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+    for ax, values, label in ((axes[0], smap.displacement * 1e3, "TCP deflection [mm]"),
+                              (axes[1], smap.min_stiffness / 1e6, "smallest stiffness [N/µm]")):
+        sc = ax.scatter(np.hypot(p[:, 0], p[:, 1]) * np.sign(p[:, 0] + 1e-12) * 1e3,
+                        p[:, 2] * 1e3, c=values, s=14, cmap="viridis")
+        fig.colorbar(sc, ax=ax, label=label)
+        ax.invert_yaxis()
+        ax.set_xlabel("signed radius (sign of x0) [mm]")
+        ax.set_ylabel("z0 (depth) [mm]")
+        ax.set_title(label)
+    fig.suptitle(f"stiffness over the desired cylinder{f', case {name}' if name else ''} "
+                 "(10 kN push along the tool axis)")
+    fig.tight_layout()
+    return _save(fig, path)

@@ -106,12 +106,15 @@ class CentralAxisWrench:
         force: (N, 3) force on the platform in {3}: shear (x3, y3) and axial (z3, zero).
         moment: (N, 3) moment about O3 in {3}: bending (x3, y3) and torsion (z3).
         leg_forces: (N, 3) leg forces (N, positive pushing) from the same equilibrium.
+        coordinates: (N, 3) the wrench's coordinates (α, β, μ): ``[α x3 + β y3; μ n]`` at O0
+            (N, N, N·m), n = e_x × y3.
         shear, bending, torsion: (N,) |force_xy|, |moment_xy| at O3, and moment_z [N, N·m].
     """
 
     force: np.ndarray
     moment: np.ndarray
     leg_forces: np.ndarray
+    coordinates: np.ndarray
 
     @property
     def shear(self) -> np.ndarray:
@@ -156,7 +159,7 @@ def central_axis_wrench(g: Geometry, joints: np.ndarray, wrench: np.ndarray) -> 
     m3 = m0 - np.cross(c.o3, f0)
     to3 = np.swapaxes(c.r03, -1, -2)
     return CentralAxisWrench(np.einsum("nij,nj->ni", to3, f0), np.einsum("nij,nj->ni", to3, m3),
-                             x[:, :3])
+                             x[:, :3], x[:, 3:])
 
 
 @dataclass

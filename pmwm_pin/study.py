@@ -146,6 +146,7 @@ class CaseResult:
     motion: object | None
     cylinder_peaks: dict[str, float] | None
     dynamics: object | None = None
+    stiffness: object | None = None
 
 
 def _cylinder_peaks(robot, depth: float, radius: float, height: float) -> dict[str, float]:
@@ -175,6 +176,8 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     from .description import write_urdf
     from .robot import load
     from .screw import screw_dynamics, screw_motion
+    from .statics import working_wrench
+    from .stiffness import stiffness_map
 
     started = False
 
@@ -213,9 +216,14 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
                                   samples=min(config.samples, 201))
         figures.dynamics_figure(dynamics, folder / "figures" / f"dynamics_{name}.png",
                                 name=name)
+        smap = stiffness_map(robot, fit.working_depth, radius=config.radius,
+                             height=config.height,
+                             wrench=working_wrench(ws.working_rotation(), config.force))
+        figures.stiffness_figure(smap, folder / "figures" / f"stiffness_{name}.png", name=name)
     if bar is not None:
         bar.update(1 if fit.meets else 2)
-    return CaseResult(name, design, fit, sweep, motion, peaks, dynamics)
+    return CaseResult(name, design, fit, sweep, motion, peaks, dynamics,
+                      smap if fit.meets else None)
 
 
 def summary(results: list[CaseResult]) -> dict:
@@ -244,6 +252,11 @@ def summary(results: list[CaseResult]) -> dict:
             }
             entry["margins"] = f.margins()
             entry["peak_abs_angle_cylinder"] = r.cylinder_peaks
+        if r.stiffness is not None:
+            entry["stiffness"] = {
+                "max_deflection": float(r.stiffness.displacement.max()),
+                "min_stiffness": float(r.stiffness.min_stiffness.min()),
+            }
         if r.dynamics is not None:
             dyn = r.dynamics
             entry["dynamics"] = {
@@ -345,7 +358,29 @@ def report_blocks(s: dict, config: StudyConfig) -> list[rp.Block]:
         blocks.append(rp.Figure("figures/efforts.png", "Fig. 4: leg forces and wrist torques "
                                 "along the screw motion"))
     blocks += _dynamics_blocks(s)
+    blocks += _stiffness_blocks(s)
     blocks += _table_two(s, chosen)
+    return blocks
+
+
+def _stiffness_blocks(s: dict) -> list[rp.Block]:
+    cases = {n: c["stiffness"] for n, c in s["cases"].items() if "stiffness" in c}
+    if not cases:
+        return []
+    rows = tuple((n, f"{c['max_deflection'] * 1e3:.3f}", f"{c['min_stiffness'] / 1e6:.2f}")
+                 for n, c in cases.items())
+    blocks: list[rp.Block] = [
+        rp.Heading("Stiffness (the paper's first claim, measured)", 2),
+        rp.Paragraph("Linear elastic model (pmwm_pin.stiffness): actuators as steel bars of the "
+                     "actuator tube's diameter in series with a 200 N/µm drive, the central "
+                     "axis as a steel beam of the central tube's diameter in bending and "
+                     "torsion, wrist joints of 10⁵ N·m/rad; Cartesian compliance by the "
+                     "unit-load method. Over the desired cylinder at the working depth, under "
+                     "the working push:"),
+        rp.Table(("case", "largest TCP deflection [mm]", "smallest stiffness [N/µm]"), rows),
+    ]
+    blocks += [rp.Figure(f"figures/stiffness_{n}.png", f"Stiffness map, design {n}")
+               for n in cases]
     return blocks
 
 

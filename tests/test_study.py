@@ -46,7 +46,10 @@ def test_summary_has_the_documented_shape(study):
         assert parts["process"] == pytest.approx(
             s["cases"][name]["screw_motion"]["peak_leg_force"], rel=1e-6)
         assert parts["gravity"] > 100 and parts["inertial"] > 0
-    assert "dynamics" not in s["cases"]["I"]
+    assert "dynamics" not in s["cases"]["I"] and "stiffness" not in s["cases"]["I"]
+    for name in ("II", "III"):
+        st = s["cases"][name]["stiffness"]
+        assert 1e-5 < st["max_deflection"] < 0.05 and st["min_stiffness"] > 1e5
     x = s["comparison"]["II_vs_III_peak_leg_force_percent_less"]
     m2 = s["cases"]["II"]["screw_motion"]["peak_leg_force"]
     m3 = s["cases"]["III"]["screw_motion"]["peak_leg_force"]
@@ -60,7 +63,7 @@ def test_files_and_figures_are_real(study):
     out, report, _ = study
     assert report == out / "report.md"
     for name in ("workspace_I", "workspace_II", "workspace_III", "joints_II", "joints_III",
-                 "efforts", "dynamics_II", "dynamics_III"):
+                 "efforts", "dynamics_II", "dynamics_III", "stiffness_II", "stiffness_III"):
         img = mpimg.imread(out / "figures" / f"{name}.png")
         colours = np.unique((img[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0)
         assert img.shape[0] > 400 and len(colours) > 50, name
@@ -70,7 +73,7 @@ def test_files_and_figures_are_real(study):
         model = pin.buildModelFromXML((out / "urdf" / f"pmwm_{case}.urdf").read_text())
         assert model.nq == 24
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 8 and 'src="figures/' not in html
+    assert html.count("data:image/png;base64,") == 10 and 'src="figures/' not in html
     assert oct((out / "summary.json").stat().st_mode & 0o777) in ("0o644", "0o664")
 
 

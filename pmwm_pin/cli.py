@@ -288,6 +288,76 @@ def _cmd_dynamics(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_optimize(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from . import optimize as opt
+
+    bounds = {}
+    if args.bounds:
+        from .study import read_settings
+
+        data = read_settings(args.bounds)
+        try:
+            bounds.update({k: tuple(float(x) for x in v)
+                           for k, v in data.get("bounds", data).items()})
+        except (TypeError, ValueError):
+            raise InvalidInput("--bounds", "each bound must be [lower, upper]") from None
+    for key in opt.PARAMETERS:
+        value = getattr(args, f"bound_{key}")
+        if value is not None:
+            bounds[key] = tuple(value)
+    config = opt.SearchConfig(bounds={**opt.DEFAULT_BOUNDS, **bounds},
+                              base=_design(args), objective=args.objective,
+                              samples=args.samples, rounds=args.rounds,
+                              per_round=args.per_round, seed=args.seed)
+    out = Path(args.output)
+    client = None
+    if args.serial:
+        runner = opt.serial_runner(config)
+    else:
+        if args.scheduler:
+            from distributed import Client
+
+            client = Client(args.scheduler)
+        else:
+            client = opt.local_client(args.workers)
+        runner = opt.dask_runner(config, client)
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(desc="candidates", unit="design")
+    try:
+        result = opt.search(config, out / "results.jsonl", runner,
+                            progress=(lambda rec: bar.update(1)) if bar else None)
+    finally:
+        if bar is not None:
+            bar.close()
+        if client is not None:
+            cluster = client.cluster
+            client.close()
+            if cluster is not None and not args.scheduler:
+                cluster.close()
+    path = opt.write_outputs(config, result, out, study=not args.no_study,
+                             progress=not args.quiet)
+    ok = len(result.records) - len(result.failures)
+    print(f"{len(result.records)} candidates, {ok} meet the desired workspace, "
+          f"{len(result.failures)} failed (reasons in {path})")
+    if result.best is None:
+        print("no candidate meets the desired workspace")
+        return 0
+    b = result.best
+    p = b["params"]
+    o = b["objectives"]
+    print(f"best by {config.objective}: r_B {p['r_B']:.3f} m, r_P {p['r_P']:.3f} m, l_min "
+          f"{p['l_min']:.3f} m, stroke {p['stroke']:.3f} m -> margin {o['margin'] * 1e3:.1f} "
+          f"mm, peak leg force {o['force'] / 1e3:.2f} kN, deflection "
+          f"{o['deflection'] * 1e3:.3f} mm")
+    print(f"Pareto set: {len(result.front)} designs; results: {out / 'results.jsonl'}")
+    return 0
+
+
 def _cmd_study(args: argparse.Namespace) -> int:
     from .study import StudyConfig, run_study
 
@@ -356,6 +426,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="write the PNG of the efforts here")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_dynamics)
+
+    p = sub.add_parser("optimize", help="search r_B, r_P, l_min, stroke for the best design")
+    _add_design_flags(p)
+    p.add_argument("--objective", choices=("margin", "force", "deflection"), default="force")
+    p.add_argument("--samples", type=int, default=16, help="Latin-hypercube candidates")
+    p.add_argument("--rounds", type=int, default=1, help="refinement rounds")
+    p.add_argument("--per-round", type=int, default=8, help="candidates per round")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--bounds", help="TOML file with a [bounds] table: r_B = [lo, hi] ...")
+    for key in ("r_B", "r_P", "l_min", "stroke"):
+        p.add_argument(f"--bound-{key.replace('_', '-')}", dest=f"bound_{key}", type=float,
+                       nargs=2, metavar=("LO", "HI"), help=f"search range of {key} [m]")
+    p.add_argument("--scheduler", help="address of a Dask scheduler (tcp://host:port)")
+    p.add_argument("--workers", type=int, default=2, help="local cluster workers")
+    p.add_argument("--serial", action="store_true", help="no Dask: evaluate in this process")
+    p.add_argument("--output", default="optimize", help="output folder (resumable)")
+    p.add_argument("--no-study", action="store_true", help="skip the winner's study")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_optimize)
 
     p = sub.add_parser("view", help="meshcat: the robot playing the screw motion")
     _add_design_flags(p)

@@ -69,13 +69,14 @@ def in_collision_batch(robot, q: np.ndarray, *, threads: int | None = None,
     """Self-collision of N configurations (N, nq), in parallel threads (coal broad phase).
 
     Uses Pinocchio's ``BroadPhaseManagerPool`` (dynamic AABB tree) with
-    ``computeCollisionsInParallel``; ``threads`` defaults to every core. Returns (N,) bools.
+    ``computeCollisionsInParallel``; ``threads`` defaults to ``$PMWM_THREADS`` or every core
+    (a Dask worker of the design search sets 1). Returns (N,) bools.
     """
     q = np.asarray(q, dtype=float)
     out = np.zeros(len(q), dtype=bool)
     if not len(q):
         return out
-    threads = threads or (os.cpu_count() or 1)
+    threads = threads or int(os.environ.get("PMWM_THREADS", 0)) or (os.cpu_count() or 1)
     pool = robot.__dict__.get("_broadphase_pool")
     if pool is None or robot.__dict__.get("_broadphase_threads") != threads:
         pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(

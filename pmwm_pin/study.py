@@ -83,30 +83,7 @@ class StudyConfig:
         Keys: the fields above except ``designs``, plus ``cases`` (names of Table I) and
         ``designs`` (name -> parameters, optionally ``case = "II"`` as the starting point).
         """
-        p = Path(path)
-        try:
-            text = p.read_text()
-        except OSError as exc:
-            raise InvalidInput("config", f"cannot read {p}: {exc.strerror}") from None
-        try:
-            if p.suffix.lower() == ".toml":
-                try:
-                    import tomllib
-                except ModuleNotFoundError:  # Python 3.10
-                    import tomli as tomllib
-                data = tomllib.loads(text)
-            elif p.suffix.lower() in (".yaml", ".yml"):
-                import yaml
-
-                data = yaml.safe_load(text) or {}
-            else:
-                raise InvalidInput("config", f"{p.name}: expected a .toml, .yaml or .yml file")
-        except PmwmError:
-            raise
-        except Exception as exc:  # the parsers' own errors
-            raise InvalidInput("config", f"{p.name} is not valid: {exc}") from None
-        if not isinstance(data, dict):
-            raise InvalidInput("config", f"{p.name}: expected a table of settings")
+        data = read_settings(path)
         return cls.from_mapping({**data, **{k: v for k, v in overrides.items()
                                             if v is not None}})
 
@@ -132,6 +109,39 @@ class StudyConfig:
         if designs:
             kwargs["designs"] = designs
         return cls(**kwargs)
+
+
+def read_settings(path: str | os.PathLike) -> dict:
+    """A TOML (.toml) or YAML (.yaml, .yml) file of settings as a dict.
+
+    Raises:
+        InvalidInput: unreadable, unknown format, not valid, or not a table.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise InvalidInput("config", f"cannot read {p}: {exc.strerror}") from None
+    try:
+        if p.suffix.lower() == ".toml":
+            try:
+                import tomllib
+            except ModuleNotFoundError:  # Python 3.10
+                import tomli as tomllib
+            data = tomllib.loads(text)
+        elif p.suffix.lower() in (".yaml", ".yml"):
+            import yaml
+
+            data = yaml.safe_load(text) or {}
+        else:
+            raise InvalidInput("config", f"{p.name}: expected a .toml, .yaml or .yml file")
+    except PmwmError:
+        raise
+    except Exception as exc:  # the parsers' own errors
+        raise InvalidInput("config", f"{p.name} is not valid: {exc}") from None
+    if not isinstance(data, dict):
+        raise InvalidInput("config", f"{p.name}: expected a table of settings")
+    return data
 
 
 # ---------------------------------------------------------------------------- running

@@ -101,7 +101,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     from .kinematics import ACTUATED_NAMES, SERIAL_NAMES
     from .robot import load
 
-    robot = load(_design(args))
+    robot = load(_design(args), q0="reference")
     pose = pin.SE3(_rotation(args), np.array(args.position, dtype=float))
     res = robot.inverse_kinematics(pose)
     passive = robot.passive_angles(res.q)
@@ -122,7 +122,7 @@ def _cmd_fk(args: argparse.Namespace) -> int:
     from .kinematics import SERIAL_NAMES
     from .robot import load
 
-    robot = load(_design(args))
+    robot = load(_design(args), q0="reference")
     res = robot.forward_kinematics(np.array(args.actuated, dtype=float))
     rpy = pin.rpy.matrixToRpy(res.pose.rotation)
     passive = robot.passive_angles(res.q)
@@ -174,7 +174,7 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
 
     if not args.spacing > 0:
         raise InvalidInput("--spacing", f"must be positive, got {args.spacing}")
-    robot = load(_design(args))
+    robot = load(_design(args), q0="reference")
     rep = workspace_report(robot, spacing=args.spacing, collision=not args.no_collision,
                            progress=not args.json)
     fit = rep.pop("fit")
@@ -223,7 +223,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
         workspace = sweep(robot, spacing=0.04, collision=False)
     viewer, qs = screw_motion_scene(robot, samples=args.samples, frames=args.frames,
-                                    cylinder=not args.no_cylinder, workspace=workspace)
+                                    cylinder=not args.no_cylinder, workspace=workspace,
+                                    colour_by=args.colour_by, collisions=args.collisions)
     try:
         if args.html:
             path = viewer.save_html(args.html)
@@ -239,25 +240,24 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 def _cmd_dynamics(args: argparse.Namespace) -> int:
     from .dynamics import Payload
-    from .robot import load
+    from .robot import load, working_depth
     from .screw import screw_dynamics
-    from .workspace import desired_fit
 
     if not args.feed > 0:
         raise InvalidInput("--feed", f"must be positive, got {args.feed}")
-    robot = load(_design(args))
-    fit = desired_fit(robot, collision=False)
-    if not fit.meets:
+    robot = load(_design(args), q0="reference")
+    depth = working_depth(robot.design)
+    if depth is None:
         raise InvalidInput("--case", f"design {robot.design.name} does not meet the desired "
                            "workspace: no working placement for the screw motion")
     payload = None
     if args.payload:
         payload = Payload(args.payload, tuple(args.payload_com))
-    dyn = screw_dynamics(robot, fit.working_depth, feed=args.feed, force=args.force,
+    dyn = screw_dynamics(robot, depth, feed=args.feed, force=args.force,
                          payload=payload, samples=args.samples)
     parts = {k: {"peak": np.abs(v).max(axis=0).tolist(),
                  "rms": np.sqrt((v**2).mean(axis=0)).tolist()} for k, v in dyn.parts().items()}
-    rep = {"design": robot.design.name, "working_depth": fit.working_depth, "feed": args.feed,
+    rep = {"design": robot.design.name, "working_depth": depth, "feed": args.feed,
            "duration": float(dyn.t[-1]), "parts": parts,
            "total": {"peak": np.abs(dyn.total).max(axis=0).tolist(),
                      "rms": np.sqrt((dyn.total**2).mean(axis=0)).tolist()},
@@ -270,7 +270,7 @@ def _cmd_dynamics(args: argparse.Namespace) -> int:
         print(json.dumps(rep, indent=2))
         return 0
     print(f"design {rep['design']}: screw motion at {args.feed * 1e3:.0f} mm/s "
-          f"({rep['duration']:.1f} s), working depth {fit.working_depth:.4f} m")
+          f"({rep['duration']:.1f} s), working depth {depth:.4f} m")
     print(f"  {'effort':12s} " + " ".join(f"{n:>14s}" for n in
                                             ("leg1 [N]", "leg2 [N]", "leg3 [N]", "roll [N·m]",
                                              "pitch [N·m]", "tool [N·m]")))
@@ -452,6 +452,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=121, help="frames of the screw motion")
     p.add_argument("--frames", action="store_true", help="show the loop-closure frames")
     p.add_argument("--workspace", action="store_true", help="show the workspace points")
+    p.add_argument("--colour-by", choices=("binding", "singularity"), default="binding",
+                   help="colour of the workspace points")
+    p.add_argument("--collisions", action="store_true",
+                   help="highlight the bodies that collide at the first frame")
     p.add_argument("--no-cylinder", action="store_true", help="hide the desired cylinder")
     p.set_defaults(func=_cmd_view)
 

@@ -124,7 +124,7 @@ def evaluate_candidate(cid: str, params: Mapping[str, float], base: Design,
         from .workspace import desired_fit, working_rotation
 
         design = base.replace(**params)
-        robot = load(design)
+        robot = load(design, q0="reference")
         fit = desired_fit(robot, resolution=settings.resolution, scan_step=settings.scan_step,
                           collision=settings.collision)
         if not fit.meets:

@@ -17,6 +17,7 @@ mapped by joint name; ``a`` = (l1, l2, l3, θ4, θ5, θ6) the actuated coordinat
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -164,6 +165,12 @@ class Robot(RobotWrapper):
             for name, state in description.reference_states(srdf_xml).items()
         }
         self.q0 = self.reference_configurations["q0"].copy()
+        self.q0_source = "reference q0 of the SRDF (legs at mid-stroke)"
+
+    @property
+    def q0_depth(self) -> float:
+        """Depth of the platform centre O3 at ``q0`` [m] (|O0 O3|, on z0)."""
+        return float(self.joints_from_q(self.q0)[kin.COLUMN["central_slide"]])
 
     # ------------------------------------------------------------------ configurations
     def q_from_joints(self, joints: np.ndarray) -> np.ndarray:
@@ -456,11 +463,33 @@ def _check_vector(name: str, value, n: int) -> list[float]:
     return v
 
 
-def load(case_or_design: str | Design = "II") -> Robot:
+@functools.lru_cache(maxsize=32)
+def working_depth(design: Design) -> float | None:
+    """The working depth [m] of ``design``: middle of its desired-fit band (None: no band)."""
+    from .workspace import desired_fit
+
+    return desired_fit(Robot(design)).working_depth
+
+
+def load(case_or_design: str | Design = "II", *, q0: str = "working") -> Robot:
     """Load a design case (``"I"``, ``"II"``, ``"III"``) or a :class:`Design` as a :class:`Robot`.
 
-    Each call returns a new :class:`Robot` with its own datas; the rendered XML is cached per
-    design.
+    ``q0``: ``"working"`` (default) puts ``robot.q0`` at the working placement: the platform
+    centre on z0 at the working depth of the desired fit (about 0.5 s the first time for a
+    design, then cached), the tool at the working orientation; a design that does not meet
+    the desired workspace keeps the reference ``q0`` (legs at mid-stroke). ``"reference"``
+    keeps the SRDF's ``q0`` (legs at mid-stroke, wrist (0, 45°, 0)) without the fit.
+    ``robot.q0_depth`` [m] and ``robot.q0_source`` say which. Each call returns a new
+    :class:`Robot` with its own datas; the rendered XML is cached per design.
     """
+    if q0 not in ("working", "reference"):
+        raise InvalidInput("q0", f"{q0!r} is not 'working' or 'reference'")
     design = case_or_design if isinstance(case_or_design, Design) else Design.case(case_or_design)
-    return Robot(design)
+    robot = Robot(design)
+    depth = working_depth(design) if q0 == "working" else None
+    if depth is not None:
+        from .workspace import platform_configurations
+
+        robot.q0 = platform_configurations(robot, np.array([[0.0, 0.0, depth]]))[0]
+        robot.q0_source = "working depth of the desired fit"
+    return robot

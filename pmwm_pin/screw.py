@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .exceptions import InvalidInput, Unreachable, Violation
+from .exceptions import InvalidInput, Unreachable
 from .kinematics import JOINT_NAMES
 from .statics import WORKING_FORCE, CentralAxisWrench, working_wrench
 from .workspace import DESIRED_HEIGHT, DESIRED_RADIUS, platform_configurations, working_rotation
@@ -81,6 +81,17 @@ class ScrewMotion:
                 "central": float(np.abs(j[:, CENTRAL]).max())}
 
 
+def _require_reachable(robot, joints: np.ndarray, where) -> None:
+    """Raise :class:`Unreachable` for the first row of ``joints`` outside a joint range.
+
+    ``where(k)`` describes row k for the message.
+    """
+    ok = ((joints >= robot.lower) & (joints <= robot.upper)).all(axis=1)
+    if not ok.all():
+        k = int(np.argmax(~ok))
+        raise Unreachable(robot.violations(joints[k]), where(k))
+
+
 def screw_motion(robot, depth: float, *, force: float = WORKING_FORCE,
                  radius: float = DESIRED_RADIUS, height: float = DESIRED_HEIGHT,
                  turns: float = 2.0, samples: int = 401) -> ScrewMotion:
@@ -93,12 +104,8 @@ def screw_motion(robot, depth: float, *, force: float = WORKING_FORCE,
     rot = working_rotation()
     q = platform_configurations(robot, pts, tool_rotation=rot)
     joints = robot.joints_from_q(q)
-    ok = (joints >= robot.lower) & (joints <= robot.upper)
-    if not ok.all():
-        k = int(np.argmax(~ok.all(axis=1)))
-        bad = [Violation(JOINT_NAMES[j], float(joints[k, j]), float(robot.lower[j]),
-                         float(robot.upper[j])) for j in np.flatnonzero(~ok[k])]
-        raise Unreachable(bad, f"screw motion sample {k} at O3 = {np.round(pts[k], 4).tolist()}")
+    _require_reachable(robot, joints,
+                       lambda k: f"screw motion sample {k} at O3 = {np.round(pts[k], 4).tolist()}")
     w = working_wrench(rot, force)
     return ScrewMotion(pts, q, joints, w, robot.actuator_efforts(q, w),
                        robot.central_axis_wrench(q, w))
@@ -228,12 +235,7 @@ def screw_dynamics(robot, depth: float, *, feed: float = 0.1, force: float = WOR
     q = platform_configurations(robot, helix_at(t, depth, feed, radius=radius, height=height,
                                                 turns=turns), tool_rotation=rot)
     joints = robot.joints_from_q(q)
-    ok = (joints >= robot.lower) & (joints <= robot.upper)
-    if not ok.all():
-        k = int(np.argmax(~ok.all(axis=1)))
-        bad = [Violation(JOINT_NAMES[j], float(joints[k, j]), float(robot.lower[j]),
-                         float(robot.upper[j])) for j in np.flatnonzero(~ok[k])]
-        raise Unreachable(bad, f"screw motion at t = {t[k]:.3f} s")
+    _require_reachable(robot, joints, lambda k: f"screw motion at t = {t[k]:.3f} s")
     w = working_wrench(rot, force)
     parts = {name: np.empty((samples, 6)) for name in
              ("gravity", "inertial", "payload", "process", "total")}

@@ -60,12 +60,7 @@ def efforts(g: Geometry, joints: np.ndarray, wrench: np.ndarray, *,
     """
     m = paper_matrices(g, joints)
     w = _as_batch(wrench, len(m.K), "wrench")
-    _, ks = scaled(m.J_c, m.K, _l(g, length))
-    smin = np.linalg.svd(ks, compute_uv=False)[:, -1]
-    bad = ~(smin >= tol)
-    if bad.any():
-        k = int(np.argmax(bad))
-        raise SingularConfiguration(float(smin[k]), "parallel")
+    _require_regular(scaled(m.J_c, m.K, _l(g, length))[1], "parallel", tol)
     jw = np.einsum("nji,nj->ni", m.J_c, w)  # J_cᵀ w: generalized forces on θ1 … θ6
     legs = np.linalg.solve(np.swapaxes(m.K, -1, -2), jw[:, :3, None])[..., 0]
     return np.concatenate([legs, jw[:, 3:]], axis=1)
@@ -81,14 +76,17 @@ def tool_wrench(g: Geometry, joints: np.ndarray, tau: np.ndarray, *,
     """
     m = paper_matrices(g, joints)
     t = _as_batch(tau, len(m.K), "efforts")
-    jcs, _ = scaled(m.J_c, m.K, _l(g, length))
-    smin = np.linalg.svd(jcs, compute_uv=False)[:, -1]
-    bad = ~(smin >= tol)
-    if bad.any():
-        k = int(np.argmax(bad))
-        raise SingularConfiguration(float(smin[k]), "serial")
+    _require_regular(scaled(m.J_c, m.K, _l(g, length))[0], "serial", tol)
     gen = np.concatenate([np.einsum("nji,nj->ni", m.K, t[:, :3]), t[:, 3:]], axis=1)  # K̂ᵀ τ
     return np.linalg.solve(np.swapaxes(m.J_c, -1, -2), gen[..., None])[..., 0]
+
+
+def _require_regular(matrices: np.ndarray, kind: str, tol: float) -> None:
+    """Raise :class:`SingularConfiguration` for the first scaled matrix with σ_min < ``tol``."""
+    smin = np.linalg.svd(matrices, compute_uv=False)[:, -1]
+    bad = ~(smin >= tol)
+    if bad.any():
+        raise SingularConfiguration(float(smin[int(np.argmax(bad))]), kind)
 
 
 def _l(g: Geometry, length: float | None) -> float:

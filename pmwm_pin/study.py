@@ -200,7 +200,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
         started = True
 
     stage("URDF")
-    robot = load(design)
+    robot = load(design, q0="reference")
     write_urdf(design, folder / "urdf" / f"pmwm_{name}.urdf")
     stage("desired workspace")
     fit = ws.desired_fit(robot, radius=config.radius, height=config.height,

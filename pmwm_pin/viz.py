@@ -237,20 +237,23 @@ def _rgb_int(colour: Sequence[float]) -> int:
 
 
 def screw_motion_scene(robot, *, depth: float | None = None, samples: int = 121,
-                       cylinder: bool = True, frames: bool = False,
-                       workspace=None) -> tuple[Viewer, np.ndarray]:
+                       cylinder: bool = True, frames: bool = False, workspace=None,
+                       colour_by: str = "binding",
+                       collisions: bool = False) -> tuple[Viewer, np.ndarray]:
     """A viewer with the screw motion at the working depth loaded as an animation.
 
     Returns the viewer and the closed configurations of the motion. ``depth`` defaults to the
     working depth of the desired fit (mid-stroke when the design does not meet it).
+    ``workspace``: a sweep to show as points coloured by ``colour_by``; ``collisions``:
+    highlight the bodies that collide at the first frame.
     """
+    from .robot import working_depth
     from .screw import screw_motion
-    from .workspace import desired_fit
 
     if depth is None:
-        fit = desired_fit(robot, collision=False)
         d = robot.design
-        depth = fit.working_depth if fit.meets else d.l_min + d.stroke / 2
+        depth = working_depth(d) or math.sqrt((d.l_min + d.stroke / 2) ** 2
+                                              - (d.r_B - d.r_P) ** 2)
     motion = screw_motion(robot, depth, samples=samples)
     viewer = Viewer(robot)
     viewer.display(motion.q[0])
@@ -259,7 +262,9 @@ def screw_motion_scene(robot, *, depth: float | None = None, samples: int = 121,
     if frames:
         viewer.show_closure_frames()
     if workspace is not None:
-        viewer.show_workspace(workspace)
+        viewer.show_workspace(workspace, colour_by=colour_by)
+    if collisions:
+        viewer.highlight_collisions()
     from .workspace import working_rotation
 
     d = robot.design

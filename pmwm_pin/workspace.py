@@ -671,7 +671,7 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
     from .design import Design
     from .robot import load
 
-    robot = load(design_or_robot) if isinstance(design_or_robot, Design | str) \
+    robot = load(design_or_robot, q0="reference") if isinstance(design_or_robot, Design | str) \
         else design_or_robot
     prob = Problem.from_robot(robot, sigma_threshold=sigma_threshold)
     d = robot.design

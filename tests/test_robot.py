@@ -35,25 +35,50 @@ def test_load_accepts_a_design_and_gives_independent_datas():
     assert a.model.upperPositionLimit[a.q_index[3]] == pytest.approx(1.6)
 
 
-def test_q0_closes_the_loops_at_the_documented_pose(robot):
+def tcp_on_axis(design, depth):
+    """Independent: the TCP when O3 is on z0 at ``depth`` with the wrist at (0, 45°, 0)."""
+    return np.array([0, 0, depth + design.d4 + design.d5]) + design.d6 * ry(math.pi / 4)[:, 2]
+
+
+def test_reference_q0_closes_the_loops_at_mid_stroke(robot):
     d = robot.design
-    assert robot.closure_residual(robot.q0) < 1e-10
-    # independent: legs at mid-stroke, platform parallel to the base on z0, wrist (0, 45°, 0)
+    ref = robot.reference_configurations["q0"]
+    assert robot.closure_residual(ref) < 1e-10
+    # legs at mid-stroke, platform parallel to the base on z0, wrist (0, 45°, 0)
     mid = d.l_min + d.stroke / 2
     depth = math.sqrt(mid**2 - (d.r_B - d.r_P) ** 2)
-    o6 = np.array([0, 0, depth + d.d4 + d.d5]) + d.d6 * ry(math.pi / 4)[:, 2]
-    tool = robot.tool_placement(robot.q0)
-    assert np.allclose(tool.translation, o6, atol=1e-12)
+    tool = robot.tool_placement(ref)
+    assert np.allclose(tool.translation, tcp_on_axis(d, depth), atol=1e-12)
     assert np.allclose(tool.rotation, ry(math.pi / 4), atol=1e-12)
-    platform = robot.framePlacement(robot.q0, robot.model.getFrameId("platform"))
+    platform = robot.framePlacement(ref, robot.model.getFrameId("platform"))
     assert np.allclose(platform.translation, [0, 0, depth], atol=1e-12)
     assert np.allclose(platform.rotation, np.eye(3), atol=1e-12)
-    q = robot.joints_from_q(robot.q0)
-    lo, hi = robot.lower, robot.upper
-    assert np.all((q > lo) & (q < hi)), "q0 is strictly inside every joint range"
+    q = robot.joints_from_q(ref)
+    assert np.all((q > robot.lower) & (q < robot.upper)), "inside every joint range"
     home = robot.reference_configurations["home"]
     assert robot.closure_residual(home) < 1e-10
     assert robot.q0 is not robot.reference_configurations["q0"]
+
+
+def test_q0_is_the_working_placement(robot, case):
+    from pmwm_pin import workspace as ws
+
+    d = robot.design
+    assert robot.closure_residual(robot.q0) < 1e-10
+    fit = ws.desired_fit(robot)
+    if fit.meets:  # II, III: the middle of the depth band
+        assert robot.q0_depth == pytest.approx(fit.working_depth, abs=1e-12)
+        assert "working depth" in robot.q0_source
+    else:  # I: the reference q0
+        assert np.array_equal(robot.q0, robot.reference_configurations["q0"])
+        assert "mid-stroke" in robot.q0_source
+    tool = robot.tool_placement(robot.q0)
+    assert np.allclose(tool.translation, tcp_on_axis(d, robot.q0_depth), atol=1e-12)
+    assert np.allclose(tool.rotation, ry(math.pi / 4), atol=1e-12)
+    ref = pmwm_pin.load(d, q0="reference")
+    assert np.array_equal(ref.q0, robot.reference_configurations["q0"])
+    with pytest.raises(pmwm_pin.InvalidInput, match="q0"):
+        pmwm_pin.load(d, q0="home")
 
 
 def test_mobility_is_six(robot):

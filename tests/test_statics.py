@@ -67,7 +67,7 @@ def test_a_push_along_the_axis_is_shared_by_the_legs(robots, case):
     """
     robot = robots[case]
     d = robot.design
-    q = robot.q0
+    q = robot.reference_configurations["q0"]  # legs at mid-stroke
     o6 = robot.tool_placement(q).translation
     force = np.array([0.0, 0.0, 3000.0])
     moment = np.cross(np.array([0.0, 0.0, o6[2]]) - o6, force)  # line of action on z0

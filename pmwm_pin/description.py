@@ -18,8 +18,12 @@ from pathlib import Path
 from .design import Design
 from .exceptions import DescriptionError
 
-#: Folder holding ``pmwm.urdf.xacro``, ``pmwm.srdf.xacro`` and ``meshes/``.
-DESCRIPTION_DIR = Path(__file__).resolve().parent.parent / "description"
+#: Folder holding ``pmwm.urdf.xacro``, ``pmwm.srdf.xacro`` and ``meshes/``: ``assets/`` in the
+#: installed package (a wheel), else ``description/`` at the project's root (editable install).
+DESCRIPTION_DIR = next((d for d in (Path(__file__).resolve().parent / "assets",
+                                    Path(__file__).resolve().parent.parent / "description")
+                        if (d / "pmwm.urdf.xacro").is_file()),
+                       Path(__file__).resolve().parent.parent / "description")
 URDF_XACRO = DESCRIPTION_DIR / "pmwm.urdf.xacro"
 SRDF_XACRO = DESCRIPTION_DIR / "pmwm.srdf.xacro"
 MESH_DIR = DESCRIPTION_DIR / "meshes"

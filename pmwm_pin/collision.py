@@ -91,3 +91,19 @@ def in_collision_batch(robot, q: np.ndarray, *, threads: int | None = None,
         block = np.asfortranarray(q[s:s + chunk].T)
         out[s:s + chunk] = pin.computeCollisionsInParallel(threads, pool, block, True, False)
     return out
+
+
+def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
+    """Smallest distance between active pairs over configurations q (N, nq) [m], and its pair."""
+    model, data = robot.model, robot.model.createData()
+    geom, gdata = robot.collision_model, pin.GeometryData(robot.collision_model)
+    best, pair = np.inf, ("", "")
+    for qq in np.asarray(q, float):
+        pin.computeDistances(model, data, geom, gdata, qq)
+        d = np.array([r.min_distance for r in gdata.distanceResults])
+        k = int(np.argmin(d))
+        if d[k] < best:
+            cp = geom.collisionPairs[k]
+            best, pair = float(d[k]), (link_of(model, geom, cp.first),
+                                       link_of(model, geom, cp.second))
+    return best, pair

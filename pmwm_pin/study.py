@@ -261,6 +261,7 @@ def summary(results: list[CaseResult]) -> dict:
                 "peak_central_torsion": float(np.abs(m.central.torsion).max()),
             }
             entry["margins"] = f.margins()
+            entry["collision_pair"] = list(f.working.collision_pair or ())
             entry["peak_abs_angle_cylinder"] = r.cylinder_peaks
         if r.stiffness is not None:
             entry["stiffness"] = {
@@ -351,6 +352,11 @@ def report_blocks(s: dict, config: StudyConfig) -> list[rp.Block]:
                 f"{lim[0]['binding']}, the deep end by {lim[1]['binding']}."))
             rows = tuple((k, f"{v * 1e3:.2f}") for k, v in list(c["margins"].items())[:8])
             blocks.append(rp.Table(("constraint (at the working depth)", "margin [mm]"), rows))
+            if "self-collision" in c["margins"]:
+                a, b = c["collision_pair"]
+                blocks.append(rp.Paragraph(
+                    f"Closest bodies over the cylinder: {a} and {b}, "
+                    f"{c['margins']['self-collision'] * 1e3:.0f} mm apart."))
         else:
             lim = c["band_limits"][0]
             blocks.append(rp.Paragraph(

@@ -465,7 +465,10 @@ class CylinderCheck:
         samples: number of points evaluated.
         unresolved: cells of the finest spacing whose sample is feasible but closer than the
             cell size to a boundary (a violation, if any, is within that cell).
-        distances: per constraint, the smallest first-order distance over the samples [m].
+        distances: per constraint, the smallest first-order distance over the samples [m];
+            at the working depth also "self-collision", the smallest distance between the
+            bodies of an active collision pair on 40 mm samples [m].
+        collision_pair: the links of that smallest distance.
     """
 
     depth: float
@@ -476,6 +479,7 @@ class CylinderCheck:
     samples: int
     unresolved: int
     distances: dict[str, float] = field(default_factory=dict)
+    collision_pair: tuple[str, str] | None = None
 
 
 SAFETY = 1.25  #: a cell is certified when its sample's clearance ≥ SAFETY × half-diagonal
@@ -740,4 +744,14 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
         return DesiredFit(False, None, [], None, resolution, None, [best], radius, height)
     band = max(bands, key=lambda b: b[1] - b[0])
     mid = 0.5 * (band[0] + band[1])
-    return DesiredFit(True, band, bands, mid, resolution, fine(mid), limits, radius, height)
+    working = fine(mid)
+    if collision:  # the distance to self-collision at the working depth, on 40 mm samples
+        from .collision import min_distance
+
+        cells, size = _cylinder_cells(mid, radius, height, 0.04)
+        _, samples = _project(cells, size, radius)
+        dist, pair = min_distance(robot, platform_configurations(
+            robot, samples, tool_rotation=prob.tool_rotation))
+        working.distances["self-collision"] = dist
+        working.collision_pair = pair
+    return DesiredFit(True, band, bands, mid, resolution, working, limits, radius, height)

@@ -151,7 +151,7 @@ def test_sections_and_the_dense_sweep_agree(robots):
     assert sweep.volume == pytest.approx(ws.volume_from_sections(secs), rel=0.03)
 
 
-def test_desired_fit_matches_the_paper(fits):
+def test_desired_fit_matches_the_paper(fits, robots):
     assert not fits["I"].meets and fits["I"].depth_band is None
     assert fits["II"].meets and fits["III"].meets
     for case in ("II", "III"):
@@ -162,6 +162,10 @@ def test_desired_fit_matches_the_paper(fits):
         assert f.working.fits and f.working.unresolved == 0
         assert min(f.margins().values()) > 0
         assert len(f.limits) == 2 and all(not c.fits for c in f.limits)
+        # the closest bodies are really that far apart somewhere in the cylinder
+        gap = f.margins()["self-collision"]
+        assert 0.05 < gap < 1.0 and all(robots[case].model.existFrame(n)
+                                        for n in f.working.collision_pair)
     best = fits["I"].limits[0]
     assert best.clearance < 0 and best.binding.rsplit(" ", 1)[1] in ("lower", "upper")
 

@@ -352,6 +352,11 @@ def report_blocks(s: dict, config: StudyConfig) -> list[rp.Block]:
                 f"{lim[0]['binding']}, the deep end by {lim[1]['binding']}."))
             rows = tuple((k, f"{v * 1e3:.2f}") for k, v in list(c["margins"].items())[:8])
             blocks.append(rp.Table(("constraint (at the working depth)", "margin [mm]"), rows))
+            m = c["screw_motion"]
+            blocks.append(rp.Paragraph(
+                f"Central axis along the screw motion (to size it): peak bending moment "
+                f"{m['peak_central_bending']:.0f} N·m at the platform, peak torsion "
+                f"{m['peak_central_torsion']:.0f} N·m."))
             if "self-collision" in c["margins"]:
                 a, b = c["collision_pair"]
                 blocks.append(rp.Paragraph(

@@ -47,9 +47,9 @@ def mid_depth(d):
 @st.composite
 def serial(draw, case):
     d = pmwm_pin.Design.case(case)
-    return np.array([
-        draw(st.floats(-0.12, 0.12)), draw(st.floats(-0.12, 0.12)),
-        mid_depth(d) + draw(st.floats(-0.12, 0.12)),
+    return np.array([  # central axis ±17°, depth ±0.3 m around mid-stroke: ~80-90 % reachable
+        draw(st.floats(-0.3, 0.3)), draw(st.floats(-0.3, 0.3)),
+        mid_depth(d) + draw(st.floats(-0.3, 0.3)),
         draw(st.floats(-3.1, 3.1)), draw(st.floats(0.05, 1.5)), draw(st.floats(-3.1, 3.1)),
     ])
 

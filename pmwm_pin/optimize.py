@@ -126,12 +126,12 @@ def evaluate_candidate(cid: str, params: Mapping[str, float], base: Design,
         design = base.replace(**params)
         robot = load(design, q0="reference")
         fit = desired_fit(robot, resolution=settings.resolution, scan_step=settings.scan_step,
-                          collision=settings.collision)
+                          collision=settings.collision, explain=False)
         if not fit.meets:
             best = fit.limits[0]
             return {**record, "status": "failed",
-                    "reason": f"does not meet the desired workspace: {best.binding} violated "
-                              f"by {-best.clearance * 1e3:.1f} mm at its best depth"}
+                    "reason": f"does not meet the desired workspace (least violated at centre "
+                              f"depth {best.depth:.3f} m: {best.binding})"}
         motion = screw_motion(robot, fit.working_depth, force=settings.force,
                               samples=settings.samples)
         smap = stiffness_map(robot, fit.working_depth, spacing=settings.stiffness_spacing,

@@ -496,7 +496,8 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
     negative clearance is a violation: the cylinder does not fit. A sample whose clearance
     is at least 1.25 ρ certifies its cell (the clearance is a first-order distance to the
     nearest constraint boundary). Other cells are split in eight, down to ``finest``.
-    Self-collision is checked by coal at every sample.
+    Self-collision is checked by coal at every sample (in one batch, once the joint ranges
+    and singularity thresholds hold everywhere).
     """
     from .collision import in_collision_batch
 
@@ -504,6 +505,7 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
     total, unresolved = 0, 0
     worst = (math.inf, np.zeros(3), "")
     dmin = np.full(len(CONSTRAINTS) - 1, np.inf)
+    checked: list[np.ndarray] = []
     while len(centres):
         centres, samples = _project(centres, size, radius)
         raw, _ = _feasibility(prob, samples.T.copy())  # cheap: no gradients
@@ -519,13 +521,7 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
         if worst[0] < 0:
             return CylinderCheck(depth, False, worst[0], worst[1], worst[2], total,
                                  unresolved, _named(dmin))
-        if collision:  # every sample is reachable here
-            hit = in_collision_batch(robot, platform_configurations(
-                robot, samples, tool_rotation=prob.tool_rotation))
-            if hit.any():
-                k = int(np.argmax(hit))
-                return CylinderCheck(depth, False, -math.inf, samples[k], "self-collision",
-                                     total, unresolved, _named(dmin))
+        checked.append(samples)
         rho = 0.5 * float(np.linalg.norm(size))
         open_cells = centres[ev.clearance < SAFETY * rho]
         if size.max() <= finest * (1 + 1e-9):
@@ -535,6 +531,14 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
         offsets = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
                             for sz in (-1, 1)]) * size / 2
         centres = (open_cells[:, None, :] + offsets[None]).reshape(-1, 3)
+    if collision and checked:  # every sample, all levels, in one coal batch
+        samples = np.vstack(checked)
+        hit = in_collision_batch(robot, platform_configurations(
+            robot, samples, tool_rotation=prob.tool_rotation))
+        if hit.any():
+            k = int(np.argmax(hit))
+            return CylinderCheck(depth, False, -math.inf, samples[k], "self-collision",
+                                 total, unresolved, _named(dmin))
     return CylinderCheck(depth, True, worst[0], worst[1], worst[2], total, unresolved,
                          _named(dmin))
 
@@ -663,7 +667,8 @@ class DesiredFit:
 def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
                 height: float = DESIRED_HEIGHT, resolution: float = 0.001,
                 scan_step: float = 0.01, sigma_threshold: float = SIGMA_THRESHOLD,
-                collision: bool = True, progress: bool = False) -> DesiredFit:
+                collision: bool = True, progress: bool = False,
+                explain: bool = True) -> DesiredFit:
     """Find the band of centre depths at which the desired cylinder fits (see module doc).
 
     Centre depths are scanned every ``scan_step`` [m] (first all at once on 60 mm cells without
@@ -671,6 +676,8 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
     samples in one batch); the ends of
     each feasible run are then bisected to ``resolution`` with cells refined to ``resolution``
     (so a violation larger than a ``resolution`` cell anywhere in the cylinder is found).
+    When the cylinder fits nowhere, ``explain`` finds the depth where it misses least on
+    fixed grids (otherwise the scan's least-violated depth is reported, which is cheaper).
     """
     from .design import Design
     from .robot import load
@@ -737,6 +744,9 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
             ends.append(a)
             limits.append(fail)
         bands.append((ends[0], ends[1]))
+    if not bands and not explain:
+        best = max(coarse, key=lambda c: c.clearance)
+        return DesiredFit(False, None, [], None, resolution, None, [best], radius, height)
     if not bands:  # where does it miss least? coarse over every depth, then finer near it
         best = _best_attempt(prob, depths, radius, height, spacing=0.08)
         near = depths[np.abs(depths - best.depth) <= 3.5 * scan_step]

@@ -158,7 +158,6 @@ class Robot(RobotWrapper):
         self.lower = model.lowerPositionLimit[self.q_index].copy()
         self.upper = model.upperPositionLimit[self.q_index].copy()
         self._lower, self._upper = self.lower.tolist(), self.upper.tolist()
-        self._length = design.d4 + design.d5 + design.d6  # L of the singularity measures
         self.reference_configurations = {
             name: self.forward_kinematics(
                 np.array([state[n] for n in kin.ACTUATED_NAMES])).q
@@ -369,7 +368,8 @@ class Robot(RobotWrapper):
         if method == "pinocchio":
             return jac.pinocchio_jacobian(self.model, self.data, self.closures,
                                           np.asarray(q, float), self.actuated_v, self.passive_v,
-                                          self.model.getFrameId("tool"), self._length)
+                                          self.model.getFrameId("tool"),
+                                          jac._length(self.geometry, None))
         raise InvalidInput("method", f"{method!r} is not 'paper' or 'pinocchio'")
 
     def jacobian_batch(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -422,17 +422,20 @@ class Robot(RobotWrapper):
         """
         return statics.central_axis_wrench(self.geometry, self.closed_joints(q), wrench)
 
-    def equilibrium(self, q: np.ndarray, wrench: np.ndarray) -> statics.Equilibrium:
-        """Static equilibrium of the full Pinocchio tree under a tool wrench.
+    def equilibrium(self, q: np.ndarray, wrench: np.ndarray):
+        """Static equilibrium of the full Pinocchio tree under a tool wrench, no gravity.
 
-        Efforts, closure forces and the central wrench: the independent check of
+        Efforts, closure forces and the central wrench (an
+        :class:`pmwm_pin.dynamics.InverseDynamics` at rest): the independent check of
         :meth:`actuator_efforts`.
         """
+        from . import dynamics
+
         self.closed_joints(q)
-        return statics.pinocchio_equilibrium(self.model, self.closures, np.asarray(q, float),
-                                             _check_vector("wrench", wrench, 6),
-                                             self.actuated_v, self.passive_v,
-                                             self.model.getFrameId("tool"))
+        q = np.asarray(q, float)
+        rest = dynamics.Motion(q, np.zeros(self.model.nv), np.zeros(self.model.nv))
+        return dynamics.inverse_dynamics(self, rest, wrench=_check_vector("wrench", wrench, 6),
+                                         gravity=False)
 
     # ------------------------------------------------------------------ placements
     def tool_placement(self, q: np.ndarray) -> pin.SE3:

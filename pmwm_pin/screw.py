@@ -32,7 +32,12 @@ def helix(depth: float, *, radius: float = DESIRED_RADIUS, height: float = DESIR
     if not (radius > 0 and height >= 0 and turns > 0):
         raise InvalidInput("helix", f"radius {radius}, height {height} and turns {turns} "
                            "must be positive")
-    s = np.linspace(0.0, 1.0, samples)
+    return _helix_points(np.linspace(0.0, 1.0, samples), depth, radius, height, turns)
+
+
+def _helix_points(s: np.ndarray, depth: float, radius: float, height: float,
+                  turns: float) -> np.ndarray:
+    """(N, 3) points of the helix at fractions ``s`` in [0, 1] of its length."""
     angle = 2 * math.pi * turns * s
     return np.column_stack([radius * np.cos(angle), radius * np.sin(angle),
                             depth - height / 2 + height * s])
@@ -122,9 +127,7 @@ def helix_at(t: np.ndarray, depth: float, feed: float, *, radius: float = DESIRE
              height: float = DESIRED_HEIGHT, turns: float = 2.0) -> np.ndarray:
     """O3 [m] at times ``t`` [s] when it runs along the helix at constant speed ``feed`` [m/s]."""
     s = np.asarray(t, float) * feed / helix_length(radius=radius, height=height, turns=turns)
-    angle = 2 * math.pi * turns * s
-    return np.column_stack([radius * np.cos(angle), radius * np.sin(angle),
-                            depth - height / 2 + height * s])
+    return _helix_points(s, depth, radius, height, turns)
 
 
 class HelixTrajectory:

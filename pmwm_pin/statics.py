@@ -12,8 +12,8 @@ Three routes, each checkable against the others:
 - equilibrium of the platform and wrist (:func:`central_axis_wrench`): each S-P-U leg is a
   two-force member (force τ_i along its axis u_i at P_i); the U-P central axis applies a
   wrench with no component along its three joint motions; the work pushes back with -w.
-- Pinocchio (:func:`pinocchio_equilibrium`): the full tree with its loop-closure forces,
-  ``S_aᵀ τ + Jcᵀ λ = J_toolᵀ w``, and the joint wrenches of ``rnea`` with those forces.
+- Pinocchio: the full tree with its loop-closure forces at rest, without gravity
+  (:meth:`pmwm_pin.Robot.equilibrium`, i.e. :func:`pmwm_pin.dynamics.inverse_dynamics`).
 """
 
 from __future__ import annotations
@@ -21,11 +21,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
-from . import closure
 from .exceptions import SingularConfiguration
-from .jacobian import SINGULAR_TOL, paper_matrices, scaled
+from .jacobian import SINGULAR_TOL, _length, paper_matrices, scaled
 from .kinematics import Geometry
 
 #: The working load of the conventions: the tool pushes on the work with 10 kN along +z6.
@@ -60,7 +58,7 @@ def efforts(g: Geometry, joints: np.ndarray, wrench: np.ndarray, *,
     """
     m = paper_matrices(g, joints)
     w = _as_batch(wrench, len(m.K), "wrench")
-    _require_regular(scaled(m.J_c, m.K, _l(g, length))[1], "parallel", tol)
+    _require_regular(scaled(m.J_c, m.K, _length(g, length))[1], "parallel", tol)
     jw = np.einsum("nji,nj->ni", m.J_c, w)  # J_cᵀ w: generalized forces on θ1 … θ6
     legs = np.linalg.solve(np.swapaxes(m.K, -1, -2), jw[:, :3, None])[..., 0]
     return np.concatenate([legs, jw[:, 3:]], axis=1)
@@ -76,7 +74,7 @@ def tool_wrench(g: Geometry, joints: np.ndarray, tau: np.ndarray, *,
     """
     m = paper_matrices(g, joints)
     t = _as_batch(tau, len(m.K), "efforts")
-    _require_regular(scaled(m.J_c, m.K, _l(g, length))[0], "serial", tol)
+    _require_regular(scaled(m.J_c, m.K, _length(g, length))[0], "serial", tol)
     gen = np.concatenate([np.einsum("nji,nj->ni", m.K, t[:, :3]), t[:, 3:]], axis=1)  # K̂ᵀ τ
     return np.linalg.solve(np.swapaxes(m.J_c, -1, -2), gen[..., None])[..., 0]
 
@@ -87,10 +85,6 @@ def _require_regular(matrices: np.ndarray, kind: str, tol: float) -> None:
     bad = ~(smin >= tol)
     if bad.any():
         raise SingularConfiguration(float(smin[int(np.argmax(bad))]), kind)
-
-
-def _l(g: Geometry, length: float | None) -> float:
-    return float(g.d4 + g.d5 + g.d6 if length is None else length)
 
 
 @dataclass
@@ -158,63 +152,3 @@ def central_axis_wrench(g: Geometry, joints: np.ndarray, wrench: np.ndarray) -> 
     to3 = np.swapaxes(c.r03, -1, -2)
     return CentralAxisWrench(np.einsum("nij,nj->ni", to3, f0), np.einsum("nij,nj->ni", to3, m3),
                              x[:, :3], x[:, 3:])
-
-
-@dataclass
-class Equilibrium:
-    """Static equilibrium of the full Pinocchio tree under a tool wrench.
-
-    Attributes:
-        efforts: (6,) actuated generalized forces (leg forces N, wrist torques N·m).
-        multipliers: (18,) loop-closure forces λ (legacy LOCAL convention, frame of leg end).
-        central_wrench: the spatial force the central tube applies to the platform through
-            ``central_slide``, at O3 in {3} ([force; moment]).
-        passive_residual: max |generalized force| at the passive joints after ``rnea`` with
-            the closure and tool forces (zero when the equilibrium is consistent).
-    """
-
-    efforts: np.ndarray
-    multipliers: np.ndarray
-    central_wrench: np.ndarray
-    passive_residual: float
-
-
-def pinocchio_equilibrium(model: pin.Model, closures: closure.Closures, q: np.ndarray,
-                          wrench: np.ndarray, actuated_v: np.ndarray, passive_v: np.ndarray,
-                          tool_frame: int) -> Equilibrium:
-    """Solve ``S_aᵀ τ + Jcᵀ λ = J_toolᵀ w`` at ``q`` and the joint wrenches it implies.
-
-    ``J_tool`` is the LOCAL_WORLD_ALIGNED Jacobian of the tool frame, so ``J_toolᵀ w`` is the
-    generalized force balancing the work's reaction -w on the tool. Gravity is not applied.
-    """
-    data = model.createData()
-    jc = closure.constraint_jacobian(model, data, closures, q)
-    pin.updateFramePlacements(model, data)
-    j_tool = pin.getFrameJacobian(model, data, tool_frame, pin.LOCAL_WORLD_ALIGNED)
-    sel = np.zeros((model.nv, len(actuated_v)))
-    sel[actuated_v] = np.eye(len(actuated_v))
-    w = np.asarray(wrench, dtype=float)
-    sol = np.linalg.solve(np.hstack([sel, jc.T]), j_tool.T @ w)
-    tau, lam = sol[: len(actuated_v)], sol[len(actuated_v):]
-
-    # the same forces as external forces on the bodies, then rnea without gravity
-    fext = pin.StdVec_Force()
-    for _ in range(model.njoints):
-        fext.append(pin.Force.Zero())
-    for k, cm in enumerate(closures.rigid_models):
-        f = pin.Force(lam[6 * k: 6 * k + 6])
-        fext[cm.joint1_id] += cm.joint1_placement.act(f)       # on the leg end
-        fext[cm.joint2_id] += cm.joint2_placement.act(-f)      # on the platform
-    frame = model.frames[tool_frame]
-    o_tool = data.oMf[tool_frame]
-    at_tool = pin.SE3(np.eye(3), o_tool.translation)  # LOCAL_WORLD_ALIGNED -> world
-    fext[frame.parentJoint] += data.oMi[frame.parentJoint].actInv(at_tool.act(pin.Force(-w)))
-    gravity = model.gravity.copy()
-    model.gravity = pin.Motion.Zero()
-    try:
-        gen = pin.rnea(model, data, q, np.zeros(model.nv), np.zeros(model.nv), fext)
-    finally:
-        model.gravity = gravity
-    jid = model.getJointId("central_slide")
-    residual = float(np.abs(gen[passive_v]).max())
-    return Equilibrium(tau, lam, data.f[jid].vector.copy(), residual)

@@ -215,20 +215,11 @@ def stiffness_map(robot, depth: float, *, materials: Materials | None = None,
     ``spacing`` [m], rim and faces included).
     """
     from .statics import working_wrench
-    from .workspace import platform_configurations, working_rotation
+    from .workspace import cylinder_grid, platform_configurations, working_rotation
 
     materials = materials or Materials.for_design(robot.design)
     w = working_wrench(working_rotation()) if wrench is None else np.asarray(wrench, float)
-    xs = np.arange(-radius, radius + 1e-12, spacing)
-    x, y = np.meshgrid(xs, xs)
-    inside = x * x + y * y <= radius * radius + 1e-12
-    ring = np.linspace(0, 2 * math.pi, max(12, math.ceil(2 * math.pi * radius / spacing)),
-                       endpoint=False)
-    xy = np.vstack([np.column_stack([x[inside], y[inside]]),
-                    radius * np.column_stack([np.cos(ring), np.sin(ring)])])
-    zs = np.linspace(depth - height / 2, depth + height / 2,
-                     max(2, math.ceil(height / spacing) + 1))
-    pts = np.column_stack([np.tile(xy, (len(zs), 1)), np.repeat(zs, len(xy))])
+    pts = cylinder_grid(depth, radius, height, spacing)
     joints = robot.joints_from_q(platform_configurations(robot, pts))
     comp = compliance(robot.geometry, joints, materials)
     return StiffnessMap(pts, comp.deflection(w), comp.min_translational_stiffness, w)

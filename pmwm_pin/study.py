@@ -162,16 +162,9 @@ class CaseResult:
 def _cylinder_peaks(robot, depth: float, radius: float, height: float) -> dict[str, float]:
     """Largest |angle| [rad] of the passive joint families over the whole desired cylinder."""
     from .screw import CENTRAL, SPHERICAL, UNIVERSAL
-    from .workspace import platform_configurations
+    from .workspace import cylinder_grid, platform_configurations
 
-    xs = np.linspace(-radius, radius, 31)
-    x, y = np.meshgrid(xs, xs)
-    inside = x * x + y * y <= radius * radius
-    ring = np.linspace(0, 2 * math.pi, 180, endpoint=False)
-    xy = np.vstack([np.column_stack([x[inside], y[inside]]),
-                    radius * np.column_stack([np.cos(ring), np.sin(ring)])])
-    zs = np.linspace(depth - height / 2, depth + height / 2, 21)
-    pts = np.column_stack([np.tile(xy, (len(zs), 1)), np.repeat(zs, len(xy))])
+    pts = cylinder_grid(depth, radius, height, 0.01)
     j = robot.joints_from_q(platform_configurations(robot, pts))
     return {"spherical": float(np.abs(j[:, SPHERICAL]).max()),
             "universal": float(np.abs(j[:, UNIVERSAL]).max()),

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import kinematics as kin
+from .jacobian import _length
 from .kinematics import JOINT_NAMES, Geometry, _Arrays
 
 #: Names of the constraints, in the order of the ``binding`` indices.
@@ -80,10 +81,9 @@ class Problem:
     def from_robot(cls, robot, *, tool_rotation: np.ndarray | None = None,
                    sigma_threshold: float = SIGMA_THRESHOLD) -> Problem:
         """The problem of a loaded robot at the working orientation (or ``tool_rotation``)."""
-        d = robot.design
         rot = working_rotation() if tool_rotation is None else np.asarray(tool_rotation, float)
         return cls(robot.geometry, robot.lower.copy(), robot.upper.copy(), rot,
-                   float(sigma_threshold), d.d4 + d.d5 + d.d6)
+                   float(sigma_threshold), _length(robot.geometry, None))
 
 
 def _sigma_min_3x3(k: Sequence) -> np.ndarray:
@@ -518,9 +518,6 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
         k = int(np.argmin(ev.clearance))
         if ev.clearance[k] < worst[0]:
             worst = (float(ev.clearance[k]), samples[k], CONSTRAINTS[ev.binding[k]])
-        if worst[0] < 0:
-            return CylinderCheck(depth, False, worst[0], worst[1], worst[2], total,
-                                 unresolved, _named(dmin))
         checked.append(samples)
         rho = 0.5 * float(np.linalg.norm(size))
         open_cells = centres[ev.clearance < SAFETY * rho]
@@ -599,12 +596,11 @@ def _prescreen(prob: Problem, depths: np.ndarray, radius: float, height: float,
     return out
 
 
-def _best_attempt(prob: Problem, depths: np.ndarray, radius: float,
-                  height: float, spacing: float = 0.02) -> CylinderCheck:
-    """The depth where the cylinder misses least.
+def cylinder_grid(depth: float, radius: float, height: float, spacing: float) -> np.ndarray:
+    """(N, 3) fixed samples of the cylinder on z0 centred at ``depth`` [m].
 
-    The largest smallest clearance over a fixed grid of samples (every ``spacing`` [m], rim
-    and faces included), without stopping at the first violation.
+    Cell centres of an xy-grid of about ``spacing`` inside the disc plus points every
+    ``spacing`` on the rim, on levels every ``spacing`` from the top face to the bottom one.
     """
     n_xy = max(1, math.ceil(2 * radius / spacing))
     c = (np.arange(n_xy) + 0.5) * (2 * radius / n_xy) - radius
@@ -614,11 +610,21 @@ def _best_attempt(prob: Problem, depths: np.ndarray, radius: float,
                        endpoint=False)
     xy = np.vstack([np.column_stack([x[inside], y[inside]]),
                     radius * np.column_stack([np.cos(ring), np.sin(ring)])])
-    n_z = max(2, math.ceil(height / spacing) + 1)
+    z = np.linspace(depth - height / 2, depth + height / 2,
+                    max(2, math.ceil(height / spacing) + 1))
+    return np.column_stack([np.tile(xy, (len(z), 1)), np.repeat(z, len(xy))])
+
+
+def _best_attempt(prob: Problem, depths: np.ndarray, radius: float,
+                  height: float, spacing: float = 0.02) -> CylinderCheck:
+    """The depth where the cylinder misses least.
+
+    The largest smallest clearance over a fixed grid of samples (every ``spacing`` [m], rim
+    and faces included), without stopping at the first violation.
+    """
     best = None
     for depth in depths:
-        z = np.linspace(depth - height / 2, depth + height / 2, n_z)
-        pts = np.column_stack([np.tile(xy, (n_z, 1)), np.repeat(z, len(xy))])
+        pts = cylinder_grid(depth, radius, height, spacing)
         ev = evaluate(prob, pts, distances=True, workers=1)
         k = int(np.argmin(ev.clearance))
         if best is None or ev.clearance[k] > best.clearance:

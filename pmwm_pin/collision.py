@@ -99,11 +99,10 @@ def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
     geom, gdata = robot.collision_model, pin.GeometryData(robot.collision_model)
     best, pair = np.inf, ("", "")
     for qq in np.asarray(q, float):
-        pin.computeDistances(model, data, geom, gdata, qq)
-        d = np.array([r.min_distance for r in gdata.distanceResults])
-        k = int(np.argmin(d))
-        if d[k] < best:
+        k = pin.computeDistances(model, data, geom, gdata, qq)  # the closest pair's index
+        d = gdata.distanceResults[k].min_distance
+        if d < best:
             cp = geom.collisionPairs[k]
-            best, pair = float(d[k]), (link_of(model, geom, cp.first),
-                                       link_of(model, geom, cp.second))
+            best, pair = float(d), (link_of(model, geom, cp.first),
+                                    link_of(model, geom, cp.second))
     return best, pair

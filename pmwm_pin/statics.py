@@ -48,6 +48,21 @@ def _as_batch(wrench: np.ndarray, n: int, name: str) -> np.ndarray:
     return w
 
 
+def effort_matrix(g: Geometry, joints: np.ndarray, *, length: float | None = None,
+                  tol: float = SINGULAR_TOL) -> np.ndarray:
+    """E (N, 6, 6) with τ = E w, eq. (12): ``[K⁻ᵀ (J_cᵀ)_{1:3}; (J_cᵀ)_{4:6}]``.
+
+    Raises:
+        SingularConfiguration: K is singular (parallel singularity) at some configuration:
+            the legs cannot balance every wrench there.
+    """
+    m = paper_matrices(g, joints)
+    _require_regular(scaled(m.J_c, m.K, _length(g, length))[1], "parallel", tol)
+    jt = np.swapaxes(m.J_c, -1, -2)  # J_cᵀ: tool wrench -> generalized forces on θ1 … θ6
+    legs = np.linalg.solve(np.swapaxes(m.K, -1, -2), jt[:, :3])
+    return np.concatenate([legs, jt[:, 3:]], axis=1)
+
+
 def efforts(g: Geometry, joints: np.ndarray, wrench: np.ndarray, *,
             length: float | None = None, tol: float = SINGULAR_TOL) -> np.ndarray:
     """Actuator efforts τ (N, 6) for tool wrenches ``wrench`` ((6,) or (N, 6)), eq. (12).
@@ -56,12 +71,8 @@ def efforts(g: Geometry, joints: np.ndarray, wrench: np.ndarray, *,
         SingularConfiguration: K is singular (parallel singularity) at some configuration:
             the legs cannot balance every wrench there.
     """
-    m = paper_matrices(g, joints)
-    w = _as_batch(wrench, len(m.K), "wrench")
-    _require_regular(scaled(m.J_c, m.K, _length(g, length))[1], "parallel", tol)
-    jw = np.einsum("nji,nj->ni", m.J_c, w)  # J_cᵀ w: generalized forces on θ1 … θ6
-    legs = np.linalg.solve(np.swapaxes(m.K, -1, -2), jw[:, :3, None])[..., 0]
-    return np.concatenate([legs, jw[:, 3:]], axis=1)
+    e = effort_matrix(g, joints, length=length, tol=tol)
+    return np.einsum("nij,nj->ni", e, _as_batch(wrench, len(e), "wrench"))
 
 
 def tool_wrench(g: Geometry, joints: np.ndarray, tau: np.ndarray, *,
@@ -124,8 +135,8 @@ class CentralAxisWrench:
         return self.moment[:, 2]
 
 
-def central_axis_wrench(g: Geometry, joints: np.ndarray, wrench: np.ndarray) -> CentralAxisWrench:
-    """Equilibrium of the platform and wrist under the tool wrench (see module doc).
+def central_axis_matrix(g: Geometry, joints: np.ndarray) -> np.ndarray:
+    """X (N, 6, 6): (τ_1, τ_2, τ_3, α, β, μ) = X w, the equilibrium of :func:`central_axis_wrench`.
 
     Unknowns: the leg forces τ_i and the central-axis wrench ``[α x3 + β y3; μ n]`` at O0,
     ``n = e_x × y3``: no force along z3 (passive slide) and no moment about the U-joint axes
@@ -134,9 +145,12 @@ def central_axis_wrench(g: Geometry, joints: np.ndarray, wrench: np.ndarray) -> 
     """
     from .jacobian import chains
 
-    c = chains(g, joints)
+    return _central_axis(chains(g, joints))
+
+
+def _central_axis(c) -> np.ndarray:
+    """:func:`central_axis_matrix` from the chains ``c`` of :func:`jacobian.chains`."""
     n = len(c.o3)
-    w = _as_batch(wrench, n, "wrench")
     x3, y3 = c.r03[:, :, 0], c.r03[:, :, 1]
     nvec = np.cross(np.broadcast_to([1.0, 0.0, 0.0], (n, 3)), y3)
     m = np.zeros((n, 6, 6))
@@ -144,8 +158,21 @@ def central_axis_wrench(g: Geometry, joints: np.ndarray, wrench: np.ndarray) -> 
         m[:, :3, i] = c.leg_dirs[:, i]
         m[:, 3:, i] = np.cross(c.platform_points[:, i], c.leg_dirs[:, i])
     m[:, :3, 3], m[:, :3, 4], m[:, 3:, 5] = x3, y3, nvec
-    rhs = np.concatenate([w[:, :3], w[:, 3:] + np.cross(c.o6, w[:, :3])], axis=1)
-    x = np.linalg.solve(m, rhs[..., None])[..., 0]
+    shift = np.zeros((n, 6, 6))  # the tool wrench at O6 moved to O0: [f; m + o6 × f]
+    shift[:, :3, :3] = shift[:, 3:, 3:] = np.eye(3)
+    shift[:, 3:, :3] = np.cross(c.o6[:, :, None], np.eye(3)[None], axis=1)
+    return np.linalg.solve(m, shift)
+
+
+def central_axis_wrench(g: Geometry, joints: np.ndarray, wrench: np.ndarray) -> CentralAxisWrench:
+    """Equilibrium of the platform and wrist under the tool wrench (:func:`central_axis_matrix`)."""
+    from .jacobian import chains
+
+    c = chains(g, joints)
+    w = _as_batch(wrench, len(c.o3), "wrench")
+    x = np.einsum("nij,nj->ni", _central_axis(c), w)
+    x3, y3 = c.r03[:, :, 0], c.r03[:, :, 1]
+    nvec = np.cross(np.broadcast_to([1.0, 0.0, 0.0], (len(w), 3)), y3)
     f0 = x[:, 3:4] * x3 + x[:, 4:5] * y3
     m0 = x[:, 5:6] * nvec
     m3 = m0 - np.cross(c.o3, f0)

@@ -29,7 +29,7 @@ import numpy as np
 
 from .jacobian import chains
 from .kinematics import COLUMN, Geometry
-from .statics import central_axis_wrench, efforts
+from .statics import central_axis_matrix, effort_matrix
 
 
 @dataclass(frozen=True)
@@ -116,14 +116,8 @@ def element_compliances(g: Geometry, joints: np.ndarray, materials: Materials) -
 
 def element_loads(g: Geometry, joints: np.ndarray) -> np.ndarray:
     """B (N, 9, 6): the element loads per unit tool wrench (legs, wrist, central α β μ)."""
-    n = len(joints)
-    out = np.empty((n, 9, 6))
-    for k in range(6):
-        w = np.zeros(6)
-        w[k] = 1.0
-        out[:, :6, k] = efforts(g, joints, w)
-        out[:, 6:, k] = central_axis_wrench(g, joints, w).coordinates
-    return out
+    return np.concatenate([effort_matrix(g, joints), central_axis_matrix(g, joints)[:, 3:]],
+                          axis=1)
 
 
 def compliance(g: Geometry, joints: np.ndarray, materials: Materials) -> Compliance:

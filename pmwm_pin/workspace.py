@@ -31,7 +31,7 @@ import multiprocessing as mp
 import os
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -180,9 +180,10 @@ class Evaluation:
         return np.array(CONSTRAINTS)[self.binding]
 
 
-def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool) -> tuple:
+def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool,
+                    v0: np.ndarray | None = None) -> tuple:
     with np.errstate(all="ignore"):
-        v0 = _measures(prob, pts)
+        v0 = _measures(prob, pts) if v0 is None else v0
         grad2 = np.zeros_like(v0)
         for axis in range(3):
             shifted = pts.copy()
@@ -203,8 +204,11 @@ def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool) -> tuple:
             dist.astype(np.float32) if keep else None)
 
 
-def _evaluate_serial(prob: Problem, points: np.ndarray, keep: bool) -> Evaluation:
-    parts = [Evaluation(*_evaluate_chunk(prob, points[s:s + CHUNK].T.copy(), keep))
+def _evaluate_serial(prob: Problem, points: np.ndarray, keep: bool,
+                     measures: np.ndarray | None = None) -> Evaluation:
+    """:func:`evaluate` in one process; ``measures`` (26, N): those of the points, if known."""
+    parts = [Evaluation(*_evaluate_chunk(prob, points[s:s + CHUNK].T.copy(), keep,
+                                         None if measures is None else measures[:, s:s + CHUNK]))
              for s in range(0, len(points), CHUNK)]
     return _concatenate(parts or [Evaluation(*_evaluate_chunk(prob, np.zeros((3, 0)), keep))])
 
@@ -364,20 +368,25 @@ class Section:
         return np.array(out).reshape(-1, 3)
 
 
-def _feasibility(prob: Problem, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _measures_batch(prob: Problem, pts: np.ndarray) -> np.ndarray:
+    """:func:`_measures` (26, n) of points ``pts`` (3, n), in cache-sized chunks."""
+    out = np.empty((26, pts.shape[1]))
+    with np.errstate(all="ignore"):
+        for s in range(0, pts.shape[1], CHUNK):
+            out[:, s:s + CHUNK] = _measures(prob, np.ascontiguousarray(pts[:, s:s + CHUNK]))
+    return out
+
+
+def _feasibility(prob: Problem, pts: np.ndarray | None,
+                 measures: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The smallest raw margin (continuous; ≥ 0 where feasible) and its constraint.
 
-    ``pts`` (3, n); evaluated in cache-sized chunks.
+    Of points ``pts`` (3, n), or of their ``measures`` (26, n) when given.
     """
-    n = pts.shape[1]
-    value, arg = np.empty(n), np.empty(n, dtype=np.int64)
-    for s in range(0, n, CHUNK):
-        with np.errstate(all="ignore"):
-            m = _margins(prob, _measures(prob, np.ascontiguousarray(pts[:, s:s + CHUNK])))
-        m[~np.isfinite(m)] = -np.inf
-        arg[s:s + CHUNK] = np.argmin(m, axis=0)
-        value[s:s + CHUNK] = m[arg[s:s + CHUNK], np.arange(m.shape[1])]
-    return value, arg
+    m = _margins(prob, _measures_batch(prob, pts) if measures is None else measures)
+    m[~np.isfinite(m)] = -np.inf
+    arg = np.argmin(m, axis=0)
+    return m[arg, np.arange(m.shape[1])], arg
 
 
 def sections(robot, depths: Sequence[float], *, n_rays: int = 360, samples: int = 400,
@@ -495,7 +504,8 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
     cylinder in the cell lies within the cell's half-diagonal ρ of it). A sample with
     negative clearance is a violation: the cylinder does not fit. A sample whose clearance
     is at least 1.25 ρ certifies its cell (the clearance is a first-order distance to the
-    nearest constraint boundary). Other cells are split in eight, down to ``finest``.
+    nearest constraint boundary). Other cells are halved along their long axes (:func:`_split`),
+    down to ``finest``.
     Self-collision is checked by coal at every sample (in one batch, once the joint ranges
     and singularity thresholds hold everywhere).
     """
@@ -508,11 +518,12 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
     checked: list[np.ndarray] = []
     while len(centres):
         centres, samples = _project(centres, size, radius)
-        raw, _ = _feasibility(prob, samples.T.copy())  # cheap: no gradients
+        measures = _measures_batch(prob, samples.T.copy())
+        raw, _ = _feasibility(prob, None, measures)  # cheap: no gradients
         if (raw < 0).any():  # a violating sample: no need to refine
             k = int(np.argmin(raw))
             return _violation(prob, depth, samples[k], total + len(samples), unresolved)
-        ev = evaluate(prob, samples, distances=True, workers=1)
+        ev = _evaluate_serial(prob, samples, True, measures)
         total += len(samples)
         dmin = np.minimum(dmin, ev.distances.min(axis=1, initial=np.inf))
         k = int(np.argmin(ev.clearance))
@@ -524,10 +535,7 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
         if size.max() <= finest * (1 + 1e-9):
             unresolved += len(open_cells)
             break
-        size = size / 2
-        offsets = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
-                            for sz in (-1, 1)]) * size / 2
-        centres = (open_cells[:, None, :] + offsets[None]).reshape(-1, 3)
+        centres, size = _split(open_cells, size, finest)
     if collision and checked:  # every sample, all levels, in one coal batch
         samples = np.vstack(checked)
         hit = in_collision_batch(robot, platform_configurations(
@@ -538,6 +546,20 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
                                  total, unresolved, _named(dmin))
     return CylinderCheck(depth, True, worst[0], worst[1], worst[2], total, unresolved,
                          _named(dmin))
+
+
+def _split(centres: np.ndarray, size: np.ndarray,
+           finest: float) -> tuple[np.ndarray, np.ndarray]:
+    """Halve cells (centres (M, 3), common size (3,)) along their long axes.
+
+    An axis is cut when it is longer than ``finest`` and than half the longest one (a thin
+    slab's cells are cut in x and y only, until they are about as tall as wide).
+    """
+    cut = (size > finest * (1 + 1e-9)) & (size > 0.5 * size.max() * (1 + 1e-9))
+    size = np.where(cut, size / 2, size)
+    signs = np.array(np.meshgrid(*[(-1.0, 1.0) if c else (0.0,) for c in cut],
+                                 indexing="ij")).reshape(3, -1).T
+    return (centres[:, None, :] + (signs * size / 2)[None]).reshape(-1, 3), size
 
 
 def _cylinder_cells(depth: float, radius: float, height: float,
@@ -574,25 +596,38 @@ def _violation(prob: Problem, depth: float, sample: np.ndarray, total: int,
 
 def _prescreen(prob: Problem, depths: np.ndarray, radius: float, height: float,
                coarse: float = 0.06) -> list[CylinderCheck | None]:
-    """Reject in one vectorised pass the depths whose coarse samples violate a constraint.
+    """Rule out in one vectorised pass the centre depths whose cylinder holds a violating sample.
 
-    Raw margins, no gradients; None for the depths that need a full check.
+    ``depths`` are equally spaced by s. The discs of every height from ``depths[0] - height/2``
+    to ``depths[-1] + height/2`` in steps of s are sampled at the projected centres of
+    ``coarse`` [m] cells, with raw margins (no gradients); a cylinder holds the discs within
+    ``height / 2`` of its centre. Returns a failing check per ruled-out depth, None for the
+    depths that need a full check.
     """
-    cells, size = _cylinder_cells(0.0, radius, height, coarse)
-    _, base = _project(cells, size, radius)
-    pts = (base[None] + np.asarray(depths)[:, None, None] * np.array([0.0, 0.0, 1.0]))
+    depths = np.asarray(depths, float)
+    step = float(depths[1] - depths[0]) if len(depths) > 1 else height
+    window = int(math.floor(height / step + 1e-9)) + 1  # discs in one cylinder
+    cells, size = _cylinder_cells(0.0, radius, coarse, coarse)
+    _, disc = _project(cells, size, radius)
+    levels = depths[0] - height / 2 + step * np.arange(len(depths) + window - 1)
+    pts = np.repeat(disc[None], len(levels), axis=0)
+    pts[:, :, 2] = levels[:, None]
     raw, _ = _feasibility(prob, pts.reshape(-1, 3).T.copy())
-    raw = raw.reshape(len(depths), len(base))
-    worst = np.argmin(raw, axis=1)
-    failed = np.flatnonzero(raw[np.arange(len(depths)), worst] < 0)
+    raw = raw.reshape(len(levels), len(disc))
+    level_worst = np.argmin(raw, axis=1)
+    level_min = raw[np.arange(len(levels)), level_worst]
+    # the most violated disc of each cylinder (discs i … i + window - 1)
+    k = np.lib.stride_tricks.sliding_window_view(level_min, window).argmin(axis=1) \
+        + np.arange(len(depths))
+    failed = np.flatnonzero(level_min[k] < 0)
     out: list[CylinderCheck | None] = [None] * len(depths)
     if len(failed):  # one batched evaluation of every failing depth's worst sample
-        samples = pts[failed, worst[failed]]
+        samples = pts[k[failed], level_worst[k[failed]]]
         ev = evaluate(prob, samples, distances=True, workers=1)
         for j, i in enumerate(failed):
             out[i] = CylinderCheck(float(depths[i]), False, float(min(ev.clearance[j], -0.0)),
-                                   samples[j], CONSTRAINTS[ev.binding[j]], len(base), 0,
-                                   _named(ev.distances[:, j]))
+                                   samples[j], CONSTRAINTS[ev.binding[j]], window * len(disc),
+                                   0, _named(ev.distances[:, j]))
     return out
 
 
@@ -670,20 +705,43 @@ class DesiredFit:
             if self.working else {}
 
 
+def _runs(flags: Sequence[bool], offset: int = 0) -> list[tuple[int, int]]:
+    """(first, last) indices (plus ``offset``) of the runs of True in ``flags``."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], np.asarray(flags, int), [0]])))
+    return [(int(a) + offset, int(b) - 1 + offset) for a, b in zip(edges[::2], edges[1::2],
+                                                                   strict=True)]
+
+
+def _out_of_scan(depth: float, radius: float, height: float, why: str) -> CylinderCheck:
+    """The limit of a band that reaches the end of the scanned depths."""
+    return CylinderCheck(depth, False, -math.inf, np.array([radius, 0.0, depth]), why, 0, 0)
+
+
 def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
                 height: float = DESIRED_HEIGHT, resolution: float = 0.001,
                 scan_step: float = 0.01, sigma_threshold: float = SIGMA_THRESHOLD,
                 collision: bool = True, progress: bool = False,
                 explain: bool = True) -> DesiredFit:
-    """Find the band of centre depths at which the desired cylinder fits (see module doc).
+    """Find the band of centre depths at which the desired cylinder fits.
 
-    Centre depths are scanned every ``scan_step`` [m] (first all at once on 60 mm cells without
-    gradients, then the survivors with cells refined to 10 mm, and coal on their 40 mm
-    samples in one batch); the ends of
-    each feasible run are then bisected to ``resolution`` with cells refined to ``resolution``
-    (so a violation larger than a ``resolution`` cell anywhere in the cylinder is found).
-    When the cylinder fits nowhere, ``explain`` finds the depth where it misses least on
-    fixed grids (otherwise the scan's least-violated depth is reported, which is cheaper).
+    The cylinders of every centre depth in [a, b] together fill one cylinder of height
+    ``height + b - a``, so a band end moves from a to b by a check of the *slab* the union
+    gains, and a violating sample at depth ζ rules out every centre depth within
+    ``height / 2`` of ζ at once. So:
+
+    1. the centre depths of a scan every ``scan_step`` [m] are prescreened at once on 60 mm
+       cells without gradients (:func:`_prescreen`);
+    2. in each run of surviving depths, the cylinder at the middle depth is checked; if a
+       sample violates, the depths it rules out split the run, and each part is started again;
+    3. if it fits, each end of the band grows outwards by slab checks: first the slab up to
+       the run's end, then bisection to ``resolution`` (a violating sample ζ bounds the end
+       by ζ ∓ height / 2 at once).
+
+    Every check refines its cells to ``resolution`` (:func:`check_cylinder`) and samples
+    self-collision with coal at each of its samples (``collision``). The widest band is
+    reported, with the checks beyond its ends. When the cylinder fits nowhere, ``explain``
+    finds the depth where it misses least on fixed grids (otherwise the least violated depth
+    of the scan is reported, which is cheaper).
     """
     from .design import Design
     from .robot import load
@@ -692,66 +750,80 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
         else design_or_robot
     prob = Problem.from_robot(robot, sigma_threshold=sigma_threshold)
     d = robot.design
-    z_lo = height / 2 + 0.05
-    z_hi = d.l_max + d.r_P - height / 2
+    z_lo = height / 2 + 0.05  # the top face 50 mm below the base plane
+    z_hi = d.l_max + d.r_P - height / 2  # the bottom face at the deepest reachable O3
     depths = np.arange(z_lo, z_hi + 1e-12, scan_step)
-    it = depths
-    if progress:
-        from tqdm import tqdm
+    checks = _prescreen(prob, depths, radius, height)  # a failing check per ruled-out depth
+    half = height / 2
 
-        it = tqdm(depths, desc=f"desired fit {d.name}", unit="depth", leave=False)
-    screened = _prescreen(prob, depths, radius, height)
-    coarse = [c if c is not None else
-              check_cylinder(robot, prob, float(z), radius=radius, height=height, finest=0.01,
-                             collision=False) for z, c in zip(it, screened, strict=True)]
-    ok = np.array([c.fits for c in coarse])
-    if collision and ok.any():  # one batched coal pass over the coarse samples of every survivor
-        from .collision import in_collision_batch
-
-        cells, size = _cylinder_cells(0.0, radius, height, 0.04)
-        _, base = _project(cells, size, radius)
-        idx = np.flatnonzero(ok)
-        pts = (base[None] + depths[idx, None, None] * np.array([0.0, 0.0, 1.0])).reshape(-1, 3)
-        hit = in_collision_batch(robot, platform_configurations(
-            robot, pts, tool_rotation=prob.tool_rotation)).reshape(len(idx), len(base))
-        for j, i in enumerate(idx):
-            if hit[j].any():
-                k = int(np.argmax(hit[j]))
-                coarse[i] = CylinderCheck(float(depths[i]), False, -math.inf,
-                                          pts[j * len(base) + k], "self-collision",
-                                          coarse[i].samples, 0, coarse[i].distances)
-                ok[i] = False
-
-    def fine(z: float) -> CylinderCheck:
+    def cylinder(z: float) -> CylinderCheck:
         return check_cylinder(robot, prob, z, radius=radius, height=height, finest=resolution,
                               collision=collision)
 
-    bands, limits = [], []
-    runs = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(int), [0]])))
-    for start, stop in zip(runs[::2], runs[1::2], strict=True):
-        first, last = start, stop - 1
-        while first <= last and not fine(float(depths[first])).fits:
-            first += 1
-        while last >= first and not fine(float(depths[last])).fits:
-            last -= 1
-        if first > last:
-            continue
-        ends = []
-        for inside, step in ((first, -1), (last, +1)):
-            a, b = float(depths[inside]), float(depths[inside]) + step * scan_step
-            fail = coarse[inside + step] if 0 <= inside + step < len(coarse) else fine(b)
-            while abs(b - a) > resolution:
-                mid = 0.5 * (a + b)
-                res = fine(mid)
-                if res.fits:
-                    a = mid
-                else:
-                    b, fail = mid, res
-            ends.append(a)
-            limits.append(fail)
-        bands.append((ends[0], ends[1]))
+    def rule_out(found: CylinderCheck) -> None:
+        """Every unchecked centre depth whose cylinder holds the violating sample fails."""
+        zeta = float(found.worst_point[2])
+        for i in np.flatnonzero(np.abs(depths - zeta) <= half):
+            if checks[i] is None:
+                checks[i] = replace(found, depth=float(depths[i]))
+
+    def slab(a: float, b: float, sign: int) -> CylinderCheck:
+        """The check of what a span gains when its end moves from depth a to depth b."""
+        near, far = a + sign * half, b + sign * half
+        return check_cylinder(robot, prob, 0.5 * (near + far), radius=radius,
+                              height=abs(far - near), finest=resolution, collision=collision)
+
+    def extend(a: float, last: int, sign: int) -> tuple[float, CylinderCheck]:
+        """Move a certified band end a outwards to ``resolution``; returns it and what fails.
+
+        Towards the failing depth past index ``last``, the end of a's run of surviving depths.
+        """
+        out = last + sign
+        b = float(depths[out]) if 0 <= out < len(depths) else a + sign * scan_step
+        fail = checks[out] if 0 <= out < len(depths) else _out_of_scan(
+            b, radius, height, "top face within 50 mm of the base plane" if sign < 0
+            else "bottom face beyond the deepest reachable platform centre")
+        guess: float | None = float(depths[last])  # the whole run: the prescreen is usually right
+        while abs(b - a) > resolution:
+            mid = guess if guess is not None and sign * (guess - a) > 0 else 0.5 * (a + b)
+            guess = None
+            res = slab(a, mid, sign)
+            if res.fits:
+                a = mid
+            else:  # the violating sample ζ lies in every cylinder centred between ζ ∓ h/2 and b
+                b = a + sign * min(max(sign * (float(res.worst_point[2]) - sign * half - a),
+                                       0.0), abs(mid - a))
+                fail = replace(res, depth=b)
+        return a, fail
+
+    runs = _runs([c is None for c in checks])
+    found: dict[tuple[float, float], list[CylinderCheck]] = {}  # band -> the checks beyond
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(runs), desc=f"desired fit {d.name}", unit="run", leave=False)
+    while runs:  # each run of surviving depths: a band grown from its middle, or split
+        first, last = runs.pop(0)
+        centre = float(depths[(first + last) // 2])
+        res = cylinder(centre)
+        if res.fits:
+            lo, lo_fail = extend(centre, first, -1)
+            hi, hi_fail = extend(centre, last, +1)
+            found[(lo, hi)] = [lo_fail, hi_fail]
+        else:
+            rule_out(res)
+            split = _runs([checks[i] is None for i in range(first, last + 1)], first)
+            runs += split
+            if bar is not None:
+                bar.total += len(split)
+        if bar is not None:
+            bar.update()
+    if bar is not None:
+        bar.close()
+    bands = sorted(found)
     if not bands and not explain:
-        best = max(coarse, key=lambda c: c.clearance)
+        best = max(checks, key=lambda c: c.clearance)
         return DesiredFit(False, None, [], None, resolution, None, [best], radius, height)
     if not bands:  # where does it miss least? coarse over every depth, then finer near it
         best = _best_attempt(prob, depths, radius, height, spacing=0.08)
@@ -760,7 +832,7 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
         return DesiredFit(False, None, [], None, resolution, None, [best], radius, height)
     band = max(bands, key=lambda b: b[1] - b[0])
     mid = 0.5 * (band[0] + band[1])
-    working = fine(mid)
+    working = cylinder(mid)
     if collision:  # the distance to self-collision at the working depth, on 40 mm samples
         from .collision import min_distance
 
@@ -770,4 +842,4 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
             robot, samples, tool_rotation=prob.tool_rotation))
         working.distances["self-collision"] = dist
         working.collision_pair = pair
-    return DesiredFit(True, band, bands, mid, resolution, working, limits, radius, height)
+    return DesiredFit(True, band, bands, mid, resolution, working, found[band], radius, height)

@@ -131,15 +131,13 @@ class Robot(RobotWrapper):
         urdf_xml = description.urdf(design)
         srdf_xml = description.srdf(design)
         model = pin.buildModelFromXML(urdf_xml)
-        visual = pin.buildGeomFromUrdfString(model, urdf_xml, pin.GeometryType.VISUAL,
-                                             package_dirs=[str(description.MESH_DIR)])
         collision_model = collision.build_collision_model(model, urdf_xml, srdf_xml)
         world = model.frames[model.getFrameId("world")]
         model.gravity = pin.Motion(world.placement.rotation @ GRAVITY_W, np.zeros(3))
         closures = closure.build_closures(model, description.loop_closures(urdf_xml))
-        super().__init__(model, collision_model, visual, closures.rigid_models)
-        self.design = design
         self.urdf = urdf_xml
+        super().__init__(model, collision_model, None, closures.rigid_models)
+        self.design = design
         self.srdf = srdf_xml
         self.closures = closures
         self.constraint_datas = closures.rigid_datas
@@ -165,6 +163,32 @@ class Robot(RobotWrapper):
         }
         self.q0 = self.reference_configurations["q0"].copy()
         self.q0_source = "reference q0 of the SRDF (legs at mid-stroke)"
+
+    # the visual meshes are loaded on first use (a design search never needs them)
+    @property
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual geometry (the description's meshes), built on first access."""
+        if self.__dict__.get("_visual_model") is None:
+            self._visual_model = pin.buildGeomFromUrdfString(
+                self.model, self.urdf, pin.GeometryType.VISUAL,
+                package_dirs=[str(description.MESH_DIR)])
+        return self._visual_model
+
+    @visual_model.setter
+    def visual_model(self, value) -> None:
+        self._visual_model = value
+        self._visual_data = None
+
+    @property
+    def visual_data(self) -> pin.GeometryData:
+        """Data of :attr:`visual_model`."""
+        if self.__dict__.get("_visual_data") is None:
+            self._visual_data = self.visual_model.createData()
+        return self._visual_data
+
+    @visual_data.setter
+    def visual_data(self, value) -> None:
+        self._visual_data = value
 
     @property
     def q0_depth(self) -> float:

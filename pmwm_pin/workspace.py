@@ -184,14 +184,13 @@ def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool,
                     v0: np.ndarray | None = None) -> tuple:
     with np.errstate(all="ignore"):
         v0 = _measures(prob, pts) if v0 is None else v0
-        grad2 = np.zeros_like(v0)
+        n = pts.shape[1]
+        shifted = np.tile(pts, 3)  # the points moved by FD_STEP along x, y and z: one call
         for axis in range(3):
-            shifted = pts.copy()
-            shifted[axis] += FD_STEP
-            diff = _measures(prob, shifted) - v0
-            diff[_ROLL_ROWS] = kin.wrap(diff[_ROLL_ROWS])  # a jump of 2π is not motion
-            grad2 += diff * diff
-        norm = np.sqrt(grad2) / FD_STEP
+            shifted[axis, axis * n:(axis + 1) * n] += FD_STEP
+        diff = _measures(prob, shifted).reshape(26, 3, n) - v0[:, None, :]
+        diff[_ROLL_ROWS] = kin.wrap(diff[_ROLL_ROWS])  # a jump of 2π is not motion
+        norm = np.sqrt((diff * diff).sum(axis=1)) / FD_STEP
         m0 = _margins(prob, v0)
         dist = m0 / np.concatenate([np.repeat(norm[:24], 2, axis=0), norm[24:]])
         dist[~np.isfinite(m0)] = -np.inf  # NaN joint values: outside every range
@@ -492,6 +491,9 @@ class CylinderCheck:
 
 
 SAFETY = 1.25  #: a cell is certified when its sample's clearance ≥ SAFETY × half-diagonal
+#: self-collision is sampled at the samples of cells at least this long [m] (bodies keep
+#: centimetres apart: the finest cells near a joint-range boundary add nothing to it)
+COLLISION_CELL = 0.005
 
 
 def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRED_RADIUS,
@@ -506,8 +508,9 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
     is at least 1.25 ρ certifies its cell (the clearance is a first-order distance to the
     nearest constraint boundary). Other cells are halved along their long axes (:func:`_split`),
     down to ``finest``.
-    Self-collision is checked by coal at every sample (in one batch, once the joint ranges
-    and singularity thresholds hold everywhere).
+    Self-collision is checked by coal at the samples of every cell of at least 5 mm
+    (:data:`COLLISION_CELL`; in one batch, once the joint ranges and singularity thresholds
+    hold everywhere).
     """
     from .collision import in_collision_batch
 
@@ -529,14 +532,15 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
         k = int(np.argmin(ev.clearance))
         if ev.clearance[k] < worst[0]:
             worst = (float(ev.clearance[k]), samples[k], CONSTRAINTS[ev.binding[k]])
-        checked.append(samples)
+        if size.max() >= COLLISION_CELL * (1 - 1e-9):
+            checked.append(samples)
         rho = 0.5 * float(np.linalg.norm(size))
         open_cells = centres[ev.clearance < SAFETY * rho]
         if size.max() <= finest * (1 + 1e-9):
             unresolved += len(open_cells)
             break
         centres, size = _split(open_cells, size, finest)
-    if collision and checked:  # every sample, all levels, in one coal batch
+    if collision and checked:  # the samples of the cells ≥ 5 mm, in one coal batch
         samples = np.vstack(checked)
         hit = in_collision_batch(robot, platform_configurations(
             robot, samples, tool_rotation=prob.tool_rotation))
@@ -594,41 +598,48 @@ def _violation(prob: Problem, depth: float, sample: np.ndarray, total: int,
                          _named(ev.distances[:, 0]))
 
 
-def _prescreen(prob: Problem, depths: np.ndarray, radius: float, height: float,
-               coarse: float = 0.06) -> list[CylinderCheck | None]:
-    """Rule out in one vectorised pass the centre depths whose cylinder holds a violating sample.
+@dataclass
+class _Screen:
+    """Discs z = const of the desired radius sampled without gradients (:func:`_prescreen`).
 
-    ``depths`` are equally spaced by s. The discs of every height from ``depths[0] - height/2``
-    to ``depths[-1] + height/2`` in steps of s are sampled at the projected centres of
-    ``coarse`` [m] cells, with raw margins (no gradients); a cylinder holds the discs within
-    ``height / 2`` of its centre. Returns a failing check per ruled-out depth, None for the
-    depths that need a full check.
+    Attributes:
+        levels: (L,) disc heights [m].
+        bad: (L,) a sample of the disc violates a constraint.
+        checks: per bad level index, its most violated sample evaluated (depth: the level).
     """
-    depths = np.asarray(depths, float)
-    step = float(depths[1] - depths[0]) if len(depths) > 1 else height
-    window = int(math.floor(height / step + 1e-9)) + 1  # discs in one cylinder
+
+    levels: np.ndarray
+    bad: np.ndarray
+    checks: dict[int, CylinderCheck]
+
+
+def _prescreen(prob: Problem, levels: np.ndarray, radius: float,
+               coarse: float = 0.06) -> _Screen:
+    """Sample the discs at heights ``levels`` [m], all at once, with raw margins.
+
+    At the projected centres of ``coarse`` [m] cells, without gradients: a violating sample
+    is a real violation; a clean disc may still hold one between its samples.
+    """
+    levels = np.asarray(levels, float)
     cells, size = _cylinder_cells(0.0, radius, coarse, coarse)
     _, disc = _project(cells, size, radius)
-    levels = depths[0] - height / 2 + step * np.arange(len(depths) + window - 1)
     pts = np.repeat(disc[None], len(levels), axis=0)
     pts[:, :, 2] = levels[:, None]
     raw, _ = _feasibility(prob, pts.reshape(-1, 3).T.copy())
     raw = raw.reshape(len(levels), len(disc))
-    level_worst = np.argmin(raw, axis=1)
-    level_min = raw[np.arange(len(levels)), level_worst]
-    # the most violated disc of each cylinder (discs i … i + window - 1)
-    k = np.lib.stride_tricks.sliding_window_view(level_min, window).argmin(axis=1) \
-        + np.arange(len(depths))
-    failed = np.flatnonzero(level_min[k] < 0)
-    out: list[CylinderCheck | None] = [None] * len(depths)
-    if len(failed):  # one batched evaluation of every failing depth's worst sample
-        samples = pts[k[failed], level_worst[k[failed]]]
+    worst = np.argmin(raw, axis=1)
+    bad = raw[np.arange(len(levels)), worst] < 0
+    idx = np.flatnonzero(bad)
+    checks = {}
+    if len(idx):  # one batched evaluation of every bad disc's worst sample
+        samples = pts[idx, worst[idx]]
         ev = evaluate(prob, samples, distances=True, workers=1)
-        for j, i in enumerate(failed):
-            out[i] = CylinderCheck(float(depths[i]), False, float(min(ev.clearance[j], -0.0)),
-                                   samples[j], CONSTRAINTS[ev.binding[j]], window * len(disc),
-                                   0, _named(ev.distances[:, j]))
-    return out
+        for j, k in enumerate(idx):
+            checks[int(k)] = CylinderCheck(float(levels[k]), False,
+                                           float(min(ev.clearance[j], -0.0)), samples[j],
+                                           CONSTRAINTS[ev.binding[j]], len(disc), 0,
+                                           _named(ev.distances[:, j]))
+    return _Screen(levels, bad, checks)
 
 
 def cylinder_grid(depth: float, radius: float, height: float, spacing: float) -> np.ndarray:
@@ -705,16 +716,25 @@ class DesiredFit:
             if self.working else {}
 
 
-def _runs(flags: Sequence[bool], offset: int = 0) -> list[tuple[int, int]]:
-    """(first, last) indices (plus ``offset``) of the runs of True in ``flags``."""
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], np.asarray(flags, int), [0]])))
-    return [(int(a) + offset, int(b) - 1 + offset) for a, b in zip(edges[::2], edges[1::2],
-                                                                   strict=True)]
+def _out_of_scan(height: float, radius: float, why: str) -> CylinderCheck:
+    """The bound of the scanned disc heights, as a failing check (no sample violates there)."""
+    return CylinderCheck(height, False, -math.inf, np.array([radius, 0.0, height]), why, 0, 0)
 
 
-def _out_of_scan(depth: float, radius: float, height: float, why: str) -> CylinderCheck:
-    """The limit of a band that reaches the end of the scanned depths."""
-    return CylinderCheck(depth, False, -math.inf, np.array([radius, 0.0, depth]), why, 0, 0)
+@dataclass
+class _Run:
+    """Disc heights (lo, hi) strictly between two known violations, which may hold a band.
+
+    ``lo_check``, ``hi_check``: the checks holding the violating samples at lo and hi;
+    ``lo_guess``, ``hi_guess``: the prescreen's outermost clean discs inside, if known.
+    """
+
+    lo: float
+    hi: float
+    lo_check: CylinderCheck
+    hi_check: CylinderCheck
+    lo_guess: float | None = None
+    hi_guess: float | None = None
 
 
 def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
@@ -722,26 +742,31 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
                 scan_step: float = 0.01, sigma_threshold: float = SIGMA_THRESHOLD,
                 collision: bool = True, progress: bool = False,
                 explain: bool = True) -> DesiredFit:
-    """Find the band of centre depths at which the desired cylinder fits.
+    """Find the bands of centre depths at which the desired cylinder fits.
 
-    The cylinders of every centre depth in [a, b] together fill one cylinder of height
-    ``height + b - a``, so a band end moves from a to b by a check of the *slab* the union
-    gains, and a violating sample at depth ζ rules out every centre depth within
-    ``height / 2`` of ζ at once. So:
+    The cylinder at centre depth z fits iff every disc z' = const of it, z' in
+    [z - height/2, z + height/2], fits; so a violating sample at height ζ rules out every
+    centre depth within ``height / 2`` of ζ, and the cylinders of all centre depths in
+    [a, b] together fill one cylinder of height ``height + b - a``: a band end moves from a
+    to b by a check of the *slab* that union gains. The search:
 
-    1. the centre depths of a scan every ``scan_step`` [m] are prescreened at once on 60 mm
-       cells without gradients (:func:`_prescreen`);
-    2. in each run of surviving depths, the cylinder at the middle depth is checked; if a
-       sample violates, the depths it rules out split the run, and each part is started again;
-    3. if it fits, each end of the band grows outwards by slab checks: first the slab up to
-       the run's end, then bisection to ``resolution`` (a violating sample ζ bounds the end
-       by ζ ∓ height / 2 at once).
+    1. the discs every ``scan_step`` [m] are sampled at once on 60 mm cells without
+       gradients (:func:`_prescreen`); the step is rounded down to ``resolution`` times a
+       power of two (10 mm -> 8 mm), so that bisecting a step ends on the resolution. The
+       violating discs cut the heights into runs;
+    2. a run (lo, hi) longer than ``height + resolution`` is tested by the cylinder at its
+       middle; a violating sample ζ splits it into (lo, ζ) and (ζ, hi), each tested again;
+    3. when that cylinder fits, each end of the band grows outwards by slab checks: first up
+       to the prescreen's last clean disc, then by bisection to ``resolution`` (a violating
+       sample ζ bounds the end by ζ ∓ height / 2 at once); what lies beyond the violation
+       that stops the band is a run again.
 
-    Every check refines its cells to ``resolution`` (:func:`check_cylinder`) and samples
-    self-collision with coal at each of its samples (``collision``). The widest band is
-    reported, with the checks beyond its ends. When the cylinder fits nowhere, ``explain``
-    finds the depth where it misses least on fixed grids (otherwise the least violated depth
-    of the scan is reported, which is cheaper).
+    So every band wider than ``resolution`` is found whatever its width. Every check refines
+    its cells to ``resolution`` and samples self-collision with coal (``collision``;
+    :func:`check_cylinder`). The widest band is reported, with the checks beyond its ends.
+    When the cylinder fits nowhere, ``explain`` finds the depth where it misses least on
+    fixed grids (otherwise the least violated depth among the checks is reported, which is
+    cheaper).
     """
     from .design import Design
     from .robot import load
@@ -750,80 +775,100 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
         else design_or_robot
     prob = Problem.from_robot(robot, sigma_threshold=sigma_threshold)
     d = robot.design
-    z_lo = height / 2 + 0.05  # the top face 50 mm below the base plane
-    z_hi = d.l_max + d.r_P - height / 2  # the bottom face at the deepest reachable O3
-    depths = np.arange(z_lo, z_hi + 1e-12, scan_step)
-    checks = _prescreen(prob, depths, radius, height)  # a failing check per ruled-out depth
     half = height / 2
+    if scan_step > resolution:
+        scan_step = resolution * 2.0 ** math.floor(math.log2(scan_step / resolution) + 1e-9)
+    z_lo = half + 0.05  # the top face 50 mm below the base plane
+    z_hi = d.l_max + d.r_P - half  # the bottom face at the deepest reachable O3
+    depths = np.arange(z_lo, z_hi + 1e-12, scan_step)
+    window = int(math.floor(height / scan_step + 1e-9)) + 1  # discs in one cylinder
+    screen = _prescreen(prob, depths[0] - half + scan_step * np.arange(len(depths) + window - 1),
+                        radius)
+    levels = screen.levels.tolist()
+    edges = [(levels[0] - scan_step, _out_of_scan(
+        levels[0] - scan_step, radius, "top face within 50 mm of the base plane"))]
+    edges += [(levels[k], c) for k, c in sorted(screen.checks.items())]  # the bad discs
+    edges.append((levels[-1] + scan_step, _out_of_scan(
+        levels[-1] + scan_step, radius, "bottom face beyond the deepest reachable platform")))
+    runs = [_Run(a, b, ca, cb, a + scan_step, b - scan_step)
+            for (a, ca), (b, cb) in zip(edges[:-1], edges[1:], strict=True)]
 
     def cylinder(z: float) -> CylinderCheck:
         return check_cylinder(robot, prob, z, radius=radius, height=height, finest=resolution,
                               collision=collision)
 
-    def rule_out(found: CylinderCheck) -> None:
-        """Every unchecked centre depth whose cylinder holds the violating sample fails."""
-        zeta = float(found.worst_point[2])
-        for i in np.flatnonzero(np.abs(depths - zeta) <= half):
-            if checks[i] is None:
-                checks[i] = replace(found, depth=float(depths[i]))
-
     def slab(a: float, b: float, sign: int) -> CylinderCheck:
-        """The check of what a span gains when its end moves from depth a to depth b."""
+        """The check of what the union of cylinders gains when its end moves from a to b."""
         near, far = a + sign * half, b + sign * half
         return check_cylinder(robot, prob, 0.5 * (near + far), radius=radius,
                               height=abs(far - near), finest=resolution, collision=collision)
 
-    def extend(a: float, last: int, sign: int) -> tuple[float, CylinderCheck]:
-        """Move a certified band end a outwards to ``resolution``; returns it and what fails.
+    def extend(a: float, bad: float, check: CylinderCheck, guess: float | None,
+               sign: int) -> tuple[float, float, CylinderCheck]:
+        """Move the band end a (its cylinder fits) outwards to ``resolution``.
 
-        Towards the failing depth past index ``last``, the end of a's run of surviving depths.
+        Towards the violation at height ``bad`` (in ``check``); returns the end, and the
+        height and check of the violation beyond it.
         """
-        out = last + sign
-        b = float(depths[out]) if 0 <= out < len(depths) else a + sign * scan_step
-        fail = checks[out] if 0 <= out < len(depths) else _out_of_scan(
-            b, radius, height, "top face within 50 mm of the base plane" if sign < 0
-            else "bottom face beyond the deepest reachable platform centre")
-        guess: float | None = float(depths[last])  # the whole run: the prescreen is usually right
-        while abs(b - a) > resolution:
-            mid = guess if guess is not None and sign * (guess - a) > 0 else 0.5 * (a + b)
-            guess = None
+        b = bad - sign * half  # the nearest centre depth whose cylinder holds the violation
+        mid = None if guess is None else guess - sign * half
+        while abs(b - a) > resolution * (1 + 1e-9):
+            if mid is None or not 0 < sign * (mid - a) < abs(b - a):
+                mid = 0.5 * (a + b)
             res = slab(a, mid, sign)
             if res.fits:
                 a = mid
-            else:  # the violating sample ζ lies in every cylinder centred between ζ ∓ h/2 and b
+            else:  # the sample ζ lies in every cylinder centred between ζ ∓ h/2 and b
                 b = a + sign * min(max(sign * (float(res.worst_point[2]) - sign * half - a),
                                        0.0), abs(mid - a))
-                fail = replace(res, depth=b)
-        return a, fail
+                bad, check = b + sign * half, res
+            mid = None
+        return a, bad, check
 
-    runs = _runs([c is None for c in checks])
     found: dict[tuple[float, float], list[CylinderCheck]] = {}  # band -> the checks beyond
+    failed: list[CylinderCheck] = []
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=len(runs), desc=f"desired fit {d.name}", unit="run", leave=False)
-    while runs:  # each run of surviving depths: a band grown from its middle, or split
-        first, last = runs.pop(0)
-        centre = float(depths[(first + last) // 2])
-        res = cylinder(centre)
-        if res.fits:
-            lo, lo_fail = extend(centre, first, -1)
-            hi, hi_fail = extend(centre, last, +1)
-            found[(lo, hi)] = [lo_fail, hi_fail]
-        else:
-            rule_out(res)
-            split = _runs([checks[i] is None for i in range(first, last + 1)], first)
-            runs += split
-            if bar is not None:
-                bar.total += len(split)
+    while runs:
+        run = runs.pop(0)
         if bar is not None:
             bar.update()
+        if run.hi - run.lo <= height + resolution:
+            continue  # too short to hold a band wider than the resolution
+        centre = 0.5 * (run.lo + run.hi)
+        res = cylinder(centre)
+        if not res.fits:
+            zeta = float(res.worst_point[2])
+            failed.append(res)
+            runs += [_Run(run.lo, zeta, run.lo_check, res, run.lo_guess, None),
+                     _Run(zeta, run.hi, res, run.hi_check, None, run.hi_guess)]
+        else:
+            lo, lo_bad, lo_check = extend(centre, run.lo, run.lo_check, run.lo_guess, -1)
+            hi, hi_bad, hi_check = extend(centre, run.hi, run.hi_check, run.hi_guess, +1)
+            found[(lo, hi)] = [replace(lo_check, depth=lo_bad + half),
+                               replace(hi_check, depth=hi_bad - half)]
+            if lo_bad > run.lo:  # what lies beyond the violations that stop the band
+                runs.append(_Run(run.lo, lo_bad, run.lo_check, lo_check, run.lo_guess, None))
+            if hi_bad < run.hi:
+                runs.append(_Run(hi_bad, run.hi, hi_check, run.hi_check, None, run.hi_guess))
+        if bar is not None:
+            bar.total = bar.n + len(runs)
+            bar.refresh()
     if bar is not None:
         bar.close()
     bands = sorted(found)
-    if not bands and not explain:
-        best = max(checks, key=lambda c: c.clearance)
+    if not bands and not explain:  # the least violated depth among the checks
+        clear = np.full(len(screen.levels), np.inf)
+        for k, c in screen.checks.items():
+            clear[k] = c.clearance
+        k = np.lib.stride_tricks.sliding_window_view(clear, window).argmin(axis=1) \
+            + np.arange(len(depths))
+        options = [replace(screen.checks[int(j)], depth=float(z))
+                   for j, z in zip(k, depths, strict=True) if int(j) in screen.checks]
+        best = max(options + failed, key=lambda c: c.clearance)
         return DesiredFit(False, None, [], None, resolution, None, [best], radius, height)
     if not bands:  # where does it miss least? coarse over every depth, then finer near it
         best = _best_attempt(prob, depths, radius, height, spacing=0.08)

@@ -27,7 +27,8 @@ def test_closed_form_sigma_min_equals_svd(entries):
     k = np.array(entries).reshape(3, 3)
     s_max, s_mid, s_min = np.linalg.svd(k, compute_uv=False)
     got = ws._sigma_min_3x3([np.array([x]) for x in entries])[0]
-    amplified = s_min * (s_max / s_mid) ** 2 if s_min > 0 else 0.0
+    with np.errstate(over="ignore"):  # a huge bound (σ_mid ≈ 0) is no bound at all
+        amplified = s_min * (s_max / s_mid) ** 2 if s_min > 0 else 0.0
     assert abs(got - s_min) <= 1e-14 * s_max + 1e-13 * amplified + 3e-8 * s_min
 
 
@@ -191,6 +192,125 @@ def test_band_ends_are_confirmed_by_brute_force(robots, fits):
 
     assert brute_min(lo + 0.0005) > -1e-4 and brute_min(hi - 0.0005) > -1e-4
     assert brute_min(lo - 0.0015) < 0 and brute_min(hi + 0.0015) < 0
+
+
+def test_band_limits_are_real_violations(fits, robots):
+    """Each check beyond a band end holds a sample that violates a constraint: inside the
+    cylinder of its depth, with a negative clearance by an independent evaluation; and the
+    band ends are within the resolution of those depths."""
+    for case in ("II", "III"):
+        f = fits[case]
+        prob = ws.Problem.from_robot(robots[case])
+        for limit, end, sign in zip(f.limits, f.depth_band, (-1, 1), strict=True):
+            p = limit.worst_point
+            assert np.hypot(p[0], p[1]) <= f.radius + 1e-12
+            assert abs(p[2] - limit.depth) <= f.height / 2 + 1e-12
+            assert ws.evaluate(prob, p[None]).clearance[0] < 0
+            assert 0 < sign * (limit.depth - end) <= f.resolution * (1 + 1e-9)
+
+
+def test_every_depth_inside_a_band_fits_on_its_own(fits, robots):
+    """The band is certified by slabs of the union of cylinders; each cylinder alone agrees
+    (at the very ends, to the resolution: a violation there is smaller than it)."""
+    robot = robots["III"]
+    prob = ws.Problem.from_robot(robot)
+    f = fits["III"]
+    lo, hi = f.depth_band
+    for z in np.linspace(lo + f.resolution, hi - f.resolution, 12):
+        assert ws.check_cylinder(robot, prob, float(z), collision=False).fits, z
+    for z in (lo, hi):
+        check = ws.check_cylinder(robot, prob, z, collision=False)
+        assert check.fits or check.clearance > -f.resolution
+
+
+def test_prescreen_rules_out_only_real_violations(robots):
+    robot = robots["I"]
+    prob = ws.Problem.from_robot(robot)
+    levels = np.arange(0.05, 1.75, 0.008)
+    screen = ws._prescreen(prob, levels, 0.3)
+    assert 20 < screen.bad.sum() < len(levels) - 20
+    assert sorted(screen.checks) == np.flatnonzero(screen.bad).tolist()
+    for k, c in screen.checks.items():
+        p = c.worst_point
+        assert np.hypot(p[0], p[1]) <= 0.3 + 1e-12 and p[2] == levels[k]
+        assert ws._feasibility(prob, p[:, None].copy())[0][0] < 0 and c.clearance < 0
+
+
+@pytest.mark.parametrize("size", [(0.04, 0.04, 0.04), (0.04, 0.04, 0.005), (0.003, 0.003, 0.0007)])
+def test_split_cells_tile_their_parent(size):
+    size = np.array(size)
+    centre = np.array([[0.1, -0.2, 1.3]])
+    children, child = ws._split(centre, size, 0.001)
+    assert np.prod(child) * len(children) == pytest.approx(np.prod(size))
+    assert (np.abs(children - centre) <= size / 2 - child / 2 + 1e-15).all()
+    assert len({tuple(c) for c in np.round(children, 12)}) == len(children)
+    assert (child >= np.minimum(size, 0.001) - 1e-15).all()  # no axis cut below the finest
+    assert child.max() <= max(size.max() / 2, 0.001) + 1e-15 or size.max() <= 0.001
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.07, 1.93), min_size=2, max_size=8, unique=True), st.booleans(),
+       st.data())
+def test_band_search_finds_the_bands_of_a_known_set(robots, ends, screened, data):
+    """The search logic alone, on a stand-in feasible set: disc heights in a union of
+    intervals G (a cylinder fits iff its height range lies in G), with or without a
+    prescreen that knows G at its discs. Every band of feasible centre depths wider than the
+    resolution is found, to the resolution and inside the true band, and no other."""
+    ends = sorted(ends)
+    good = list(zip(ends[::2], ends[1::2], strict=False))
+    h, res = 0.4, 0.001
+
+    def bad_point(lo, hi):  # a height in [lo, hi] outside G, or None
+        gaps, at = [], lo
+        for a, b in good:
+            if b < lo or a > hi:
+                continue
+            if a > at:
+                gaps.append((at, a))
+            at = max(at, b)
+        if at < hi:
+            gaps.append((at, hi))
+        gaps = [(a, b) for a, b in gaps if b - a > 1e-12]
+        if not gaps:
+            return None
+        a, b = gaps[data.draw(st.integers(0, len(gaps) - 1))]
+        return a + (b - a) * data.draw(st.floats(0.01, 0.99))
+
+    def violation(depth, zeta):
+        return ws.CylinderCheck(depth, False, -0.001, np.array([0.3, 0.0, zeta]), "stand-in", 1, 0)
+
+    def fake_check(robot, prob, depth, *, radius, height, finest, collision):
+        zeta = bad_point(depth - height / 2, depth + height / 2)
+        if zeta is None:
+            return ws.CylinderCheck(depth, True, 0.01, np.array([0.0, 0.0, depth]), "", 1, 0)
+        return violation(depth, zeta)
+
+    def fake_screen(prob, levels, radius):
+        bad = np.array([screened and not any(a <= z <= b for a, b in good) for z in levels])
+        return ws._Screen(levels, bad, {int(k): violation(levels[k], levels[k])
+                                        for k in np.flatnonzero(bad)})
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(ws, "check_cylinder", fake_check)
+    mp.setattr(ws, "_prescreen", fake_screen)
+    try:
+        fit = ws.desired_fit(robots["II"], collision=False, explain=False, resolution=res)
+    finally:
+        mp.undo()
+    truth = [(a + h / 2, b - h / 2) for a, b in good if b - a >= h]
+    for lo, hi in fit.bands:  # each found band lies in a true band, to the resolution
+        t_lo, t_hi = next(t for t in truth if t[0] - 1e-9 <= lo and hi <= t[1] + 1e-9)
+        assert lo <= t_lo + res + 1e-9 and hi >= t_hi - res - 1e-9
+    for t_lo, t_hi in truth:  # every true band wider than the resolution is found
+        if t_hi - t_lo > 2 * res:
+            assert any(lo <= hi and t_lo - 1e-9 <= lo and hi <= t_hi + 1e-9
+                       for lo, hi in fit.bands), (t_lo, t_hi, fit.bands)
+    if fit.bands:
+        assert fit.depth_band == max(fit.bands, key=lambda b: b[1] - b[0])
+        assert len(fit.limits) == 2 and not any(c.fits for c in fit.limits)
+        for limit, end, sign in zip(fit.limits, fit.depth_band, (-1, 1), strict=True):
+            assert 0 < sign * (limit.depth - end) <= res + 1e-12
+            assert abs(limit.worst_point[2] - limit.depth) <= h / 2 + 1e-9
 
 
 def test_cylinder_check_reports_the_violation(robots):

@@ -35,6 +35,14 @@ def test_load_accepts_a_design_and_gives_independent_datas():
     assert a.model.upperPositionLimit[a.q_index[3]] == pytest.approx(1.6)
 
 
+def test_visual_meshes_are_loaded_on_first_use():
+    robot = pmwm_pin.load(Design.case("II", r_B=0.45), q0="reference")
+    assert robot.__dict__.get("_visual_model") is None  # a design search never pays for them
+    vm = robot.visual_model
+    assert vm.ngeoms == 26 and robot.visual_model is vm
+    assert len(robot.visual_data.oMg) == 26
+
+
 def tcp_on_axis(design, depth):
     """Independent: the TCP when O3 is on z0 at ``depth`` with the wrist at (0, 45°, 0)."""
     return np.array([0, 0, depth + design.d4 + design.d5]) + design.d6 * ry(math.pi / 4)[:, 2]

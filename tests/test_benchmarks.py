@@ -19,3 +19,17 @@ def test_kinematics_benchmark_runs_and_reports_ratios():
         assert rate > 0 and ratio > 0
         assert abs(per_pose - 1e6 / rate) <= 0.01 + 1e-3 * per_pose
     assert "batched FK vs baseline" in out
+
+
+def test_design_search_benchmark_runs_and_reports_rates():
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_optimize.py"),
+                          "--samples", "3", "--workers", "2"], capture_output=True, text=True,
+                         check=True).stdout
+    lines = {line.split()[0]: line for line in out.splitlines() if line.strip()}
+    assert "candidates/s" in lines["serial"] and "× serial" in lines["local"]
+    assert float(lines["serial"].split()[2]) > 0
+    fit = lines["desired"]
+    assert "per-depth baseline" in fit and "faster" in fit
+    ours, base = (tuple(float(x) for x in part.split("]")[0].split(", "))
+                  for part in fit.split("band [")[1:2] + fit.split("baseline [")[1:2])
+    assert all(abs(a - b) <= 2.0 for a, b in zip(ours, base, strict=True))  # mm, two routes

@@ -327,10 +327,11 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     if not args.quiet:
         from tqdm import tqdm
 
-        bar = tqdm(desc="candidates", unit="design")
+        bar = tqdm(total=config.samples + config.rounds * config.per_round, desc="candidates",
+                   unit="design")
     try:
         result = opt.search(config, out / "results.jsonl", runner,
-                            progress=(lambda rec: bar.update(1)) if bar else None)
+                            progress=None if bar is None else (lambda rec: bar.update(1)))
     finally:
         if bar is not None:
             bar.close()

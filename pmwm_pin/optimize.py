@@ -287,13 +287,20 @@ class SearchResult:
 
 def search(config: SearchConfig, results_path: Path, runner: Runner,
            progress: Callable[[dict], None] | None = None) -> SearchResult:
-    """Run (or resume) the search, writing every record to ``results_path``."""
+    """Run (or resume) the search, writing every record to ``results_path``.
+
+    ``progress`` is called with each record: first those of an interrupted run, then each
+    new one as it arrives.
+    """
     store = ResultsFile(results_path, config.fingerprint())
 
     def done(rec):
         store.add(rec)
         if progress:
             progress(rec)
+
+    for rec in store.records.values() if progress else ():
+        progress(rec)
 
     for round_ in range(config.rounds + 1):
         previous = [r for r in store.records.values()

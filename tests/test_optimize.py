@@ -129,9 +129,15 @@ def test_search_config_is_validated():
 
 def test_cli_optimize_serial(tmp_path, capsys):
     code = main(["optimize", "--serial", "--samples", "3", "--rounds", "0", "--seed", "1",
-                 "--output", str(tmp_path), "--no-study", "--quiet"])
-    out = capsys.readouterr().out
-    assert code == 0 and "3 candidates" in out
+                 "--output", str(tmp_path), "--no-study"])
+    captured = capsys.readouterr()
+    assert code == 0 and "3 candidates" in captured.out
+    assert "candidates: 100%" in captured.err and "3/3" in captured.err  # the progress bar
+    # resumed: nothing is evaluated again, the bar counts the records found
+    assert main(["optimize", "--serial", "--samples", "3", "--rounds", "0", "--seed", "1",
+                 "--output", str(tmp_path), "--no-study"]) == 0
+    captured = capsys.readouterr()
+    assert "3 candidates" in captured.out and "3/3" in captured.err
     best = json.loads((tmp_path / "best.json").read_text())
     assert best["evaluated"] == 3
     if best["best"] is not None:

@@ -791,7 +791,8 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
     edges.append((levels[-1] + scan_step, _out_of_scan(
         levels[-1] + scan_step, radius, "bottom face beyond the deepest reachable platform")))
     runs = [_Run(a, b, ca, cb, a + scan_step, b - scan_step)
-            for (a, ca), (b, cb) in zip(edges[:-1], edges[1:], strict=True)]
+            for (a, ca), (b, cb) in zip(edges[:-1], edges[1:], strict=True)
+            if b - a > height + resolution]  # shorter ones hold no band wider than resolution
 
     def cylinder(z: float) -> CylinderCheck:
         return check_cylinder(robot, prob, z, radius=radius, height=height, finest=resolution,

@@ -376,13 +376,17 @@ def _measures_batch(prob: Problem, pts: np.ndarray) -> np.ndarray:
     return out
 
 
-def _feasibility(prob: Problem, pts: np.ndarray | None,
-                 measures: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _feasibility(prob: Problem, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The smallest raw margin (continuous; ≥ 0 where feasible) and its constraint.
 
-    Of points ``pts`` (3, n), or of their ``measures`` (26, n) when given.
+    Of points ``pts`` (3, n).
     """
-    m = _margins(prob, _measures_batch(prob, pts) if measures is None else measures)
+    return _smallest_margin(prob, _measures_batch(prob, pts))
+
+
+def _smallest_margin(prob: Problem, measures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_feasibility` from the :func:`_measures` (26, n) of the points."""
+    m = _margins(prob, measures)
     m[~np.isfinite(m)] = -np.inf
     arg = np.argmin(m, axis=0)
     return m[arg, np.arange(m.shape[1])], arg
@@ -522,7 +526,7 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
     while len(centres):
         centres, samples = _project(centres, size, radius)
         measures = _measures_batch(prob, samples.T.copy())
-        raw, _ = _feasibility(prob, None, measures)  # cheap: no gradients
+        raw, _ = _smallest_margin(prob, measures)  # cheap: no gradients
         if (raw < 0).any():  # a violating sample: no need to refine
             k = int(np.argmin(raw))
             return _violation(prob, depth, samples[k], total + len(samples), unresolved)
@@ -604,12 +608,11 @@ class _Screen:
 
     Attributes:
         levels: (L,) disc heights [m].
-        bad: (L,) a sample of the disc violates a constraint.
-        checks: per bad level index, its most violated sample evaluated (depth: the level).
+        checks: per index of a level where a sample violates a constraint, the most
+            violated sample evaluated (depth: the level).
     """
 
     levels: np.ndarray
-    bad: np.ndarray
     checks: dict[int, CylinderCheck]
 
 
@@ -628,8 +631,7 @@ def _prescreen(prob: Problem, levels: np.ndarray, radius: float,
     raw, _ = _feasibility(prob, pts.reshape(-1, 3).T.copy())
     raw = raw.reshape(len(levels), len(disc))
     worst = np.argmin(raw, axis=1)
-    bad = raw[np.arange(len(levels)), worst] < 0
-    idx = np.flatnonzero(bad)
+    idx = np.flatnonzero(raw[np.arange(len(levels)), worst] < 0)
     checks = {}
     if len(idx):  # one batched evaluation of every bad disc's worst sample
         samples = pts[idx, worst[idx]]
@@ -639,7 +641,7 @@ def _prescreen(prob: Problem, levels: np.ndarray, radius: float,
                                            float(min(ev.clearance[j], -0.0)), samples[j],
                                            CONSTRAINTS[ev.binding[j]], len(disc), 0,
                                            _named(ev.distances[:, j]))
-    return _Screen(levels, bad, checks)
+    return _Screen(levels, checks)
 
 
 def cylinder_grid(depth: float, radius: float, height: float, spacing: float) -> np.ndarray:

@@ -228,8 +228,7 @@ def test_prescreen_rules_out_only_real_violations(robots):
     prob = ws.Problem.from_robot(robot)
     levels = np.arange(0.05, 1.75, 0.008)
     screen = ws._prescreen(prob, levels, 0.3)
-    assert 20 < screen.bad.sum() < len(levels) - 20
-    assert sorted(screen.checks) == np.flatnonzero(screen.bad).tolist()
+    assert 20 < len(screen.checks) < len(levels) - 20
     for k, c in screen.checks.items():
         p = c.worst_point
         assert np.hypot(p[0], p[1]) <= 0.3 + 1e-12 and p[2] == levels[k]
@@ -286,9 +285,9 @@ def test_band_search_finds_the_bands_of_a_known_set(robots, ends, screened, data
         return violation(depth, zeta)
 
     def fake_screen(prob, levels, radius):
-        bad = np.array([screened and not any(a <= z <= b for a, b in good) for z in levels])
-        return ws._Screen(levels, bad, {int(k): violation(levels[k], levels[k])
-                                        for k in np.flatnonzero(bad)})
+        bad = [k for k, z in enumerate(levels)
+               if screened and not any(a <= z <= b for a, b in good)]
+        return ws._Screen(levels, {k: violation(levels[k], levels[k]) for k in bad})
 
     mp = pytest.MonkeyPatch()
     mp.setattr(ws, "check_cylinder", fake_check)

@@ -29,10 +29,14 @@ def per_depth_fit(robot, resolution: float = 0.001, scan_step: float = 0.01):
     d = robot.design
     depths = np.arange(0.25, d.l_max + d.r_P - 0.2 + 1e-12, scan_step)
 
-    def fits(z: float, finest: float) -> bool:
+    def fits(z: float, finest: float) -> bool:  # verified to fit at the resolution
         return ws.check_cylinder(robot, prob, z, finest=finest, collision=False).fits
 
-    ok = np.array([fits(float(z), scan_step) for z in depths] + [False])
+    def clean(z: float) -> bool:  # the coarse scan: no violating sample at scan_step cells
+        return ws.check_cylinder(robot, prob, z, finest=scan_step,
+                                 collision=False).clearance >= 0
+
+    ok = np.array([clean(float(z)) for z in depths] + [False])
     # the widest run of fitting depths
     starts = [i for i in range(len(depths)) if ok[i] and (i == 0 or not ok[i - 1])]
     first, last = max(((i, i + int(np.argmin(ok[i:])) - 1) for i in starts),

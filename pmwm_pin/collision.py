@@ -26,6 +26,25 @@ def build_collision_model(model: pin.Model, urdf_xml: str, srdf_xml: str) -> pin
     return geom
 
 
+def independent(geom_data: pin.GeometryData) -> pin.GeometryData:
+    """Make every query of ``geom_data`` independent of the previous one; returns it.
+
+    By default each pair's request starts GJK from the guess cached by the previous query
+    of that pair (``enable_cached_gjk_guess``); with contacts disabled, coal can then miss a
+    penetrating pair. Every request here starts from coal's default guess instead.
+    """
+    import warnings
+
+    import coal
+
+    with warnings.catch_warnings():  # the flag is deprecated, and still honoured by coal 3.0
+        warnings.simplefilter("ignore", DeprecationWarning)
+        for req in geom_data.collisionRequests:
+            req.enable_cached_gjk_guess = False
+            req.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
+    return geom_data
+
+
 def link_of(model: pin.Model, geom: pin.GeometryModel, index: int) -> str:
     """Name of the link (frame) that carries geometry object ``index``."""
     return model.frames[geom.geometryObjects[index].parentFrame].name
@@ -81,6 +100,8 @@ def in_collision_batch(robot, q: np.ndarray, *, threads: int | None = None,
     if pool is None or robot.__dict__.get("_broadphase_threads") != threads:
         pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(
             robot.model, robot.collision_model, threads)
+        for gdata in pool.getGeometryDatas():
+            independent(gdata)
         robot._broadphase_pool, robot._broadphase_threads = pool, threads
     starts = range(0, len(q), chunk)
     if progress:
@@ -96,7 +117,7 @@ def in_collision_batch(robot, q: np.ndarray, *, threads: int | None = None,
 def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
     """Smallest distance between active pairs over configurations q (N, nq) [m], and its pair."""
     model, data = robot.model, robot.model.createData()
-    geom, gdata = robot.collision_model, pin.GeometryData(robot.collision_model)
+    geom, gdata = robot.collision_model, independent(pin.GeometryData(robot.collision_model))
     best, pair = np.inf, ("", "")
     for qq in np.asarray(q, float):
         k = pin.computeDistances(model, data, geom, gdata, qq)  # the closest pair's index

@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import functools
 import os
-import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
 from .design import Design
 from .exceptions import DescriptionError
+from .files import write_atomic
 
 #: Folder holding ``pmwm.urdf.xacro``, ``pmwm.srdf.xacro`` and ``meshes/``: ``assets/`` in the
 #: installed package (a wheel), else ``description/`` at the project's root (editable install).
@@ -96,40 +96,6 @@ def reference_states(srdf_xml: str) -> dict[str, dict[str, float]]:
         gs.attrib["name"]: {j.attrib["name"]: float(j.attrib["value"]) for j in gs.iter("joint")}
         for gs in root.iter("group_state")
     }
-
-
-def write_atomic(path: str | os.PathLike, text: str | bytes) -> Path:
-    """Write ``text`` to ``path`` atomically: a temporary file in the same folder, then rename.
-
-    On any error the temporary file is removed and an existing ``path`` is left untouched.
-    """
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    if not folder.is_dir():
-        raise DescriptionError(f"cannot write {target}: folder {folder} does not exist")
-    data = text.encode() if isinstance(text, str) else text
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp makes 0600; give the usual permissions
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return target
-
-
-def current_umask() -> int:
-    """The process's file-creation mask."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def write_urdf(design: Design, path: str | os.PathLike) -> Path:

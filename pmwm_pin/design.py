@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 
 from .exceptions import InvalidDesign
+from .validation import real
 
 _DEG = math.pi / 180.0
 
@@ -28,7 +29,7 @@ _RANGE_LIMITS = {
     "spherical_range": (-math.pi / 2, math.pi / 2),
     "universal_range": (-math.pi / 2, math.pi / 2),
     "central_u_range": (-math.pi / 2, math.pi / 2),
-    "central_slide_range": (0.0, math.inf),
+    "central_slide_range": (0.0, 10.0),
     "wrist_roll_range": (-math.pi, math.pi),
     "wrist_pitch_range": (-math.pi, math.pi),
     "tool_roll_range": (-math.pi, math.pi),
@@ -89,7 +90,7 @@ class Design:
     @classmethod
     def case(cls, name: str, **overrides: float) -> Design:
         """Design case ``"I"``, ``"II"`` or ``"III"`` of Table I, with optional overrides."""
-        key = str(name).strip().upper()
+        key = name.strip().upper() if isinstance(name, str) else None
         if key not in CASES:
             raise InvalidDesign("case", name, f"unknown design case; valid: {', '.join(CASES)}")
         label = "custom" if overrides else key
@@ -105,7 +106,11 @@ class Design:
         valid = {f.name for f in fields(cls)} - {"name"}
         kwargs: dict[str, object] = {}
         pending: dict[str, list[object | None]] = {}
+        if not isinstance(values, Mapping):
+            raise InvalidDesign("design", values, "expected a table of parameters")
         for key, value in values.items():
+            if not isinstance(key, str):
+                raise InvalidDesign(str(key), value, "parameter names are strings")
             if key in valid:
                 kwargs[key] = value
                 continue
@@ -117,7 +122,7 @@ class Design:
             raise InvalidDesign(key, value, f"unknown parameter; valid: {', '.join(sorted(valid))}")
         defaults = cls()
         for rng, (lo, hi) in pending.items():
-            base = kwargs.get(rng, getattr(defaults, rng))
+            base = _check_range(rng, kwargs.get(rng, getattr(defaults, rng)))
             kwargs[rng] = (base[0] if lo is None else lo, base[1] if hi is None else hi)
         return cls(**kwargs, name=name)
 
@@ -173,28 +178,32 @@ class Design:
         return args
 
 
+#: Physical bounds of the scalar parameters: lengths [m], masses [kg]. A PMWM is a machine
+#: of a few metres; values beyond these are typing errors, not designs.
+LENGTH_LIMIT = 10.0
+MASS_LIMIT = 10_000.0
+
+
 def _check_positive(name: str, value: object) -> float:
-    try:
-        x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InvalidDesign(name, value, "must be a number") from None
-    if not math.isfinite(x):
-        raise InvalidDesign(name, value, "must be finite")
-    if x < 0.0 or (x == 0.0 and name != "mount_tilt"):
-        raise InvalidDesign(name, value, "must be positive")
-    return x
+    if name == "mount_tilt":
+        x = real(name, value, 0.0, math.pi / 2, error=InvalidDesign)
+        if x == math.pi / 2:
+            raise InvalidDesign(name, value, "must be in [0, pi/2) rad")
+        return x
+    limit = MASS_LIMIT if name.startswith("m_") else LENGTH_LIMIT
+    return real(name, value, 0.0, limit, lo_open=True, error=InvalidDesign)
 
 
 def _check_range(name: str, value: object) -> tuple[float, float]:
+    if isinstance(value, str | bytes) or not isinstance(value, Sequence) or len(value) != 2:
+        raise InvalidDesign(name, value, "must be a pair (lower, upper) of numbers")
+    amin, amax = _RANGE_LIMITS[name]
     try:
-        lo, hi = (float(v) for v in value)  # type: ignore[union-attr]
-    except (TypeError, ValueError):
-        raise InvalidDesign(name, value, "must be a pair (lower, upper) of numbers") from None
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise InvalidDesign(name, value, "bounds must be finite")
+        lo, hi = (real(name, v, error=InvalidDesign) for v in value)
+    except InvalidDesign as exc:  # name the pair, not the entry
+        raise InvalidDesign(name, value, exc.reason) from None
     if not lo < hi:
         raise InvalidDesign(name, value, "empty or inverted range: lower must be < upper")
-    amin, amax = _RANGE_LIMITS[name]
     if lo < amin - 1e-12 or hi > amax + 1e-12:
         raise InvalidDesign(name, value, f"must lie within [{amin:.6g}, {amax:.6g}]")
     return (lo, hi)

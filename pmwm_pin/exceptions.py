@@ -7,6 +7,7 @@ code 2.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 
@@ -27,7 +28,10 @@ class InvalidDesign(PmwmError, ValueError):
         self.parameter = parameter
         self.value = value
         self.reason = reason
-        super().__init__(f"design parameter {parameter}={value!r}: {reason}")
+        shown = repr(value)
+        if len(shown) > 60:
+            shown = shown[:57] + "..."
+        super().__init__(f"design parameter {parameter}={shown}: {reason}")
 
 
 class InvalidInput(PmwmError, ValueError):
@@ -46,6 +50,33 @@ class InvalidInput(PmwmError, ValueError):
 
 class DescriptionError(PmwmError):
     """The robot description could not be rendered, parsed or written."""
+
+
+class OutputError(PmwmError):
+    """A file or folder cannot be written, or writing it would replace what pmwm did not make.
+
+    Attributes:
+        path: the path as the user gave it.
+        reason: what is wrong.
+    """
+
+    def __init__(self, path: os.PathLike | str, reason: str):
+        self.path = path
+        self.reason = reason
+        super().__init__(f"{path}: {reason}")
+
+
+class NonFiniteResult(PmwmError, ArithmeticError):
+    """A computation overflowed: its result holds infinities or NaN (the inputs are too large).
+
+    Attributes:
+        quantity: what was computed.
+    """
+
+    def __init__(self, quantity: str, detail: str = ""):
+        self.quantity = quantity
+        extra = f" ({detail})" if detail else ""
+        super().__init__(f"{quantity} is not finite{extra}: the inputs are too large")
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .description import write_atomic
+from .files import figure_format, write_atomic
 from .workspace import (
     CONSTRAINTS,
     DESIRED_HEIGHT,
@@ -60,8 +60,9 @@ _FAMILY_OF = np.array([family(c) for c in CONSTRAINTS])
 
 
 def _save(fig, path: str | Path) -> Path:
+    """Write ``fig`` atomically in the type of ``path``'s extension (png, pdf, svg)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    fig.savefig(buf, format=figure_format(path), dpi=110)
     import matplotlib.pyplot as plt
 
     plt.close(fig)

@@ -57,7 +57,9 @@ COLUMN = {name: k for k, name in enumerate(JOINT_NAMES)}
 ACTUATED_COLUMNS = np.array([COLUMN[n] for n in ACTUATED_NAMES])
 SERIAL_COLUMNS = np.array([COLUMN[n] for n in SERIAL_NAMES])
 
-SINGULAR_SIN = 1e-12  #: |sin θ5| below which the wrist is treated as exactly singular
+#: |sin θ5| below which the wrist is singular: θ4 is kept by the branch rule, and the pose is
+#: reproduced to this (far inside the 1e-9 promised for every returned pose)
+SINGULAR_SIN = 1e-10
 CHUNK = 4096  #: poses per numpy chunk (keeps the temporaries in cache)
 
 
@@ -200,31 +202,33 @@ def _legs(xp, g: Geometry, x3, y3, z3, t3) -> list:
     return out
 
 
-def _wrist(xp, r00, r10, r11, r02, r12, r22, r20, r21, previous):
-    """ZYZ angles of R36 (given by its needed entries), branch as in the module doc."""
+def _wrist(xp, r00, r01, r10, r11, r02, r12, r22, previous):
+    """ZYZ angles of R36 (given by its needed entries), branch as in the module doc.
+
+    θ4 = atan2(r12, r02); then M = Rz(θ4)ᵀ R36 = Ry(θ5) Rz(θ6) gives θ6 from its second row
+    and θ5 from its third column. Whatever θ4 is, θ6 and θ5 are taken from the same matrix,
+    so Rz(θ4) Ry(θ5) Rz(θ6) reproduces R36 to rounding however small θ5 is (computing θ6
+    independently, as atan2(r21, -r20), errs by ~1e-16 / θ5). Where |sin θ5| <
+    :data:`SINGULAR_SIN`, θ4 is kept (branch rule) and the same formulas give θ5 and θ6:
+    the rotation is then reproduced to |sin θ5| < SINGULAR_SIN.
+    """
     sb = xp.hypot(r02, r12)
-    t5 = xp.arctan2(sb, r22)
     t4 = xp.arctan2(r12, r02)
-    t6 = xp.arctan2(r21, -r20)
-    keep4 = 0.0 * t4
-    if previous is not None:
+    keep4 = 0.0 * t4 if previous is None else 0.0 * t4 + previous[0]
+    singular = sb < SINGULAR_SIN
+    if xp.any(singular):
+        t4 = xp.where(singular, keep4, t4)
+    c4, s4 = xp.cos(t4), xp.sin(t4)
+    t6 = xp.arctan2(c4 * r10 - s4 * r00, c4 * r11 - s4 * r01)
+    t5 = xp.arctan2(c4 * r02 + s4 * r12, r22)
+    if previous is not None:  # the other branch, (θ4 + π, -θ5, θ6 + π), where nearer
         p4, p5, p6 = previous
         alt4, alt6 = wrap(t4 + math.pi), wrap(t6 + math.pi)
         d_main = wrap(t4 - p4) ** 2 + (t5 - p5) ** 2 + wrap(t6 - p6) ** 2
         d_alt = wrap(alt4 - p4) ** 2 + (t5 + p5) ** 2 + wrap(alt6 - p6) ** 2
-        flip = d_alt < d_main
+        flip = xp.where(singular, False, d_alt < d_main)
         t4, t5, t6 = xp.where(flip, alt4, t4), xp.where(flip, -t5, t5), xp.where(flip, alt6, t6)
-        keep4 = keep4 + p4
-    singular = sb < SINGULAR_SIN
-    if xp.any(singular):
-        up = r22 > 0.0
-        # θ5 = 0: R36 = Rz(θ4 + θ6); θ5 = π: R36 = Ry(π) Rz(θ6 - θ4)
-        t6_sing = xp.where(up, wrap(xp.arctan2(r10, r00) - keep4),
-                           wrap(keep4 + xp.arctan2(r10, r11)))
-        t4 = xp.where(singular, keep4, t4)
-        t6 = xp.where(singular, t6_sing, t6)
-        t5 = xp.where(singular, xp.where(up, 0.0 * t5, math.pi + 0.0 * t5), t5)
-    return t4, t5, t6
+    return t4, t5, t6, singular
 
 
 def _axis_frame(xp, ax, ay, az):
@@ -236,10 +240,11 @@ def _axis_frame(xp, ax, ay, az):
             _axes(az / ryz, -ay / ryz, ryz / dist, ax / dist))
 
 
-def _along_axis(xp, g: Geometry, ax, ay, az, reach, r, previous) -> list:
+def _along_axis(xp, g: Geometry, ax, ay, az, reach, r, previous) -> tuple[list, object]:
     """All 24 joint values when the central axis points along (ax, ay, az) (any length).
 
-    ``reach`` is |O0 O3| = θ3; ``r`` the 9 entries of R06 (row-major).
+    ``reach`` is |O0 O3| = θ3; ``r`` the 9 entries of R06 (row-major). Also returns whether
+    the wrist is singular (θ4 kept by the branch rule).
     """
     t1, t2, (x3, y3, z3) = _axis_frame(xp, ax, ay, az)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
@@ -249,13 +254,16 @@ def _along_axis(xp, g: Geometry, ax, ay, az, reach, r, previous) -> list:
     def dot(a, b):
         return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
-    wrist = _wrist(xp, dot(x3, c0), dot(y3, c0), dot(y3, c1), dot(x3, c2), dot(y3, c2),
-                   dot(z3, c2), dot(z3, c0), dot(z3, c1), previous)
-    return _legs(xp, g, x3, y3, z3, reach) + [t1, t2, reach, *wrist]
+    *wrist, singular = _wrist(xp, dot(x3, c0), dot(x3, c1), dot(y3, c0), dot(y3, c1),
+                              dot(x3, c2), dot(y3, c2), dot(z3, c2), previous)
+    return _legs(xp, g, x3, y3, z3, reach) + [t1, t2, reach, *wrist], singular
 
 
-def _inverse(xp, g: Geometry, p, r, previous) -> list:
-    """All 24 joint values of one TCP pose (or a chunk): ``p`` (x, y, z), ``r`` 9 entries of R06."""
+def _inverse(xp, g: Geometry, p, r, previous) -> tuple[list, object]:
+    """All 24 joint values of one TCP pose (or a chunk), and the wrist-singular flag.
+
+    ``p`` (x, y, z), ``r`` the 9 entries of R06.
+    """
     o5x, o5y, o5z = p[0] - g.d6 * r[2], p[1] - g.d6 * r[5], p[2] - g.d6 * r[8]
     # θ3 < 0 when the wrist centre is too close to O0: the central_slide range flags it
     reach = xp.sqrt(o5x * o5x + o5y * o5y + o5z * o5z) - (g.d4 + g.d5)
@@ -265,7 +273,7 @@ def _inverse(xp, g: Geometry, p, r, previous) -> list:
 def _platform(xp, g: Geometry, o3, r) -> list:
     """All 24 joint values with the platform centre at ``o3`` and the tool at R06 = ``r``."""
     reach = xp.sqrt(o3[0] * o3[0] + o3[1] * o3[1] + o3[2] * o3[2])
-    return _along_axis(xp, g, o3[0], o3[1], o3[2], reach, r, None)
+    return _along_axis(xp, g, o3[0], o3[1], o3[2], reach, r, None)[0]
 
 
 def _leg_gradients(xp, g: Geometry, x3, y3, z3, t3) -> list:
@@ -351,14 +359,17 @@ def _tcp(xp, g: Geometry, t1, t2, t3, t4, t5, t6):
 
 
 # ---------------------------------------------------------------------------- one pose
-def inverse_one(g: Geometry, position, rotation, previous=None) -> list[float]:
+def inverse_one(g: Geometry, position, rotation, previous=None) -> tuple[list[float], bool]:
     """The 24 joint values (``JOINT_NAMES`` order) of one TCP pose in {0} (no limit checks).
+
+    Also returns whether the wrist is singular (|sin θ5| < :data:`SINGULAR_SIN`: θ4 kept).
 
     Args:
         g: design geometry.
         position: TCP position O6 in {0} [m], 3 numbers.
         rotation: R06, a 3×3 array.
-        previous: optional actuated coordinates (6) of a nearby solution (wrist branch).
+        previous: optional actuated coordinates (6) of a nearby solution (wrist branch),
+            finite, wrist angles wrapped to (-π, π] (see :mod:`pmwm_pin.validation`).
 
     Raises:
         ZeroDivisionError: the wrist centre is at O0 or a leg has zero length.
@@ -366,7 +377,8 @@ def inverse_one(g: Geometry, position, rotation, previous=None) -> list[float]:
     p = np.asarray(position, dtype=float).ravel().tolist()
     r = np.asarray(rotation, dtype=float).ravel().tolist()
     prev = None if previous is None else tuple(float(x) for x in previous[3:6])
-    return _inverse(_Floats, g, p, r, prev)
+    joints, singular = _inverse(_Floats, g, p, r, prev)
+    return joints, bool(singular)
 
 
 def central_axis_guess(xp, g: Geometry, lengths) -> tuple:
@@ -414,9 +426,11 @@ class InverseBatch:
         violated: (N, 24) joint out of its range (NaN counts as out), or None without ranges.
         reachable: (N,) no joint out of range, or None without ranges.
         first: (N,) index in ``JOINT_NAMES`` of the first violated joint (-1: reachable).
+        singular: (N,) the wrist is singular (|sin θ5| < SINGULAR_SIN; θ4 kept).
     """
 
     joints: np.ndarray
+    singular: np.ndarray
     violated: np.ndarray | None
     reachable: np.ndarray | None
     first: np.ndarray | None
@@ -440,6 +454,7 @@ def inverse_batch(g: Geometry, positions: np.ndarray, rotations: np.ndarray,
     """
     n = len(positions)
     joints = np.empty((n, len(JOINT_NAMES)))
+    singular = np.empty(n, dtype=bool)
     checked = lower is not None
     violated = np.empty((n, len(JOINT_NAMES)), dtype=bool) if checked else None
     reachable = np.empty(n, dtype=bool) if checked else None
@@ -453,7 +468,8 @@ def inverse_batch(g: Geometry, positions: np.ndarray, rotations: np.ndarray,
             r = flat[s:e].T.copy()
             raise_bad_rotation(rotation_error(r), s)
             prev = None if previous is None else previous[s:e, 3:6].T.copy()
-            out = np.stack(_inverse(_Arrays, g, positions[s:e].T.copy(), r, prev))
+            out, singular[s:e] = _inverse(_Arrays, g, positions[s:e].T.copy(), r, prev)
+            out = np.stack(out)
             joints[s:e] = out.T
             if checked:
                 bad = ~((out >= lo) & (out <= hi))
@@ -461,7 +477,7 @@ def inverse_batch(g: Geometry, positions: np.ndarray, rotations: np.ndarray,
                 ok = ~bad.any(axis=0)
                 reachable[s:e] = ok
                 first[s:e] = np.where(ok, -1, np.argmax(bad, axis=0))
-    return InverseBatch(joints, violated, reachable, first)
+    return InverseBatch(joints, singular, violated, reachable, first)
 
 
 @dataclass

@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -33,6 +33,8 @@ import numpy as np
 
 from .design import Design
 from .exceptions import InvalidInput, PmwmError
+from .files import add_to_manifest, read_settings, write_atomic
+from .validation import MAX_LENGTH, integer, real
 
 PARAMETERS = ("r_B", "r_P", "l_min", "stroke")
 OBJECTIVES = {"margin": "max", "force": "min", "deflection": "min"}
@@ -85,17 +87,22 @@ class SearchConfig:
     def __post_init__(self) -> None:
         if self.objective not in OBJECTIVES:
             raise InvalidInput("objective", f"{self.objective!r}; valid: {', '.join(OBJECTIVES)}")
+        if not isinstance(self.bounds, Mapping):
+            raise InvalidInput("bounds", f"expected a table, got {type(self.bounds).__name__}")
         for key in self.bounds:
             if key not in PARAMETERS:
                 raise InvalidInput(f"bounds.{key}", f"unknown; valid: {', '.join(PARAMETERS)}")
         for key in PARAMETERS:
-            lo, hi = self.bounds.get(key, DEFAULT_BOUNDS[key])
-            if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
-                raise InvalidInput(f"bounds.{key}", f"need 0 < lower < upper, got ({lo}, {hi})")
-        for name in ("samples", "rounds", "per_round"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= (1 if name == "samples" else 0)):
-                raise InvalidInput(name, f"must be a non-negative integer, got {value!r}")
+            pair = self.bounds.get(key, DEFAULT_BOUNDS[key])
+            if isinstance(pair, str | bytes) or not isinstance(pair, Sequence) or len(pair) != 2:
+                raise InvalidInput(f"bounds.{key}", f"expected [lower, upper], got {pair!r}")
+            lo, hi = (real(f"bounds.{key}", v, 0.0, MAX_LENGTH, lo_open=True) for v in pair)
+            if not lo < hi:
+                raise InvalidInput(f"bounds.{key}", f"need lower < upper, got ({lo}, {hi})")
+        integer("samples", self.samples, 1, 100_000)
+        integer("rounds", self.rounds, 0, 1000)
+        integer("per_round", self.per_round, 0, 100_000)
+        integer("seed", self.seed, 0, 2**32 - 1)
 
     def range_of(self, key: str) -> tuple[float, float]:
         """Bounds of a parameter [m]."""
@@ -206,33 +213,95 @@ def pareto(records: Sequence[dict]) -> list[dict]:
 
 
 # ---------------------------------------------------------------------------- running
+def _is_record(rec: object) -> bool:
+    """A candidate record as :func:`evaluate_candidate` writes it."""
+    return (isinstance(rec, dict) and isinstance(rec.get("id"), str)
+            and re.fullmatch(r"r\d+-\d+", rec["id"]) is not None
+            and rec.get("status") in ("ok", "failed") and isinstance(rec.get("params"), dict)
+            and (rec["status"] != "ok" or isinstance(rec.get("objectives"), dict)))
+
+
+def read_bounds(path: str | os.PathLike) -> dict[str, tuple[float, float]]:
+    """Search bounds [m] from a TOML or YAML file.
+
+    A ``bounds`` table (or the top level) of ``parameter = [lower, upper]``; validated again
+    by :class:`SearchConfig`.
+    """
+    data = read_settings(path, "--bounds")
+    table = data.get("bounds", data)
+    if not isinstance(table, Mapping):
+        raise InvalidInput("--bounds", f"{path}: 'bounds' must be a table of parameter = "
+                           f"[lower, upper], got {type(table).__name__}")
+    out = {}
+    for key, pair in table.items():
+        if key not in PARAMETERS:
+            raise InvalidInput(f"--bounds {key}", f"unknown; valid: {', '.join(PARAMETERS)}")
+        if isinstance(pair, str | bytes) or not isinstance(pair, Sequence) or len(pair) != 2:
+            raise InvalidInput(f"--bounds {key}", f"expected [lower, upper], got {pair!r}")
+        out[key] = tuple(real(f"--bounds {key}", v, 0.0, MAX_LENGTH, lo_open=True)
+                         for v in pair)
+    return out
+
+
 class ResultsFile:
     """``results.jsonl``: one JSON record a line, appended and flushed as results arrive.
 
-    The first line holds the search's fingerprint; a file of another search is refused.
+    The first line holds the search's fingerprint; a file of another search is refused, and
+    so is a line that is not a record (named by its number). A last line cut by an
+    interruption (no newline) is dropped from the file before anything is appended, and that
+    candidate is evaluated again.
     """
 
     def __init__(self, path: Path, fingerprint: str):
         self.path = Path(path)
-        self.records: dict[str, dict] = {}
+        self.records = self.check(self.path, fingerprint)
         if self.path.exists():
-            lines = self.path.read_text().splitlines()
-            if not lines or json.loads(lines[0]).get("search") != fingerprint:
-                raise InvalidInput("results", f"{self.path} belongs to another search; use "
-                                   "another output folder")
-            for line in lines[1:]:
-                try:
-                    rec = json.loads(line)
-                except json.JSONDecodeError:  # a line cut by an interruption: run it again
-                    continue
-                self.records[rec["id"]] = rec
+            self._drop_cut_line()
         else:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.path.parent.mkdir(exist_ok=True)
             self._append({"search": fingerprint})
+            add_to_manifest(self.path.parent, "optimize", self.path.name)
+
+    @staticmethod
+    def check(path: Path, fingerprint: str) -> dict[str, dict]:
+        """The records of an existing results file (empty when there is none), validated."""
+        path = Path(path)
+        if not path.exists():
+            return {}
+        try:
+            text = path.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InvalidInput("results", f"cannot read {path}: {exc}") from None
+        lines = text.split("\n")
+        lines.pop()  # "" after a final newline; else a line cut by an interruption
+        try:
+            head = json.loads(lines[0]) if lines else None
+        except json.JSONDecodeError:
+            head = None
+        if not isinstance(head, dict) or head.get("search") != fingerprint:
+            raise InvalidInput("results", f"{path} belongs to another search; use another "
+                               "output folder")
+        records: dict[str, dict] = {}
+        for number, line in enumerate(lines[1:], start=2):
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError:
+                rec = None
+            if not _is_record(rec):
+                raise InvalidInput("results", f"{path} line {number} is not a candidate "
+                                   f"record: {line[:60]!r}")
+            records[rec["id"]] = rec
+        return records
+
+    def _drop_cut_line(self) -> None:
+        data = self.path.read_bytes()
+        if data and not data.endswith(b"\n"):
+            with self.path.open("r+b") as fh:
+                fh.truncate(data.rfind(b"\n") + 1)
 
     def _append(self, obj: dict) -> None:
         with self.path.open("a") as fh:
-            fh.write(json.dumps(obj) + "\n")
+            fh.write(json.dumps(obj, allow_nan=False) + "\n")
             fh.flush()
             os.fsync(fh.fileno())
 
@@ -330,14 +399,16 @@ def local_client(workers: int = 2):
 def write_outputs(config: SearchConfig, result: SearchResult, folder: Path, *,
                   study: bool = True, progress: bool = False) -> Path:
     """``best.json`` (best, Pareto set, failures), the winner's URDF and its study."""
-    from .description import write_atomic, write_urdf
+    from .description import write_urdf
 
-    folder.mkdir(parents=True, exist_ok=True)
+    folder.mkdir(exist_ok=True)
     summary = {"objective": config.objective, "best": result.best, "pareto": result.front,
                "evaluated": len(result.records), "failed": len(result.failures),
                "failures": [{"id": r["id"], "params": r["params"], "reason": r["reason"]}
                             for r in result.failures]}
-    path = write_atomic(folder / "best.json", json.dumps(summary, indent=2) + "\n")
+    add_to_manifest(folder, "optimize", "best.json", "winner.urdf", "study")
+    path = write_atomic(folder / "best.json", json.dumps(summary, indent=2, allow_nan=False)
+                        + "\n")
     if result.best is not None:
         winner = config.base.replace(**result.best["params"])
         write_urdf(winner, folder / "winner.urdf")

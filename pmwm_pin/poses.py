@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .exceptions import InvalidInput
+from .validation import real_array
 
 ROTATION_TOL = 1e-9  #: largest accepted :func:`rotation_error`
 
@@ -30,21 +29,10 @@ def check_pose(position, rotation) -> tuple[list[float], list[float]]:
     """Validate one pose; return its position (3) and rotation (9, row-major) as floats.
 
     Raises:
-        InvalidInput: wrong size, non-finite value, or not a rotation matrix.
+        InvalidInput: not real numbers, wrong size, non-finite value, or not a rotation matrix.
     """
-    try:
-        p = np.asarray(position, dtype=float).ravel().tolist()
-        r = np.asarray(rotation, dtype=float).ravel().tolist()
-    except (TypeError, ValueError) as exc:
-        raise InvalidInput("pose", f"not numeric: {exc}") from None
-    if len(p) != 3:
-        raise InvalidInput("position", f"expected 3 values, got {len(p)}")
-    if len(r) != 9:
-        raise InvalidInput("rotation", f"expected a 3×3 matrix, got {len(r)} values")
-    if not all(math.isfinite(x) for x in p):
-        raise InvalidInput("position", f"non-finite value in {p}")
-    if not all(math.isfinite(x) for x in r):
-        raise InvalidInput("rotation", "non-finite value")
+    p = real_array("position", position, (3,)).tolist()
+    r = real_array("rotation", rotation, (3, 3)).ravel().tolist()
     err = rotation_error(r)
     if err > ROTATION_TOL:
         raise InvalidInput("rotation", f"not a rotation matrix (error {err:.1e} from SO(3))")
@@ -57,16 +45,8 @@ def check_poses(positions, rotations) -> tuple[np.ndarray, np.ndarray]:
     The SO(3) test of each rotation (:func:`rotation_error`) is made chunk by chunk by the
     caller, where the entries are already in cache; see :func:`raise_bad_rotation`.
     """
-    p = np.asarray(positions, dtype=float)
-    r = np.asarray(rotations, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise InvalidInput("positions", f"expected shape (N, 3), got {p.shape}")
-    if r.shape != (p.shape[0], 3, 3):
-        raise InvalidInput("rotations", f"expected shape ({p.shape[0]}, 3, 3), got {r.shape}")
-    for name, arr in (("positions", p), ("rotations", r)):
-        if not np.isfinite(arr).all():
-            k = int(np.argmax(~np.isfinite(arr.reshape(len(arr), -1)).all(axis=1)))
-            raise InvalidInput(name, f"non-finite value in pose {k}")
+    p = real_array("positions", positions, (None, 3))
+    r = real_array("rotations", rotations, (len(p), 3, 3))
     return p, r
 
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from . import description
 from .design import CASES, Design
+from .files import write_atomic
 
 
 def cache_dir() -> Path:
@@ -30,9 +30,9 @@ def _loader_class(case: str) -> type:
         design = Design.case(case)
         self.robot = load(design)
         folder = cache_dir()
-        self.df_path = str(description.write_atomic(folder / f"pmwm_{case}.urdf",
+        self.df_path = str(write_atomic(folder / f"pmwm_{case}.urdf",
                                                     self.robot.urdf))
-        self.srdf_path = str(description.write_atomic(folder / f"pmwm_{case}.srdf",
+        self.srdf_path = str(write_atomic(folder / f"pmwm_{case}.srdf",
                                                       self.robot.srdf))
         self.verbose = verbose
 

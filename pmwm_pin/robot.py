@@ -37,6 +37,7 @@ from .exceptions import (
     Violation,
 )
 from .poses import check_pose, check_poses
+from .validation import finite_result, real_array, wrap_previous
 
 GRAVITY_W = np.array([0.0, 0.0, 9.81])  # m/s², along z_W (working plane horizontal)
 
@@ -49,7 +50,8 @@ class InverseResult:
         a: (6,) actuated coordinates (l1, l2, l3 [m], θ4, θ5, θ6 [rad]).
         s: (6,) serial coordinates (θ1, θ2 [rad], θ3 [m], θ4, θ5, θ6 [rad]).
         q: (nq,) Pinocchio configuration, loops closed.
-        singular_wrist: True when θ5 = 0 (θ4 was fixed by the branch rule).
+        singular_wrist: True when |sin θ5| < ``kinematics.SINGULAR_SIN`` (θ4 was kept by the
+            branch rule; the pose is still reproduced to 1e-10).
     """
 
     a: np.ndarray
@@ -88,6 +90,7 @@ class InverseBatch:
         reachable: (N,) True where every joint is within its range.
         reason: (N,) first violated joint of each unreachable pose ('' where reachable).
         violated: (N, 24) which joints are out of range.
+        singular_wrist: (N,) |sin θ5| < ``kinematics.SINGULAR_SIN`` (θ4 kept by the branch rule).
     """
 
     a: np.ndarray
@@ -96,6 +99,7 @@ class InverseBatch:
     reachable: np.ndarray
     reason: np.ndarray
     violated: np.ndarray
+    singular_wrist: np.ndarray
 
 
 @dataclass
@@ -137,6 +141,7 @@ class Robot(RobotWrapper):
         closures = closure.build_closures(model, description.loop_closures(urdf_xml))
         self.urdf = urdf_xml
         super().__init__(model, collision_model, None, closures.rigid_models)
+        collision.independent(self.collision_data)
         self.design = design
         self.srdf = srdf_xml
         self.closures = closures
@@ -205,12 +210,7 @@ class Robot(RobotWrapper):
         return np.asarray(q, dtype=float)[..., self.q_index]
 
     def _check_q(self, q: np.ndarray) -> np.ndarray:
-        q = np.asarray(q, dtype=float)
-        if q.shape != (self.model.nq,):
-            raise InvalidInput("q", f"expected shape ({self.model.nq},), got {q.shape}")
-        if not np.all(np.isfinite(q)):
-            raise InvalidInput("q", "non-finite value")
-        return q
+        return real_array("q", q, (self.model.nq,))
 
     def passive_angles(self, q: np.ndarray) -> dict[str, float]:
         """Every passive joint value of ``q`` by URDF name (rad; central_slide in m)."""
@@ -249,9 +249,9 @@ class Robot(RobotWrapper):
         if not isinstance(pose, pin.SE3):
             raise InvalidInput("pose", f"expected a pinocchio.SE3, got {type(pose).__name__}")
         p, r = check_pose(pose.translation, pose.rotation)
-        prev = None if previous is None else _check_vector("previous", previous, 6)
+        prev = None if previous is None else check_previous(previous, None)
         try:
-            joints = kin.inverse_one(self.geometry, p, r, prev)
+            joints, singular = kin.inverse_one(self.geometry, p, r, prev)
         except ZeroDivisionError:
             raise Unreachable([], "degenerate pose: the wrist centre lies in the base plane "
                               "or a leg has zero length") from None
@@ -261,8 +261,7 @@ class Robot(RobotWrapper):
                 raise Unreachable(bad)
         joints = np.array(joints)
         return InverseResult(joints[kin.ACTUATED_COLUMNS], joints[kin.SERIAL_COLUMNS],
-                             self.q_from_joints(joints),
-                             abs(math.sin(joints[kin.COLUMN["wrist_pitch"]])) < kin.SINGULAR_SIN)
+                             self.q_from_joints(joints), singular)
 
     def inverse_kinematics_batch(self, positions: np.ndarray, rotations: np.ndarray, *,
                                  previous: np.ndarray | None = None) -> InverseBatch:
@@ -275,16 +274,13 @@ class Robot(RobotWrapper):
         """
         p, r = check_poses(positions, rotations)
         if previous is not None:
-            previous = np.asarray(previous, dtype=float)
-            if previous.shape != (len(p), 6):
-                raise InvalidInput("previous", f"expected shape ({len(p)}, 6), "
-                                   f"got {previous.shape}")
+            previous = check_previous(previous, len(p))
         res = kin.inverse_batch(self.geometry, p, r, previous, lower=self.lower,
                                 upper=self.upper)
         reason = np.array(kin.JOINT_NAMES + ("",))[res.first]
         return InverseBatch(res.joints[:, kin.ACTUATED_COLUMNS],
                             res.joints[:, kin.SERIAL_COLUMNS], res.joints, res.reachable,
-                            reason, res.violated)
+                            reason, res.violated, res.singular)
 
     # ------------------------------------------------------------------ forward kinematics
     def forward_kinematics(self, a: np.ndarray, *, guess: np.ndarray | None = None,
@@ -324,15 +320,9 @@ class Robot(RobotWrapper):
         ``guess``: optional (N, 3) central-axis coordinates to start Newton from. Rows that do
         not converge are flagged in ``converged`` and hold NaN. No joint-range checks.
         """
-        a = np.asarray(a, dtype=float)
-        if a.ndim != 2 or a.shape[1] != 6:
-            raise InvalidInput("a", f"expected shape (N, 6), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise InvalidInput("a", "non-finite value")
+        a = real_array("a", a, (None, 6))
         if guess is not None:
-            guess = np.asarray(guess, dtype=float)
-            if guess.shape != (len(a), 3):
-                raise InvalidInput("guess", f"expected shape ({len(a)}, 3), got {guess.shape}")
+            guess = real_array("guess", guess, (len(a), 3))
         res = kin.forward_batch(self.geometry, a, guess)
         return ForwardBatch(res.positions, res.rotations, res.joints[:, kin.SERIAL_COLUMNS],
                             res.joints, res.converged, res.residual)
@@ -355,14 +345,9 @@ class Robot(RobotWrapper):
             InvalidInput: a configuration is malformed or does not close the loops (its leg
                 joints differ from the closed form by more than ``tol``, m or rad).
         """
-        q = np.asarray(q, dtype=float)
+        q = real_array("q", q, (self.model.nq,) if np.ndim(q) == 1 else (None, self.model.nq))
         if q.ndim == 1:
             q = q[None]
-        if q.ndim != 2 or q.shape[1] != self.model.nq:
-            raise InvalidInput("q", f"expected shape ({self.model.nq},) or (N, "
-                               f"{self.model.nq}), got {q.shape}")
-        if not np.isfinite(q).all():
-            raise InvalidInput("q", "non-finite value")
         joints = self.joints_from_q(q)
         err = kin.leg_mismatch(self.geometry, joints)
         if not (err <= tol).all():
@@ -382,7 +367,7 @@ class Robot(RobotWrapper):
             SingularConfiguration: J is unbounded (serial singularity, e.g. wrist_pitch = 0)
                 or undefined (parallel singularity).
         """
-        joints = self.closed_joints(q)
+        joints = self.closed_joints(self._check_q(q))
         if method == "paper":
             j, serial = jac.paper_jacobian(self.geometry, joints)
             if serial[0]:
@@ -426,7 +411,9 @@ class Robot(RobotWrapper):
         Raises:
             SingularConfiguration: at a parallel singularity.
         """
-        tau = statics.efforts(self.geometry, self.closed_joints(q), wrench)
+        w = real_array("wrench", wrench, (6,) if np.ndim(wrench) == 1 else (None, 6))
+        tau = finite_result("actuator efforts", statics.efforts(self.geometry,
+                                                                self.closed_joints(q), w))
         return tau[0] if np.ndim(q) == 1 else tau
 
     def tool_wrench(self, q: np.ndarray, efforts: np.ndarray) -> np.ndarray:
@@ -435,7 +422,9 @@ class Robot(RobotWrapper):
         Raises:
             SingularConfiguration: at a serial singularity (the wrench is not unique).
         """
-        w = statics.tool_wrench(self.geometry, self.closed_joints(q), efforts)
+        tau = real_array("efforts", efforts, (6,) if np.ndim(efforts) == 1 else (None, 6))
+        w = finite_result("tool wrench", statics.tool_wrench(self.geometry,
+                                                             self.closed_joints(q), tau))
         return w[0] if np.ndim(q) == 1 else w
 
     def central_axis_wrench(self, q: np.ndarray,
@@ -444,7 +433,8 @@ class Robot(RobotWrapper):
 
         At O3 in axes {3}: shear, bending and torsion, to size the central axis.
         """
-        return statics.central_axis_wrench(self.geometry, self.closed_joints(q), wrench)
+        w = real_array("wrench", wrench, (6,) if np.ndim(wrench) == 1 else (None, 6))
+        return statics.central_axis_wrench(self.geometry, self.closed_joints(q), w)
 
     def equilibrium(self, q: np.ndarray, wrench: np.ndarray):
         """Static equilibrium of the full Pinocchio tree under a tool wrench, no gravity.
@@ -479,15 +469,17 @@ class Robot(RobotWrapper):
 
 def _check_vector(name: str, value, n: int) -> list[float]:
     """``value`` as a list of ``n`` finite floats, or :class:`InvalidInput`."""
-    try:
-        v = [float(x) for x in value]
-    except (TypeError, ValueError):
-        raise InvalidInput(name, f"expected {n} numbers, got {value!r}") from None
-    if len(v) != n:
-        raise InvalidInput(name, f"expected {n} values, got {len(v)}")
-    if not all(math.isfinite(x) for x in v):
-        raise InvalidInput(name, f"non-finite value in {v}")
-    return v
+    return real_array(name, value, (n,)).tolist()
+
+
+def check_previous(previous, n: int | None) -> np.ndarray:
+    """Validated ``previous`` actuated coordinates: (6,) (``n`` None) or (n, 6).
+
+    Finite reals, wrist angles wrapped to (-π, π]: the one check of single and batched
+    inverse kinematics.
+    """
+    shape = (6,) if n is None else (n, 6)
+    return wrap_previous(real_array("previous", previous, shape))
 
 
 @functools.lru_cache(maxsize=32)

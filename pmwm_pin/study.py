@@ -15,8 +15,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -25,12 +23,21 @@ import numpy as np
 
 from . import report as rp
 from .design import CASES, Design
-from .exceptions import InvalidInput, PmwmError
+from .exceptions import InvalidInput
+from .files import built_folder, read_settings, write_atomic
 from .statics import WORKING_FORCE
+from .validation import MAX_FEED, MAX_FORCE, boolean, integer, real, text_list
+from .workspace import sweep_axes
 
 PAPER_TABLE_II = {"r_B": 0.500, "r_P": 0.250, "l_min": 0.900, "l_max": 1.700, "stroke": 0.800}
 PAPER_RANGES_DEG = {"spherical": 25.0, "universal": 20.0, "central": 25.0}
 PAPER_PERCENT_LESS = 24.0
+
+
+#: Admissible ranges of the numeric settings (SI; a lower bound 0 is excluded).
+_BOUNDS = {"force": (0.0, MAX_FORCE), "turns": (0.0, 100.0), "radius": (0.0, 2.0),
+           "height": (0.0, 2.0), "resolution": (1e-4, 0.05), "sweep_spacing": (0.0, 0.5),
+           "figure_spacing": (0.002, 0.1), "feed": (0.0, MAX_FEED)}
 
 
 @dataclass(frozen=True)
@@ -65,15 +72,18 @@ class StudyConfig:
     output: Path = Path("study")
 
     def __post_init__(self) -> None:
-        for name in ("force", "turns", "radius", "height", "resolution", "sweep_spacing",
-                     "figure_spacing", "feed"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise InvalidInput(name, f"must be a positive number, got {value!r}")
-        if not (isinstance(self.samples, int) and self.samples >= 2):
-            raise InvalidInput("samples", f"must be an integer ≥ 2, got {self.samples!r}")
-        if not self.designs:
+        for name, (lo, hi) in _BOUNDS.items():
+            real(name, getattr(self, name), lo, hi, lo_open=lo == 0.0)
+        integer("samples", self.samples, 2, 100_000)
+        boolean("collision", self.collision)
+        if not isinstance(self.output, str | os.PathLike) or str(self.output) == "":
+            raise InvalidInput("output", f"must be a folder path, got {self.output!r}")
+        if not isinstance(self.designs, Mapping) or not self.designs:
             raise InvalidInput("cases", "no design to study")
+        for name, design in self.designs.items():
+            if not isinstance(design, Design):
+                raise InvalidInput(f"designs.{name}", f"expected a Design, got {design!r}")
+            sweep_axes(design, self.sweep_spacing, "sweep_spacing")  # its size, before any work
         object.__setattr__(self, "output", Path(self.output))
 
     @classmethod
@@ -83,7 +93,7 @@ class StudyConfig:
         Keys: the fields above except ``designs``, plus ``cases`` (names of Table I) and
         ``designs`` (name -> parameters, optionally ``case = "II"`` as the starting point).
         """
-        data = read_settings(path)
+        data = read_settings(path, "--config")
         return cls.from_mapping({**data, **{k: v for k, v in overrides.items()
                                             if v is not None}})
 
@@ -97,51 +107,23 @@ class StudyConfig:
                                    f"unknown; valid: {', '.join(sorted(known))}")
         kwargs = {k: v for k, v in data.items() if k not in ("cases", "designs")}
         designs: dict[str, Design] = {}
-        for name in data.get("cases", []) or []:
-            designs[str(name)] = Design.case(str(name))
-        for name, params in (data.get("designs") or {}).items():
+        for name in text_list("config key 'cases'", data.get("cases", [])):
+            designs[name] = Design.case(name)
+        table = data.get("designs", {})
+        if not isinstance(table, Mapping):
+            raise InvalidInput("config key 'designs'", "expected a table of designs (name = "
+                               f"{{parameters}}), got {type(table).__name__}")
+        for name, params in table.items():
             if not isinstance(params, Mapping):
-                raise InvalidInput(f"designs.{name}", "expected a table of parameters")
+                raise InvalidInput(f"designs.{name}", "expected a table of parameters, got "
+                                   f"{type(params).__name__}")
             params = dict(params)
             base = params.pop("case", None)
-            start = Design.case(str(base)).parameters() if base else {}
+            start = Design.case(base).parameters() if base is not None else {}
             designs[str(name)] = replace(Design.from_mapping({**start, **params}), name=str(name))
         if designs:
             kwargs["designs"] = designs
         return cls(**kwargs)
-
-
-def read_settings(path: str | os.PathLike) -> dict:
-    """A TOML (.toml) or YAML (.yaml, .yml) file of settings as a dict.
-
-    Raises:
-        InvalidInput: unreadable, unknown format, not valid, or not a table.
-    """
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise InvalidInput("config", f"cannot read {p}: {exc.strerror}") from None
-    try:
-        if p.suffix.lower() == ".toml":
-            try:
-                import tomllib
-            except ModuleNotFoundError:  # Python 3.10
-                import tomli as tomllib
-            data = tomllib.loads(text)
-        elif p.suffix.lower() in (".yaml", ".yml"):
-            import yaml
-
-            data = yaml.safe_load(text) or {}
-        else:
-            raise InvalidInput("config", f"{p.name}: expected a .toml, .yaml or .yml file")
-    except PmwmError:
-        raise
-    except Exception as exc:  # the parsers' own errors
-        raise InvalidInput("config", f"{p.name} is not valid: {exc}") from None
-    if not isinstance(data, dict):
-        raise InvalidInput("config", f"{p.name}: expected a table of settings")
-    return data
 
 
 # ---------------------------------------------------------------------------- running
@@ -171,9 +153,18 @@ def _cylinder_peaks(robot, depth: float, radius: float, height: float) -> dict[s
             "central": float(np.abs(j[:, CENTRAL]).max())}
 
 
+#: The steps of one design, as the progress bar counts them; the last three need a band.
+STAGES = ("URDF", "desired workspace", "workspace sweep", "Fig. 3", "screw motion",
+          "dynamics", "stiffness")
+
+
 def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
              bar=None) -> CaseResult:
-    """Compute one design and write its URDF and figures into ``folder``."""
+    """Compute one design and write its URDF and figures into ``folder``.
+
+    ``bar``: a tqdm bar advanced once per step of :data:`STAGES` (a design that does not
+    meet the desired workspace takes the last three off its total).
+    """
     from . import figures
     from . import workspace as ws
     from .description import write_urdf
@@ -182,51 +173,50 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     from .statics import working_wrench
     from .stiffness import stiffness_map
 
-    started = False
+    done = [0]
 
-    def stage(text: str) -> None:  # closes the previous stage and names the next
-        nonlocal started
+    def step(text: str) -> None:  # the previous step is complete; name the next
         if bar is not None:
-            if started:
-                bar.update(1)
+            bar.update(1 if done[0] else 0)
             bar.set_postfix_str(f"{name}: {text}")
-        started = True
+        done[0] += 1
 
-    stage("URDF")
+    step("URDF")
     robot = load(design, q0="reference")
     write_urdf(design, folder / "urdf" / f"pmwm_{name}.urdf")
-    stage("desired workspace")
+    step("desired workspace")
     fit = ws.desired_fit(robot, radius=config.radius, height=config.height,
                          resolution=config.resolution, collision=config.collision)
-    stage("workspace sweep")
+    step("workspace sweep")
     sweep = ws.sweep(robot, spacing=config.sweep_spacing, collision=config.collision)
-    stage("Fig. 3")
+    step("Fig. 3")
     figures.workspace_figure(robot, folder / "figures" / f"workspace_{name}.png",
                              working_depth=fit.working_depth, spacing=config.figure_spacing,
                              radius=config.radius, height=config.height)
-    stage("screw motion")
-    motion = peaks = dynamics = None
+    motion = peaks = dynamics = smap = None
     if fit.meets:
+        step("screw motion")
         motion = screw_motion(robot, fit.working_depth, force=config.force,
                               radius=config.radius, height=config.height,
                               turns=config.turns, samples=config.samples)
         peaks = _cylinder_peaks(robot, fit.working_depth, config.radius, config.height)
         figures.joints_figure(motion, folder / "figures" / f"joints_{name}.png", name=name)
-        stage("dynamics")
+        step("dynamics")
         dynamics = screw_dynamics(robot, fit.working_depth, feed=config.feed,
                                   force=config.force, radius=config.radius,
                                   height=config.height, turns=config.turns,
                                   samples=min(config.samples, 201))
         figures.dynamics_figure(dynamics, folder / "figures" / f"dynamics_{name}.png",
                                 name=name)
+        step("stiffness")
         smap = stiffness_map(robot, fit.working_depth, radius=config.radius,
                              height=config.height,
                              wrench=working_wrench(ws.working_rotation(), config.force))
         figures.stiffness_figure(smap, folder / "figures" / f"stiffness_{name}.png", name=name)
     if bar is not None:
-        bar.update(1 if fit.meets else 2)
-    return CaseResult(name, design, fit, sweep, motion, peaks, dynamics,
-                      smap if fit.meets else None)
+        bar.total -= len(STAGES) - done[0]  # the steps a design without a band skips
+        bar.update(1)
+    return CaseResult(name, design, fit, sweep, motion, peaks, dynamics, smap)
 
 
 def summary(results: list[CaseResult]) -> dict:
@@ -499,46 +489,40 @@ def _table_two(s: dict, chosen: str | None) -> list[rp.Block]:
 
 
 # ---------------------------------------------------------------------------- entry point
-def run_study(config: StudyConfig | None = None, *, progress: bool = True) -> Path:
+def run_study(config: StudyConfig | None = None, *, progress: bool = False) -> Path:
     """Run the study and write its folder; returns the path of ``report.md``.
 
-    The folder is built beside ``config.output`` and swapped in when complete.
+    The folder is built beside ``config.output`` and swapped in when complete
+    (:func:`pmwm_pin.files.built_folder`: an existing folder is replaced only when pmwm
+    made everything in it). ``progress`` shows a progress bar (tqdm) on stderr.
     """
-    from .description import current_umask, write_atomic
+    from tqdm import tqdm
+
     from .figures import efforts_figure
 
     config = config or StudyConfig()
-    out = config.output.resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with built_folder(config.output, "study") as tmp:
         (tmp / "urdf").mkdir()
         (tmp / "figures").mkdir()
-        bar = None
-        if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=6 * len(config.designs), desc="study", unit="step")
-        results = [run_case(n, d, config, tmp, bar) for n, d in config.designs.items()]
-        if bar is not None:
-            bar.close()
+        with tqdm(total=len(STAGES) * len(config.designs), desc="study", unit="step",
+                  disable=not progress) as bar:
+            results = [run_case(n, d, config, tmp, bar) for n, d in config.designs.items()]
         motions = {r.name: r.motion for r in results if r.motion is not None}
         if motions:
             efforts_figure(motions, tmp / "figures" / "efforts.png")
         s = summary(results)
-        write_atomic(tmp / "summary.json", json.dumps(s, indent=2) + "\n")
+        write_atomic(tmp / "summary.json", _json(s))
         blocks = report_blocks(s, config)
         write_atomic(tmp / "report.md", rp.to_markdown(blocks))
         write_atomic(tmp / "report.html", rp.to_html(blocks, tmp, "PMWM design study"))
-        old = None
-        if out.exists():
-            old = out.with_name(f".{out.name}.old-{os.getpid()}")
-            out.rename(old)
-        tmp.rename(out)
-        os.chmod(out, 0o777 & ~current_umask())  # mkdtemp makes 0700
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return out / "report.md"
+    return config.output.resolve() / "report.md"
+
+
+def _json(data: dict) -> str:
+    """``summary.json``'s text; a non-finite number is an error (JSON has none)."""
+    from .exceptions import NonFiniteResult
+
+    try:
+        return json.dumps(data, indent=2, allow_nan=False) + "\n"
+    except ValueError:
+        raise NonFiniteResult("the study's summary") from None

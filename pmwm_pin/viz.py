@@ -203,7 +203,7 @@ class Viewer:
 
     def save_html(self, path: str | Path) -> Path:
         """Write :meth:`static_html` to ``path`` atomically."""
-        from .description import write_atomic
+        from .files import write_atomic
 
         return write_atomic(path, self.static_html())
 

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import kinematics as kin
+from .exceptions import InvalidInput
 from .jacobian import _length
 from .kinematics import JOINT_NAMES, Geometry, _Arrays
 
@@ -300,6 +301,37 @@ def candidate_box(design) -> tuple[tuple[float, float], tuple[float, float]]:
     return (-half, half), (0.0, depth)
 
 
+MAX_SWEEP_POINTS = 20_000_000  #: largest dense sweep (about 2 GB of results)
+
+
+def sweep_axes(design, spacing: float, name: str = "spacing") -> tuple[np.ndarray, np.ndarray,
+                                                                      np.ndarray]:
+    """The x, y, z axes [m] of the dense sweep of ``design`` at ``spacing`` [m], checked.
+
+    Raises:
+        InvalidInput: ``spacing`` is not a positive number, leaves fewer than 2 points on an
+            axis of :func:`candidate_box`, or gives more than :data:`MAX_SWEEP_POINTS`
+            (the count is estimated before anything is allocated).
+    """
+    from .validation import real
+
+    spacing = real(name, spacing, 0.0, math.inf, lo_open=True)
+    (lo, hi), (zlo, zhi) = candidate_box(design)
+    largest = min(hi - lo, zhi - zlo) / 2
+    if spacing > largest:
+        raise InvalidInput(name, f"{spacing:g} m leaves fewer than 2 grid points on an "
+                           f"axis of the {hi - lo:.2f} x {hi - lo:.2f} x {zhi - zlo:.2f} m "
+                           f"box; at most {largest:.3f} m")
+    n_xy, n_z = math.floor((hi - lo) / spacing) + 1, math.ceil((zhi - zlo) / spacing)
+    count = n_xy * n_xy * n_z
+    if count > MAX_SWEEP_POINTS:
+        finest = ((hi - lo) ** 2 * (zhi - zlo) / MAX_SWEEP_POINTS) ** (1 / 3)
+        raise InvalidInput(name, f"{spacing:g} m gives {count:.3g} grid points, more than "
+                           f"{MAX_SWEEP_POINTS:.0e}; use a spacing of at least {finest:.4f} m")
+    return (np.arange(lo, hi + 1e-12, spacing), np.arange(lo, hi + 1e-12, spacing),
+            np.arange(zlo + spacing / 2, zhi, spacing))
+
+
 def grid_points(axes) -> np.ndarray:
     """(N, 3) points of the grid with 1-D ``axes`` (x, y, z), C order."""
     x, y, z = np.meshgrid(*axes, indexing="ij")
@@ -315,9 +347,7 @@ def sweep(robot, *, spacing: float = 0.02, collision: bool = True,
     """
     from .collision import in_collision_batch
 
-    (lo, hi), (zlo, zhi) = candidate_box(robot.design)
-    axes = (np.arange(lo, hi + 1e-12, spacing), np.arange(lo, hi + 1e-12, spacing),
-            np.arange(zlo + spacing / 2, zhi, spacing))
+    axes = sweep_axes(robot.design, spacing)
     pts = grid_points(axes)
     prob = Problem.from_robot(robot, sigma_threshold=sigma_threshold)
     blocks = range(0, len(pts), 500_000)
@@ -470,8 +500,11 @@ class CylinderCheck:
 
     Attributes:
         depth: centre depth z_c [m].
-        fits: no sample violates a constraint (joint ranges, singularity, self-collision).
-        clearance: smallest clearance over the samples [m] (negative when it does not fit).
+        fits: the cylinder is verified to fit: every cell is certified (its sample's clearance
+            is at least 1.25 × its half-diagonal, so no constraint boundary crosses it, to
+            first order) and no sample collides. A cylinder with a violation, or with a cell
+            of the finest size that could not be certified (``unresolved``), does not fit.
+        clearance: smallest clearance over the samples [m] (negative: a violation).
         worst_point: (3,) sample with that clearance.
         binding: the constraint giving it.
         samples: number of points evaluated.
@@ -544,6 +577,9 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
             unresolved += len(open_cells)
             break
         centres, size = _split(open_cells, size, finest)
+    if unresolved:  # not verified: the worst sample's cell may hold a violation
+        return CylinderCheck(depth, False, worst[0], worst[1], worst[2], total, unresolved,
+                             _named(dmin))
     if collision and checked:  # the samples of the cells ≥ 5 mm, in one coal batch
         samples = np.vstack(checked)
         hit = in_collision_batch(robot, platform_configurations(
@@ -692,7 +728,8 @@ class DesiredFit:
 
     Attributes:
         meets: some centre depth z_c lets the whole cylinder fit.
-        depth_band: (lo, hi) of the feasible centre depths [m] (the widest band), or None.
+        depth_band: (lo, hi) of the centre depths verified to fit [m] (the widest band,
+            rounded inward to ``resolution``), or None.
         bands: every feasible band found.
         working_depth: middle of ``depth_band`` [m], or None.
         resolution: resolution of the band ends [m].
@@ -739,6 +776,16 @@ class _Run:
     hi_guess: float | None = None
 
 
+def _round_inward(band: tuple[float, float], resolution: float) -> tuple[float, float] | None:
+    """A verified band's ends rounded inward to multiples of ``resolution`` [m], or None.
+
+    Rounding noise below 1e-9 m (a nanometre) is not counted as outward.
+    """
+    lo = resolution * math.ceil(band[0] / resolution - 1e-9 / resolution)
+    hi = resolution * math.floor(band[1] / resolution + 1e-9 / resolution)
+    return (lo, hi) if lo <= hi else None
+
+
 def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
                 height: float = DESIRED_HEIGHT, resolution: float = 0.001,
                 scan_step: float = 0.01, sigma_threshold: float = SIGMA_THRESHOLD,
@@ -765,7 +812,11 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
 
     So every band wider than ``resolution`` is found whatever its width. Every check refines
     its cells to ``resolution`` and samples self-collision with coal (``collision``;
-    :func:`check_cylinder`). The widest band is reported, with the checks beyond its ends.
+    :func:`check_cylinder`). A band end moves only over slabs *verified* to fit (every cell
+    certified, none merely unresolved), and the ends are rounded inward to ``resolution``:
+    every centre depth of a reported band is verified. The widest band is reported, with
+    the checks beyond its ends (a violation, or a cell of the finest size within reach of a
+    boundary).
     When the cylinder fits nowhere, ``explain`` finds the depth where it misses least on
     fixed grids (otherwise the least violated depth among the checks is reported, which is
     cheaper).
@@ -830,15 +881,14 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
 
     found: dict[tuple[float, float], list[CylinderCheck]] = {}  # band -> the checks beyond
     failed: list[CylinderCheck] = []
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    from tqdm import tqdm
 
-        bar = tqdm(total=len(runs), desc=f"desired fit {d.name}", unit="run", leave=False)
+    bar = tqdm(total=len(runs), desc=f"desired fit {d.name}", unit="run", leave=False,
+               disable=not progress)
     while runs:
         run = runs.pop(0)
-        if bar is not None:
-            bar.update()
+        bar.total = bar.n + 1 + len(runs)
+        bar.update()
         if run.hi - run.lo <= height + resolution:
             continue  # too short to hold a band wider than the resolution
         centre = 0.5 * (run.lo + run.hi)
@@ -857,11 +907,11 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
                 runs.append(_Run(run.lo, lo_bad, run.lo_check, lo_check, run.lo_guess, None))
             if hi_bad < run.hi:
                 runs.append(_Run(hi_bad, run.hi, hi_check, run.hi_check, None, run.hi_guess))
-        if bar is not None:
-            bar.total = bar.n + len(runs)
-            bar.refresh()
-    if bar is not None:
-        bar.close()
+        bar.total = bar.n + len(runs)
+        bar.refresh()
+    bar.close()
+    found = {inward: found[band] for band in found
+             if (inward := _round_inward(band, resolution)) is not None}
     bands = sorted(found)
     if not bands and not explain:  # the least violated depth among the checks
         clear = np.full(len(screen.levels), np.inf)

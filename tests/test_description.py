@@ -12,7 +12,7 @@ import pytest
 import yourdfpy
 
 from pmwm_pin import Design, description
-from pmwm_pin.description import URDF_XACRO, loop_closures, reference_states, write_atomic
+from pmwm_pin.description import URDF_XACRO, loop_closures, reference_states
 
 LEG_JOINTS = [("sx", "RX", 25), ("sy", "RY", 25), ("sz", "RZ", 25), ("slide", "PZ", None),
               ("ux", "RX", 20), ("uy", "RY", 20)]
@@ -144,24 +144,3 @@ def test_srdf_names_existing_links_and_reference_states(case):
                                           "wrist_roll": 0.0, "wrist_pitch": math.pi / 4,
                                           "tool_roll": 0.0})
     assert states["home"]["wrist_pitch"] == 0.0
-
-
-def test_write_urdf_is_atomic(tmp_path, monkeypatch):
-    target = tmp_path / "pmwm.urdf"
-    description.write_urdf(Design.case("I"), target)
-    assert pin.buildModelFromXML(target.read_text()).nq == 24
-    before = target.read_text()
-
-    def fail(*_args):
-        raise OSError("disk full")
-
-    monkeypatch.setattr(description.os, "replace", fail)
-    with pytest.raises(OSError, match="disk full"):
-        description.write_urdf(Design.case("III"), target)
-    assert target.read_text() == before
-    assert [p.name for p in tmp_path.iterdir()] == ["pmwm.urdf"]
-
-
-def test_write_atomic_refuses_a_missing_folder(tmp_path):
-    with pytest.raises(description.DescriptionError, match="does not exist"):
-        write_atomic(tmp_path / "no" / "x.urdf", "x")

@@ -69,7 +69,8 @@ def test_from_mapping_accepts_xacro_spelling_of_ranges():
     d = Design.from_mapping({"r_B": 0.6, "universal_lower": -0.3, "universal_upper": 0.25})
     assert d.r_B == 0.6
     assert d.universal_range == (-0.3, 0.25)
-    assert Design.from_mapping(Design.case("III").xacro_args()) == Design.case("III")
+    spelt = {k: float(v) for k, v in Design.case("III").xacro_args().items()}
+    assert Design.from_mapping(spelt) == Design.case("III")
 
 
 def test_replace_validates():

@@ -10,6 +10,7 @@ import pytest
 import pmwm_pin
 from pmwm_pin import InvalidInput
 from pmwm_pin.cli import main
+from pmwm_pin.files import write_manifest
 from pmwm_pin.screw import helix, screw_motion
 from pmwm_pin.study import StudyConfig, run_study
 
@@ -130,6 +131,7 @@ def test_a_failed_study_leaves_the_previous_one(tmp_path, monkeypatch):
     out = tmp_path / "study"
     out.mkdir()
     (out / "report.md").write_text("previous")
+    write_manifest(out, "study", ["report.md"])  # a study pmwm made
     import pmwm_pin.study as st
 
     def boom(*_args, **_kw):
@@ -141,6 +143,7 @@ def test_a_failed_study_leaves_the_previous_one(tmp_path, monkeypatch):
                   progress=False)
     assert (out / "report.md").read_text() == "previous"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study"]
+    assert sorted(p.name for p in out.iterdir()) == [".pmwm-manifest.json", "report.md"]
 
 
 def test_config_files(tmp_path):

@@ -171,11 +171,14 @@ def test_desired_fit_matches_the_paper(fits, robots):
     assert best.clearance < 0 and best.binding.rsplit(" ", 1)[1] in ("lower", "upper")
 
 
-def test_band_ends_are_confirmed_by_brute_force(robots, fits):
-    """Outside the band by 1.5 mm a dense fixed grid finds a violation; inside it finds none."""
-    robot = robots["III"]
+@pytest.mark.parametrize("case", ["II", "III"])
+def test_band_ends_are_confirmed_by_brute_force(robots, fits, case):
+    """The band is conservative: at its very ends a dense fixed grid finds no violation (the
+    old band's end for II, 1360.0 mm, held one of 0.17 mm on the rim); 3 mm outside it finds
+    one (the ends are verified, rounded inward to 1 mm: within 2 mm of the true ends)."""
+    robot = robots[case]
     prob = ws.Problem.from_robot(robot)
-    lo, hi = fits["III"].depth_band
+    lo, hi = fits[case].depth_band
 
     def brute_min(zc):
         ring = np.linspace(0, 2 * math.pi, 1200, endpoint=False)
@@ -190,14 +193,15 @@ def test_band_ends_are_confirmed_by_brute_force(robots, fits):
         ev = ws.evaluate(prob, np.vstack([rim, faces]))
         return ev.clearance.min()
 
-    assert brute_min(lo + 0.0005) > -1e-4 and brute_min(hi - 0.0005) > -1e-4
-    assert brute_min(lo - 0.0015) < 0 and brute_min(hi + 0.0015) < 0
+    assert brute_min(lo) >= 0 and brute_min(hi) >= 0
+    assert brute_min(lo - 0.003) < 0 and brute_min(hi + 0.003) < 0
 
 
-def test_band_limits_are_real_violations(fits, robots):
-    """Each check beyond a band end holds a sample that violates a constraint: inside the
-    cylinder of its depth, with a negative clearance by an independent evaluation; and the
-    band ends are within the resolution of those depths."""
+def test_band_limits_are_violations_or_unverified_cells(fits, robots):
+    """Each check beyond a band end holds a sample inside the cylinder of its depth that
+    violates a constraint or lies within reach of a boundary from a cell of the finest size
+    (so the cell cannot be certified), by an independent evaluation; and the band ends are
+    within twice the resolution of those depths (verified, then rounded inward)."""
     for case in ("II", "III"):
         f = fits[case]
         prob = ws.Problem.from_robot(robots[case])
@@ -205,8 +209,9 @@ def test_band_limits_are_real_violations(fits, robots):
             p = limit.worst_point
             assert np.hypot(p[0], p[1]) <= f.radius + 1e-12
             assert abs(p[2] - limit.depth) <= f.height / 2 + 1e-12
-            assert ws.evaluate(prob, p[None]).clearance[0] < 0
-            assert 0 < sign * (limit.depth - end) <= f.resolution * (1 + 1e-9)
+            reach = ws.SAFETY * math.sqrt(3) / 2 * f.resolution
+            assert ws.evaluate(prob, p[None]).clearance[0] < reach
+            assert 0 < sign * (limit.depth - end) <= 2 * f.resolution * (1 + 1e-9)
 
 
 def test_every_depth_inside_a_band_fits_on_its_own(fits, robots):
@@ -254,7 +259,8 @@ def test_band_search_finds_the_bands_of_a_known_set(robots, ends, screened, data
     """The search logic alone, on a stand-in feasible set: disc heights in a union of
     intervals G (a cylinder fits iff its height range lies in G), with or without a
     prescreen that knows G at its discs. Every band of feasible centre depths wider than the
-    resolution is found, to the resolution and inside the true band, and no other."""
+    resolution is found, within twice the resolution (ends rounded inward) and inside the
+    true band, and no other."""
     ends = sorted(ends)
     good = list(zip(ends[::2], ends[1::2], strict=False))
     h, res = 0.4, 0.001
@@ -299,16 +305,16 @@ def test_band_search_finds_the_bands_of_a_known_set(robots, ends, screened, data
     truth = [(a + h / 2, b - h / 2) for a, b in good if b - a >= h]
     for lo, hi in fit.bands:  # each found band lies in a true band, to the resolution
         t_lo, t_hi = next(t for t in truth if t[0] - 1e-9 <= lo and hi <= t[1] + 1e-9)
-        assert lo <= t_lo + res + 1e-9 and hi >= t_hi - res - 1e-9
+        assert lo <= t_lo + 2 * res + 1e-9 and hi >= t_hi - 2 * res - 1e-9
     for t_lo, t_hi in truth:  # every true band wider than the resolution is found
-        if t_hi - t_lo > 2 * res:
+        if t_hi - t_lo > 3 * res:
             assert any(lo <= hi and t_lo - 1e-9 <= lo and hi <= t_hi + 1e-9
                        for lo, hi in fit.bands), (t_lo, t_hi, fit.bands)
     if fit.bands:
         assert fit.depth_band == max(fit.bands, key=lambda b: b[1] - b[0])
         assert len(fit.limits) == 2 and not any(c.fits for c in fit.limits)
         for limit, end, sign in zip(fit.limits, fit.depth_band, (-1, 1), strict=True):
-            assert 0 < sign * (limit.depth - end) <= res + 1e-12
+            assert 0 < sign * (limit.depth - end) <= 2 * res + 1e-12
             assert abs(limit.worst_point[2] - limit.depth) <= h / 2 + 1e-9
 
 

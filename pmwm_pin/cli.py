@@ -610,11 +610,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     import threading
 
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    flags: dict[str, str] = {}
     try:
         args = parser.parse_args(argv)
+        flags = _given_flags(parser, args.command, argv)
         return args.func(args)
     except BrokenPipeError:
         _silence_stdout()
@@ -625,6 +628,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _Terminated:
         print("pmwm: terminated", file=sys.stderr)
         return 143
+    except InvalidInput as exc:  # named by the flag the user typed, where it came from one
+        name = flags.get(exc.argument, exc.argument)
+        print(f"pmwm: error: {_one_line(f'{name}: {exc.reason}')}", file=sys.stderr)
     except (_UsageError, PmwmError) as exc:
         print(f"pmwm: error: {_one_line(exc)}", file=sys.stderr)
     except OSError as exc:
@@ -640,7 +646,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 2
 
 
-def _one_line(exc: BaseException) -> str:
+def _given_flags(parser: argparse.ArgumentParser, command: str,
+                 argv: Sequence[str]) -> dict[str, str]:
+    """Setting name -> flag, for the flags of ``command`` present in ``argv``."""
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    out = {}
+    for action in sub.choices[command]._actions:
+        for opt in action.option_strings:
+            if any(tok == opt or tok.startswith(opt + "=") for tok in argv):
+                out[action.dest] = opt
+    return out
+
+
+def _one_line(exc: BaseException | str) -> str:
     return " ".join(str(exc).split())
 
 

@@ -298,6 +298,13 @@ class Robot(RobotWrapper):
         """
         a = _check_vector("a", a, 6)
         g = None if guess is None else _check_vector("guess", guess, 3)
+        if check_limits:  # the actuated ranges first: no Newton on impossible lengths
+            cols = kin.ACTUATED_COLUMNS
+            bad = [Violation(kin.ACTUATED_NAMES[k], v, self._lower[c], self._upper[c])
+                   for k, (v, c) in enumerate(zip(a, cols, strict=True))
+                   if not self._lower[c] <= v <= self._upper[c]]
+            if bad:
+                raise Unreachable(bad)
         try:
             joints, pos, rot, residual, it = kin.forward_one(self.geometry, a, g)
         except ZeroDivisionError:

@@ -17,6 +17,7 @@ import numpy as np
 from .exceptions import InvalidInput, Unreachable
 from .kinematics import JOINT_NAMES
 from .statics import WORKING_FORCE, CentralAxisWrench, working_wrench
+from .validation import MAX_FEED, MAX_FORCE, finite_result, real
 from .workspace import DESIRED_HEIGHT, DESIRED_RADIUS, platform_configurations, working_rotation
 
 SPHERICAL = [JOINT_NAMES.index(f"leg{i}_{j}") for i in (1, 2, 3) for j in ("sx", "sy", "sz")]
@@ -105,6 +106,7 @@ def screw_motion(robot, depth: float, *, force: float = WORKING_FORCE,
     Raises:
         Unreachable: a sample of the path is outside a joint range (the first one is named).
     """
+    force = real("force", force, -MAX_FORCE, MAX_FORCE)
     pts = helix(depth, radius=radius, height=height, turns=turns, samples=samples)
     rot = working_rotation()
     q = platform_configurations(robot, pts, tool_rotation=rot)
@@ -227,8 +229,8 @@ def screw_dynamics(robot, depth: float, *, feed: float = 0.1, force: float = WOR
     """
     from . import dynamics as dyn
 
-    if not feed > 0:
-        raise InvalidInput("feed", f"must be positive, got {feed}")
+    feed = real("feed", feed, 0.0, MAX_FEED, lo_open=True)
+    force = real("force", force, -MAX_FORCE, MAX_FORCE)
     duration = helix_length(radius=radius, height=height, turns=turns) / feed
     t = np.linspace(0.0, duration, samples)
     rot = working_rotation()
@@ -256,5 +258,6 @@ def screw_dynamics(robot, depth: float, *, feed: float = 0.1, force: float = WOR
         parts["payload"][k] = (dyn.inverse_dynamics(robot, moving, payload=payload).efforts
                                - parts["gravity"][k] - parts["inertial"][k]) \
             if payload is not None else 0.0
+    finite_result("screw-motion efforts", parts["total"])
     return ScrewDynamics(t, feed, q, rates, parts["gravity"], parts["inertial"],
                          parts["payload"], parts["process"], parts["total"], central)

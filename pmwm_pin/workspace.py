@@ -885,30 +885,33 @@ def desired_fit(design_or_robot, *, radius: float = DESIRED_RADIUS,
 
     bar = tqdm(total=len(runs), desc=f"desired fit {d.name}", unit="run", leave=False,
                disable=not progress)
-    while runs:
-        run = runs.pop(0)
-        bar.total = bar.n + 1 + len(runs)
-        bar.update()
-        if run.hi - run.lo <= height + resolution:
-            continue  # too short to hold a band wider than the resolution
+    def explore(run: _Run) -> list[_Run]:
+        """Test a run; record the band it holds, if any; return the runs left to test."""
         centre = 0.5 * (run.lo + run.hi)
         res = cylinder(centre)
         if not res.fits:
             zeta = float(res.worst_point[2])
             failed.append(res)
-            runs += [_Run(run.lo, zeta, run.lo_check, res, run.lo_guess, None),
-                     _Run(zeta, run.hi, res, run.hi_check, None, run.hi_guess)]
-        else:
-            lo, lo_bad, lo_check = extend(centre, run.lo, run.lo_check, run.lo_guess, -1)
-            hi, hi_bad, hi_check = extend(centre, run.hi, run.hi_check, run.hi_guess, +1)
-            found[(lo, hi)] = [replace(lo_check, depth=lo_bad + half),
-                               replace(hi_check, depth=hi_bad - half)]
-            if lo_bad > run.lo:  # what lies beyond the violations that stop the band
-                runs.append(_Run(run.lo, lo_bad, run.lo_check, lo_check, run.lo_guess, None))
-            if hi_bad < run.hi:
-                runs.append(_Run(hi_bad, run.hi, hi_check, run.hi_check, None, run.hi_guess))
-        bar.total = bar.n + len(runs)
-        bar.refresh()
+            return [_Run(run.lo, zeta, run.lo_check, res, run.lo_guess, None),
+                    _Run(zeta, run.hi, res, run.hi_check, None, run.hi_guess)]
+        lo, lo_bad, lo_check = extend(centre, run.lo, run.lo_check, run.lo_guess, -1)
+        hi, hi_bad, hi_check = extend(centre, run.hi, run.hi_check, run.hi_guess, +1)
+        found[(lo, hi)] = [replace(lo_check, depth=lo_bad + half),
+                           replace(hi_check, depth=hi_bad - half)]
+        beyond = []  # what lies beyond the violations that stop the band
+        if lo_bad > run.lo:
+            beyond.append(_Run(run.lo, lo_bad, run.lo_check, lo_check, run.lo_guess, None))
+        if hi_bad < run.hi:
+            beyond.append(_Run(hi_bad, run.hi, hi_check, run.hi_check, None, run.hi_guess))
+        return beyond
+
+    while runs:
+        run = runs.pop(0)
+        if run.hi - run.lo > height + resolution:  # a shorter one holds no band wider than it
+            runs += explore(run)
+        bar.total = bar.n + 1 + len(runs)
+        bar.update()
+    bar.refresh()
     bar.close()
     found = {inward: found[band] for band in found
              if (inward := _round_inward(band, resolution)) is not None}

@@ -1,10 +1,28 @@
-"""Shared fixtures: one loaded robot per design case, built once per session."""
+"""Shared fixtures: one loaded robot per design case, built once per session; system tools.
+
+Hypothesis: CI runs derandomized, so that a submission's result does not depend on luck;
+locally every run explores new examples. Tests that name no ``max_examples`` take the
+profile's: 100 by default, 150 on CI, 2,000 in the long profile
+(``HYPOTHESIS_PROFILE=long python -m pytest -k edge``) for a deeper search of the edges;
+``tools/fuzz.py`` fuzzes the command line for as long as it is given.
+"""
+
+import os
+import shutil
 
 import pytest
+from hypothesis import settings
 
 import pmwm_pin
 
 CASE_NAMES = ("I", "II", "III")
+
+settings.register_profile("ci", derandomize=True, deadline=None, max_examples=150)
+settings.register_profile("long", deadline=None, max_examples=2000)
+if os.environ.get("HYPOTHESIS_PROFILE"):
+    settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
+elif os.environ.get("CI"):
+    settings.load_profile("ci")
 
 
 @pytest.fixture(scope="session")
@@ -21,12 +39,24 @@ def case(request):
 def robot(robots, case):
     return robots[case]
 
-# CI runs hypothesis derandomized, so that a submission's result does not depend on luck;
-# locally every run explores new examples.
-import os  # noqa: E402
 
-from hypothesis import settings  # noqa: E402
+# System packages that pip cannot bring. Without one, its tests are skipped with the way to
+# install it; .ci/run installs them all and sets PMWM_REQUIRE_SYSTEM=1, so CI never skips.
+SYSTEM_TOOLS = {"chromium": ("chromium", "apt-get install chromium")}
 
-settings.register_profile("ci", derandomize=True, deadline=None)
-if os.environ.get("CI"):
-    settings.load_profile("ci")
+
+def system_tool(name):
+    """The path of a system tool, or a skip (a failure under PMWM_REQUIRE_SYSTEM=1)."""
+    command, install = SYSTEM_TOOLS[name]
+    path = shutil.which(command)
+    if path:
+        return path
+    reason = f"needs Debian's {name}: {install} (.ci/run installs it)"
+    if os.environ.get("PMWM_REQUIRE_SYSTEM") == "1":
+        pytest.fail(f"PMWM_REQUIRE_SYSTEM=1 and {reason}")
+    pytest.skip(reason)
+
+
+@pytest.fixture(scope="session")
+def chromium():
+    return system_tool("chromium")

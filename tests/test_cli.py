@@ -1,7 +1,10 @@
 import json
 import math
+import re
+import signal
 import subprocess
 import sys
+import time
 
 import pinocchio as pin
 import pytest
@@ -135,3 +138,218 @@ def test_dynamics_json_and_errors(tmp_path, capsys):
     assert code == 2 and "--feed" in err
     code, _, err = run(capsys, "dynamics", "--case", "I", "--samples", "5")
     assert code == 2 and "does not meet" in err
+
+
+# ---------------------------------------------------------------------------- malformed input
+BAD_NUMBERS = ["nan", "inf", "-inf", "1e400", "abc", "", "1+2j", "-1", "1e300", "0x", "--"]
+DESIGN_FLAGS = ["--r-B", "--r-P", "--l-min", "--stroke", "--d4", "--d5", "--d6", "--mount-tilt",
+                "--m-rod", "--m-platform", "--m-spindle"]
+CONFIGS = {  # study configuration files that must be refused, one line each
+    "designs_int.toml": "designs = 5\n",
+    "designs_list.yaml": "designs: [{r_B: 0.5}]\n",
+    "int_key.yaml": "1: 2\n",
+    "null_key.yaml": "null: 2\n",
+    "output_int.toml": "output = 5\n",
+    "range_scalar.toml": "[designs.x]\nspherical_range = 0.4\nspherical_upper = 0.5\n",
+    "cases_string.toml": 'cases = "II"\n',
+    "force_bool.toml": "force = true\n",
+    "collision_no.toml": 'collision = "no"\n',
+    "samples_float.toml": "samples = 11.5\n",
+    "unknown.toml": "forse = 3\n",
+    "design_str.yaml": "designs: {x: {r_B: '0.5'}}\n",
+    "spacing_tiny.toml": "sweep_spacing = 1e-4\n",
+    "top_list.yaml": "- 1\n- 2\n",
+    "broken.toml": "cases = [\n",
+}
+BOUNDS = {
+    "bounds_list.toml": "bounds = [1, 2]\n",
+    "bounds_int.toml": "bounds = 5\n",
+    "bounds_scalar.toml": "[bounds]\nr_B = 0.5\n",
+    "bounds_inverted.toml": "[bounds]\nr_B = [0.6, 0.4]\n",
+    "bounds_unknown.toml": "[bounds]\nd4 = [0.1, 0.2]\n",
+    "bounds_text.yaml": "bounds: {r_B: [a, b]}\n",
+}
+
+
+def _malformed():
+    cases = []
+    for flag in DESIGN_FLAGS:
+        for bad in BAD_NUMBERS:
+            cases.append(["urdf", "-o", "out.urdf", flag, bad])
+    for bad in (["0.5", "-0.5"], ["nan", "0.1"], ["-2", "2"], ["a", "b"], ["0.1"]):
+        cases.append(["urdf", "-o", "out.urdf", "--spherical-range", *bad])
+    cases += [["urdf", "--case", c, "-o", "out.urdf"] for c in ("IV", "", "ii i", "0")]
+    cases += [
+        ["urdf", "-o", "/nonexistent/x.urdf"], ["urdf", "-o", "mine"], ["urdf", "-o", "/dev/full"],
+        ["urdf", "--r_B", "0.5"], ["urdf", "--bogus"], [], ["nonsense"],
+        ["ik"], ["ik", "--position", "0", "0"], ["ik", "--position", "nan", "0", "1.5"],
+        ["ik", "--position", "0", "0", "1e400"], ["ik", "--position", "0", "0", "9"],
+        ["ik", "--position", "0", "0", "1.6", "--rotation", *["1"] * 9],
+        ["ik", "--position", "0", "0", "1.6", "--rotation", *["nan"] * 9],
+        ["ik", "--position", "0", "0", "1.6", "--rpy", "nan", "0", "0"],
+        ["ik", "--position", "0", "0", "1.6", "--rpy", "0", "0"],
+        ["ik", "--position", "0", "0", "1.6", "--r-B", "1e300"],
+        ["fk"], ["fk", "--actuated", "1.3", "1.3", "1.3", "0", "0"],
+        ["fk", "--actuated", "1.3", "1.3", "nan", "0", "0", "0"],
+        ["fk", "--actuated", "1e3", "1.3", "1.3", "0", "0", "0"],
+        ["fk", "--actuated", "0", "0", "0", "0", "0", "0"],
+        ["fk", "--actuated", "1.3", "1.3", "1.3", "0", "9", "0"],
+    ]
+    for bad in ("10", "1e-9", "-1", "nan", "0", "inf", "x"):
+        cases.append(["workspace", "--spacing", bad])
+    cases += [["workspace", "--plot", "/nonexistent/f.png"], ["workspace", "--plot", "f.jpg"],
+              ["workspace", "--plot", "mine"]]
+    for flag, values in (("--feed", ("0", "-1", "nan", "inf", "1e308")),
+                         ("--force", ("nan", "inf", "1e308", "-1e308")),
+                         ("--payload", ("-1", "nan", "1e9")),
+                         ("--samples", ("1", "0", "-5", "2.5"))):
+        cases += [["dynamics", flag, v] for v in values]
+    cases += [["dynamics", "--payload", "3", "--payload-com", "nan", "0", "0"],
+              ["dynamics", "--payload", "3", "--payload-com", "1e300", "0", "0"],
+              ["dynamics", "--plot", "x.gif"], ["dynamics", "--plot", "/nonexistent/d.png"],
+              ["dynamics", "--case", "I", "--samples", "5"]]
+    opt = ["optimize", "--serial", "--quiet", "--no-study", "--output", "opt"]
+    for flag, values in (("--workers", ("0", "-1")), ("--seed", ("-1", "1.5")),
+                         ("--samples", ("0", "-3")), ("--rounds", ("-1",)),
+                         ("--per-round", ("-1",)), ("--objective", ("speed",))):
+        cases += [[*opt, flag, v] for v in values]
+    for pair in (("0.6", "0.5"), ("nan", "1"), ("-1", "1"), ("0.5", "1e300")):
+        cases.append([*opt, "--bound-r-B", *pair])
+    cases += [[*opt, "--bounds", name] for name in BOUNDS]
+    cases += [[*opt, "--bounds", "missing.toml"], [*opt, "--bounds", "bounds.json"],
+              ["optimize", "--serial", "--quiet", "--output", "mine"],
+              ["optimize", "--serial", "--quiet", "--output", "mine.txt"],
+              ["optimize", "--serial", "--quiet", "--output", "/nonexistent/o"]]
+    study = ["study", "--quiet"]
+    for flag, values in (("--force", ("1e308", "nan", "0", "-1")), ("--turns", ("0", "inf")),
+                         ("--samples", ("1", "x")), ("--resolution", ("0", "1")),
+                         ("--sweep-spacing", ("1e-4", "10", "0")),
+                         ("--figure-spacing", ("0", "1e-9")), ("--feed", ("0", "nan"))):
+        cases += [[*study, flag, v] for v in values]
+    cases += [[*study, "--cases", "IV"], [*study, "--cases"],
+              [*study, "--output", "."], [*study, "--output", "mine"],
+              [*study, "--output", "mine.txt"], [*study, "--output", "/nonexistent/s"]]
+    cases += [[*study, "--config", name] for name in CONFIGS]
+    cases += [[*study, "--config", "missing.toml"]]
+    cases += [["view", "--samples", "1"], ["view", "--html", "/nonexistent/x.html"],
+              ["view", "--html", "mine"], ["view", "--colour-by", "taste"]]
+    return cases
+
+
+MALFORMED = _malformed()
+
+
+def _tree(folder):
+    return sorted((str(p.relative_to(folder)), p.is_dir() or p.read_bytes())
+                  for p in folder.rglob("*"))
+
+
+def test_the_malformed_table_is_large():
+    assert len(MALFORMED) >= 150 and len({tuple(c) for c in MALFORMED}) == len(MALFORMED)
+
+
+@pytest.mark.parametrize("argv", MALFORMED, ids=lambda a: " ".join(a)[:70] or "(none)")
+def test_malformed_command_lines_exit_2_with_one_line_and_write_nothing(
+        tmp_path, monkeypatch, capsys, argv):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("the user's")
+    (tmp_path / "mine.txt").write_text("the user's")
+    (tmp_path / "bounds.json").write_text("{}")
+    for name, text in {**CONFIGS, **BOUNDS}.items():
+        (tmp_path / name).write_text(text)
+    monkeypatch.chdir(tmp_path)
+    before = _tree(tmp_path)
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 2, (out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pmwm: error: "), err
+    assert "Traceback" not in err and ".tmp" not in err
+    assert not re.search(r"\.\w+\.pmwm-", err)  # no temporary folder's name
+    assert _tree(tmp_path) == before
+
+
+def test_every_flag_has_a_help_text_with_its_default():
+    import argparse
+
+    from pmwm_pin.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, p in sub.choices.items():
+        for action in p._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            assert action.help, (name, action.option_strings)
+            if not action.required:
+                assert "default" in action.help, (name, action.option_strings)
+
+
+def _started(proc, folder, pattern, timeout=120):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if any(folder.glob(pattern)):
+            return True
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.1)
+    return False
+
+
+@pytest.mark.parametrize(("sig", "code", "word"), [(signal.SIGINT, 130, "interrupted"),
+                                                   (signal.SIGTERM, 143, "terminated")])
+def test_a_stopped_study_exits_with_one_line_and_leaves_nothing(tmp_path, sig, code, word):
+    proc = subprocess.Popen([sys.executable, "-m", "pmwm_pin.cli", "study", "--cases", "II",
+                             "--output", "s"], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert _started(proc, tmp_path, ".s.pmwm-*/urdf")
+    time.sleep(0.5)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == code
+    assert err.strip().splitlines()[-1] == f"pmwm: {word}" and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_interrupted_search_keeps_its_records_and_resumes(tmp_path):
+    argv = [sys.executable, "-m", "pmwm_pin.cli", "optimize", "--serial", "--quiet",
+            "--no-study", "--samples", "6", "--rounds", "0", "--output", "o"]
+    proc = subprocess.Popen(argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    results = tmp_path / "o" / "results.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (results.exists()
+                                          and len(results.read_text().splitlines()) >= 2):
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and err.strip().splitlines()[-1] == "pmwm: interrupted"
+    kept = results.read_text().splitlines()
+    assert 2 <= len(kept) <= 7
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == [".pmwm-manifest.json",
+                                                                  "results.jsonl"]
+    res = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    lines = results.read_text().splitlines()
+    assert lines[:len(kept)] == kept and len(lines) == 7  # the search line and 6 records
+
+
+def test_a_closed_pipe_ends_the_output_quietly():
+    proc = subprocess.Popen([sys.executable, "-m", "pmwm_pin.cli", "urdf"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # the reader went away (``pmwm urdf | head -1``)
+    err = proc.stderr.read()
+    assert proc.wait(timeout=60) == 141 and err == b""
+
+
+def test_singular_configurations_are_reported(capsys):
+    code, out, err = run(capsys, "fk", "--actuated", "1.3", "1.3", "1.3", "0", "0", "0",
+                         "--json")
+    assert code == 0 and "serial singularity" in err
+    note = json.loads(out)["singularity"]
+    assert note["serial"] is True and note["parallel"] is False
+    assert note["sigma_min_serial"] < note["threshold"]
+    code, out, err = run(capsys, "fk", "--actuated", "1.3", "1.3", "1.3", "0", "0.7", "0",
+                         "--json")
+    assert code == 0 and err == "" and json.loads(out)["singularity"]["serial"] is False

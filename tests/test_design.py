@@ -1,10 +1,15 @@
 import math
 import re
+from decimal import Decimal
+from fractions import Fraction
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pmwm_pin import CASES, Design, InvalidDesign
 from pmwm_pin.description import URDF_XACRO
+from pmwm_pin.design import LENGTH_LIMIT, MASS_LIMIT
 
 
 def test_cases_are_table_one():
@@ -98,3 +103,51 @@ def test_design_is_hashable_and_frozen():
     with pytest.raises(AttributeError):
         Design().r_B = 1.0  # type: ignore[misc]
     assert set(CASES) == {"I", "II", "III"}
+
+
+# ---------------------------------------------------------------------------- edges
+SCALARS = ("r_B", "r_P", "l_min", "stroke", "d4", "d5", "d6", "mount_tilt", "m_rod",
+           "m_platform", "m_central_rod")
+ANYTHING = st.one_of(
+    st.booleans(), st.text(max_size=8), st.binary(max_size=8), st.none(),
+    st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**400, 10**400),
+    st.decimals(allow_nan=False, allow_infinity=False, places=3).filter(lambda d: d < 10**6),
+    st.fractions(max_denominator=100), st.complex_numbers(max_magnitude=10),
+    st.lists(st.floats(-2, 2), max_size=3), st.tuples(st.floats(-2, 2), st.text(max_size=2)),
+)
+
+
+@settings(deadline=None)
+@given(name=st.sampled_from(SCALARS), value=ANYTHING)
+def test_edge_a_scalar_parameter_is_a_bounded_real_or_invalid_design_naming_it(name, value):
+    real = (isinstance(value, int | float) and not isinstance(value, bool)
+            and not isinstance(value, Decimal | Fraction))
+    try:
+        d = Design.case("II", **{name: value})
+    except InvalidDesign as err:
+        assert err.parameter in (name, "r_P")  # r_P < r_B is checked after the fields
+        return
+    assert real and math.isfinite(float(value))
+    limit = MASS_LIMIT if name.startswith("m_") else LENGTH_LIMIT
+    assert 0 <= getattr(d, name) <= limit
+
+
+@settings(deadline=None)
+@given(name=st.sampled_from(("spherical_range", "universal_range", "wrist_roll_range")),
+       value=ANYTHING, side=st.sampled_from(("", "_lower", "_upper")))
+def test_edge_a_range_is_a_pair_of_reals_or_invalid_design(name, value, side):
+    key = name if not side else name.replace("_range", side)
+    try:
+        d = Design.from_mapping({key: value, **({name: value} if side else {})})
+    except InvalidDesign:
+        return
+    lo, hi = getattr(d, name)
+    assert isinstance(lo, float) and isinstance(hi, float) and lo < hi
+
+
+def test_keys_must_be_names():
+    for bad in ({5: 1.0}, {None: 1.0}, {("r_B",): 0.5}):
+        with pytest.raises(InvalidDesign, match="names are strings"):
+            Design.from_mapping(bad)
+    with pytest.raises(InvalidDesign, match="expected a table"):
+        Design.from_mapping([("r_B", 0.5)])

@@ -250,3 +250,94 @@ def test_mirror_reflection_is_not_a_rotation(robots):
     pose.rotation = np.diag([1.0, 1.0, -1.0])  # orthonormal but left-handed
     with pytest.raises(InvalidInput, match="not a rotation matrix"):
         robots["II"].inverse_kinematics(pose)
+
+
+# ---------------------------------------------------------------------------- edges
+def _wrist_pitch():
+    """θ5 near the wrist singularity: exactly 0, uniform in ±1e-3, and log-uniform down to 1e-18."""
+    tiny = st.tuples(st.floats(-18, -3), st.sampled_from((-1.0, 1.0))).map(
+        lambda e: e[1] * 10.0 ** e[0])
+    return st.one_of(st.just(0.0), st.floats(-1e-3, 1e-3), tiny)
+
+
+@settings(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_edge_ik_reproduces_every_pose_near_the_wrist_singularity(robots, data):
+    """Every pose returned reproduces the request to 1e-9; below SINGULAR_SIN it is flagged
+    singular and θ4 keeps the previous value (wrapped), single and batched alike."""
+    from pmwm_pin.kinematics import SINGULAR_SIN
+
+    robot = robots["II"]
+    s = data.draw(serial("II"))
+    s[4] = data.draw(_wrist_pitch())
+    pose = tool_pose(robot.design, s)
+    prev = data.draw(st.none() | st.lists(st.floats(-10, 10), min_size=6, max_size=6))
+    ik = robot.inverse_kinematics(pose, previous=prev, check_limits=False)
+    got = robot.tool_placement(ik.q)
+    assert np.abs(got.translation - pose.translation).max() < 1e-9
+    assert rotation_distance(got.rotation, pose.rotation) < 1e-9
+    fk = robot.forward_kinematics(ik.a, check_limits=False)
+    assert rotation_distance(fk.pose.rotation, pose.rotation) < 1e-9
+    theta5 = ik.a[ACTUATED_NAMES.index("wrist_pitch")]
+    assert ik.singular_wrist == (abs(math.sin(theta5)) < SINGULAR_SIN) or \
+        abs(abs(math.sin(theta5)) - SINGULAR_SIN) < 1e-15
+    if ik.singular_wrist:
+        kept = 0.0 if prev is None else math.pi - (math.pi - prev[3]) % (2 * math.pi)
+        assert ik.a[3] == pytest.approx(kept, abs=1e-12)
+    batch = robot.inverse_kinematics_batch(pose.translation[None], pose.rotation[None],
+                                           previous=None if prev is None else [prev])
+    assert np.allclose(batch.a[0], ik.a, atol=1e-12, rtol=0)
+    assert batch.singular_wrist[0] == ik.singular_wrist
+
+
+def test_previous_is_validated_and_wrapped_once_for_single_and_batch(robots):
+    robot = robots["II"]
+    fk = robot.forward_kinematics([1.3, 1.25, 1.35, 0.4, 0.0, -0.5])
+    pose = fk.pose
+    for bad in ([0, 0, 0, np.nan, 0, 0], [0, 0, 0, 0, np.inf, 0], [0, 0, 0, 1 + 2j, 0, 0]):
+        with pytest.raises(InvalidInput, match="previous"):
+            robot.inverse_kinematics(pose, previous=bad)
+        with pytest.raises(InvalidInput, match="previous"):
+            robot.inverse_kinematics_batch(pose.translation[None], pose.rotation[None],
+                                           previous=[bad])
+    base = [1.3, 1.25, 1.35, 0.4, 0.0, -0.5]
+    wound = [1.3, 1.25, 1.35, 0.4 + 4 * math.pi, 0.0, -0.5]
+    one = robot.inverse_kinematics(pose, previous=wound)
+    many = robot.inverse_kinematics_batch(pose.translation[None], pose.rotation[None],
+                                          previous=[wound])
+    assert one.singular_wrist and one.a[3] == pytest.approx(0.4, abs=1e-12)
+    assert np.allclose(many.a[0], one.a, atol=1e-12)
+    assert np.allclose(robot.inverse_kinematics(pose, previous=base).a, one.a, atol=1e-12)
+
+
+@pytest.mark.parametrize("call", [
+    lambda r: r.inverse_kinematics_batch(np.zeros((1, 3)) + 1j, np.eye(3)[None]),
+    lambda r: r.inverse_kinematics_batch(np.zeros((1, 3)), np.eye(3)[None] + 0j),
+    lambda r: r.forward_kinematics_batch(np.full((1, 6), 1.3 + 0j)),
+    lambda r: r.forward_kinematics(np.full(6, 1.3 + 0j)),
+    lambda r: r.jacobian(r.q0 + 0j),
+    lambda r: r.actuator_efforts(r.q0, np.ones(6) + 0j),
+    lambda r: r.passive_angles(r.q0.astype(complex)),
+])
+def test_complex_input_is_refused_not_cast(robots, call):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no ComplexWarning: refused before any cast
+        with pytest.raises(InvalidInput, match="complex"):
+            call(robots["II"])
+
+
+def test_jacobian_takes_one_configuration(robots):
+    r = robots["II"]
+    with pytest.raises(InvalidInput, match=r"expected shape \(24,\)"):
+        r.jacobian(np.stack([r.q0, r.q0]))
+
+
+def test_overflowing_efforts_are_an_error_not_inf(robots):
+    from pmwm_pin.exceptions import NonFiniteResult
+
+    r = robots["II"]
+    with pytest.raises(NonFiniteResult, match="actuator efforts"):
+        r.actuator_efforts(r.q0, 1e308 * np.ones(6))
+    assert np.isfinite(r.actuator_efforts(r.q0, 1e6 * np.ones(6))).all()

@@ -79,8 +79,41 @@ def test_the_search_is_reproducible_and_resumes(serial, tmp_path):
     resumed = opt.search(cfg, path, inner)
     assert resumed.records == full.records
     assert resumed.best == full.best and resumed.front == full.front
+    # the cut line was dropped, not appended onto: every line is a record, each id once
+    lines = [json.loads(line) for line in path.read_text().splitlines()]
+    ids = [rec["id"] for rec in lines[1:]]
+    assert len(ids) == len(set(ids)) == len(full.records)
+    evaluated = []
+    opt.search(cfg, path, lambda cands, done: evaluated.extend(cands))
+    assert evaluated == []  # a third run evaluates nothing again
     with pytest.raises(InvalidInput, match="another search"):
         opt.search(config(seed=4), path, inner)
+
+
+@pytest.mark.parametrize("line", ["{}", "[1, 2]", "null", '{"id": 5}', '"text"',
+                                  '{"id": "r0-000", "status": "ok", "params": {}}',
+                                  '{"id": "x", "status": "failed", "params": {}}'])
+def test_a_results_line_that_is_not_a_record_is_named(tmp_path, capsys, line):
+    cfg = config()
+    path = tmp_path / "results.jsonl"
+    path.write_text(json.dumps({"search": cfg.fingerprint()}) + "\n" + line + "\n")
+    before = path.read_text()
+    with pytest.raises(InvalidInput, match="line 2 is not a candidate record"):
+        opt.search(cfg, path, opt.serial_runner(cfg))
+    assert path.read_text() == before
+
+
+def test_a_foreign_results_file_is_refused_before_any_work(tmp_path, capsys):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "results.jsonl").write_text("not json\n")
+    from pmwm_pin.files import write_manifest
+
+    write_manifest(out, "optimize", ["results.jsonl"])
+    code = main(["optimize", "--serial", "--quiet", "--output", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "another search" in err and len(err.splitlines()) == 1
+    assert (out / "results.jsonl").read_text() == "not json\n"
 
 
 def test_pareto_front():

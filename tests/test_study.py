@@ -186,3 +186,29 @@ def test_cli_study_errors_are_one_line(tmp_path, capsys):
     assert main(["study", "--cases", "IV", "--output", str(tmp_path / "o")]) == 2
     assert "IV" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def _bar_states(err: str, desc: str) -> list[tuple[int, int]]:
+    return [(int(a), int(b)) for a, b in re.findall(rf"{desc}[^\r\n]*?(\d+)/(\d+)", err)]
+
+
+def test_progress_bars_count_the_work_truly(tmp_path, capsys):
+    from pmwm_pin import workspace as ws
+
+    ws.desired_fit(pmwm_pin.load("II", q0="reference"), collision=False, resolution=0.004,
+                   progress=True)
+    states = _bar_states(capsys.readouterr().err, "desired fit II")
+    assert states and states[-1][0] == states[-1][1] and all(n <= t for n, t in states)
+    run_study(StudyConfig.from_mapping({**QUICK, "output": tmp_path / "s", "cases": ["I", "II"],
+                                        "collision": False}), progress=True)
+    states = _bar_states(capsys.readouterr().err, "study")
+    # case I (no band) counts 4 steps, case II 7: one at a time, to the end
+    assert states[-1] == (11, 11)
+    assert all(b[0] - a[0] in (0, 1) for a, b in zip(states, states[1:], strict=False))
+
+
+def test_the_study_folder_lists_what_it_made(study):
+    out, _, _ = study
+    manifest = json.loads((out / ".pmwm-manifest.json").read_text())
+    made = {str(p.relative_to(out)) for p in out.rglob("*")} - {".pmwm-manifest.json"}
+    assert made == set(manifest["entries"]) and "report.md" in made

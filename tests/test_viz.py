@@ -1,6 +1,5 @@
 """meshcat scenes: the viewer's server lifetime, the static page rendered by headless Chromium."""
 
-import shutil
 import signal
 import subprocess
 import sys
@@ -12,12 +11,9 @@ from test_notebooks import meshcat_servers
 
 from pmwm_pin import viz
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
-
-def screenshot(page, png, budget_ms, profile):
-    assert CHROMIUM, "Debian's chromium is needed for this test (.ci/run installs it)"
-    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+def screenshot(chromium, page, png, budget_ms, profile):
+    subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu",
                     "--disable-background-networking", "--disable-component-update",
                     "--disable-sync", "--no-first-run", f"--user-data-dir={profile}",
                     "--window-size=900,700", f"--virtual-time-budget={budget_ms}",
@@ -44,11 +40,11 @@ def page(robots, tmp_path_factory):
     return path, qs
 
 
-def test_static_page_renders_the_robot_and_animates(page, tmp_path):
+def test_static_page_renders_the_robot_and_animates(chromium, page, tmp_path):
     path, qs = page
     assert path.stat().st_size > 500_000  # meshes and animation are inside
-    first = screenshot(path, tmp_path / "a.png", 1200, tmp_path / "p1")
-    later = screenshot(path, tmp_path / "b.png", 3200, tmp_path / "p2")
+    first = screenshot(chromium, path, tmp_path / "a.png", 1200, tmp_path / "p1")
+    later = screenshot(chromium, path, tmp_path / "b.png", 3200, tmp_path / "p2")
     share = coloured(first).mean()
     assert 0.015 < share < 0.6, share
     # the housings' blue is there
@@ -112,3 +108,21 @@ def test_pmwm_view_html(tmp_path):
     assert res.returncode == 0, res.stderr
     assert out.read_text().startswith("<!DOCTYPE html>") or "<html" in out.read_text()[:500]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["v.html"]
+    assert res.stdout.strip() == f"wrote {out}"  # no address of a server that is gone
+
+
+def test_pmwm_view_stops_its_server_on_sigterm():
+    before = meshcat_servers()
+    proc = subprocess.Popen([sys.executable, "-m", "pmwm_pin.cli", "view", "--case", "II",
+                             "--samples", "11"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    deadline = time.time() + 120
+    line = ""
+    while time.time() < deadline and "meshcat: http" not in line:
+        line = proc.stdout.readline()
+        assert line or proc.poll() is None, proc.stderr.read()
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) == 143
+    assert proc.stderr.read().strip().splitlines()[-1] == "pmwm: terminated"
+    time.sleep(0.5)
+    assert meshcat_servers() <= before

@@ -80,7 +80,10 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> Path:
     """
     target = file_target(path)
     payload = data.encode() if isinstance(data, str) else data
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    except OSError as exc:
+        raise OutputError(Path(path), f"cannot write: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(payload)
@@ -319,7 +322,11 @@ def built_folder(path: str | os.PathLike, command: str) -> Iterator[Path]:
     """
     out = check_output_folder(path, command, replace=True)
     remove_stale(out)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.pmwm-", dir=out.parent))
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.pmwm-", dir=out.parent))
+    except OSError as exc:
+        raise OutputError(Path(path), f"cannot write the {command} output: "
+                          f"{exc.strerror or exc}") from None
     try:
         _mark(tmp, "new")
         yield tmp

@@ -1,5 +1,6 @@
 import json
 import math
+import os
 import re
 import signal
 import subprocess
@@ -181,6 +182,7 @@ def _malformed():
     cases += [["urdf", "--case", c, "-o", "out.urdf"] for c in ("IV", "", "ii i", "0")]
     cases += [
         ["urdf", "-o", "/nonexistent/x.urdf"], ["urdf", "-o", "mine"], ["urdf", "-o", "/dev/full"],
+        ["urdf", "-o", "/proc/nope.urdf"], ["study", "--quiet", "--output", "/proc/x"],
         ["urdf", "--r_B", "0.5"], ["urdf", "--bogus"], [], ["nonsense"],
         ["ik"], ["ik", "--position", "0", "0"], ["ik", "--position", "nan", "0", "1.5"],
         ["ik", "--position", "0", "0", "1e400"], ["ik", "--position", "0", "0", "9"],
@@ -353,3 +355,15 @@ def test_singular_configurations_are_reported(capsys):
     code, out, err = run(capsys, "fk", "--actuated", "1.3", "1.3", "1.3", "0", "0.7", "0",
                          "--json")
     assert code == 0 and err == "" and json.loads(out)["singularity"]["serial"] is False
+
+
+def test_a_short_fuzz_of_the_command_line_finds_nothing(tmp_path, capsys):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "tools" / "fuzz.py"
+    spec = importlib.util.spec_from_file_location("pmwm_fuzz", path)
+    fuzz = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fuzz)
+    assert fuzz.run(seconds=4, seed=int(time.time()) % 1000 if not os.environ.get("CI")
+                    else 3) == 0, capsys.readouterr().out

@@ -82,8 +82,8 @@ def test_viewer_extras_and_lifetime(robots):
     assert proc.poll() is not None
 
 
-def test_pmwm_view_serves_until_interrupted():
-    before = meshcat_servers()
+def serving_view():
+    """``pmwm view`` started in a process, once it prints its address."""
     proc = subprocess.Popen([sys.executable, "-m", "pmwm_pin.cli", "view", "--case", "II",
                              "--samples", "11"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
@@ -93,6 +93,12 @@ def test_pmwm_view_serves_until_interrupted():
         line = proc.stdout.readline()
         assert line or proc.poll() is None, proc.stderr.read()
     assert "meshcat: http://127.0.0.1:" in line
+    return proc
+
+
+def test_pmwm_view_serves_until_interrupted():
+    before = meshcat_servers()
+    proc = serving_view()
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=30) == 0
@@ -113,14 +119,7 @@ def test_pmwm_view_html(tmp_path):
 
 def test_pmwm_view_stops_its_server_on_sigterm():
     before = meshcat_servers()
-    proc = subprocess.Popen([sys.executable, "-m", "pmwm_pin.cli", "view", "--case", "II",
-                             "--samples", "11"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    deadline = time.time() + 120
-    line = ""
-    while time.time() < deadline and "meshcat: http" not in line:
-        line = proc.stdout.readline()
-        assert line or proc.poll() is None, proc.stderr.read()
+    proc = serving_view()
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=30) == 143
     assert proc.stderr.read().strip().splitlines()[-1] == "pmwm: terminated"

@@ -20,6 +20,7 @@ import numpy as np
 import pmwm_pin
 from pmwm_pin import workspace as ws
 from pmwm_pin.collision import in_collision_batch
+from pmwm_pin.kinematics import platform_configurations
 
 
 def timed(fn):
@@ -46,7 +47,7 @@ def main() -> None:
 
     # baseline: one point at a time through the single-pose API
     sample = pts[feasible[: args.baseline_n]]
-    q = ws.platform_configurations(robot, sample)
+    q = platform_configurations(robot, sample)
 
     def baseline_sweep():
         for qq in q:
@@ -65,7 +66,7 @@ def main() -> None:
           f"({'met' if t_sweep * 1e6 / args.n <= 5 else 'MISSED'})")
     print(f"{'  baseline: single IK + SVDs per point':44s} {base_rate:12,.0f}")
 
-    qc = ws.platform_configurations(robot, pts[feasible[:100_000]])
+    qc = platform_configurations(robot, pts[feasible[:100_000]])
     _, t1 = timed(lambda: in_collision_batch(robot, qc, threads=1))
     _, t2 = timed(lambda: in_collision_batch(robot, qc, threads=2))
     nb = min(2000, len(qc))

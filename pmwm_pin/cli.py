@@ -114,12 +114,14 @@ def _joint_rows(names: Sequence[str], values: Sequence[float]) -> list[tuple[str
 def _rotation(args: argparse.Namespace) -> np.ndarray:
     import pinocchio as pin
 
+    from .task import working_rotation
+
     if args.rotation is not None:
         r = np.array(args.rotation, dtype=float).reshape(3, 3)
     elif args.rpy is not None:
         r = pin.rpy.rpyToMatrix(*args.rpy)
     else:  # the working orientation of the conventions: R06 = Ry(45°)
-        r = pin.rpy.rpyToMatrix(0.0, math.pi / 4, 0.0)
+        r = working_rotation()
     return r
 
 

@@ -56,7 +56,7 @@ def family(constraint: str) -> int:
     return 6
 
 
-_FAMILY_OF = np.array([family(c) for c in CONSTRAINTS])
+FAMILY_OF = np.array([family(c) for c in CONSTRAINTS])
 
 
 def _save(fig, path: str | Path) -> Path:
@@ -78,7 +78,7 @@ def _plane(ax, prob: Problem, pts: np.ndarray, u: np.ndarray, v: np.ndarray, sha
     from matplotlib.colors import ListedColormap
 
     ev = evaluate(prob, pts)
-    fam = _FAMILY_OF[ev.binding].astype(float)
+    fam = FAMILY_OF[ev.binding].astype(float)
     fam[~ev.feasible] = len(FAMILIES)  # infeasible
     colors = [c for _, c in FAMILIES] + ["#eeeeee"]
     ax.pcolormesh(u * 1e3, v * 1e3, fam.reshape(shape), cmap=ListedColormap(colors),

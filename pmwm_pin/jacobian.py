@@ -213,7 +213,7 @@ def paper_jacobian(g: Geometry, joints: np.ndarray, *, length: float | None = No
         singular value of the scaled J_c below ``tol``; ``length`` as in :func:`scaled`).
     """
     m = paper_matrices(g, joints)
-    jcs, _ = scaled(m.J_c, m.K, _length(g, length))
+    jcs, _ = scaled(m.J_c, m.K, characteristic_length(g, length))
     serial = ~(np.linalg.svd(jcs, compute_uv=False)[:, -1] >= tol)
     j_c = np.where(serial[:, None, None], np.eye(6), m.J_c)
     with np.errstate(all="ignore"):
@@ -223,7 +223,7 @@ def paper_jacobian(g: Geometry, joints: np.ndarray, *, length: float | None = No
     return jac, serial
 
 
-def _length(g: Geometry, length: float | None) -> float:
+def characteristic_length(g: Geometry, length: float | None) -> float:
     """The characteristic length L [m]: ``length`` or, by default, d4 + d5 + d6."""
     return float(g.d4 + g.d5 + g.d6 if length is None else length)
 
@@ -316,7 +316,7 @@ class Singularity:
 def singularity(g: Geometry, joints: np.ndarray, *, length: float | None = None,
                 tol: float = SINGULAR_TOL) -> Singularity:
     """Singularity measures of closed configurations ``joints`` (N, 24) (see module doc)."""
-    length = _length(g, length)
+    length = characteristic_length(g, length)
     m = paper_matrices(g, joints)
     jcs, ks = scaled(m.J_c, m.K, length)
     sv_s = np.linalg.svd(jcs, compute_uv=False)

@@ -60,11 +60,17 @@ SERIAL_COLUMNS = np.array([COLUMN[n] for n in SERIAL_NAMES])
 #: |sin θ5| below which the wrist is singular: θ4 is kept by the branch rule, and the pose is
 #: reproduced to this (far inside the 1e-9 promised for every returned pose)
 SINGULAR_SIN = 1e-10
+#: The passive joint families of the paper's Table II, by joint name.
+FAMILIES: dict[str, tuple[str, ...]] = {
+    "spherical": tuple(f"leg{i}_{j}" for i in (1, 2, 3) for j in ("sx", "sy", "sz")),
+    "universal": tuple(f"leg{i}_{j}" for i in (1, 2, 3) for j in ("ux", "uy")),
+    "central": ("central_ux", "central_uy"),
+}
 CHUNK = 4096  #: poses per numpy chunk (keeps the temporaries in cache)
 
 
 # ---------------------------------------------------------------------------- math backends
-class _Floats:
+class FloatMath:
     """Math on Python floats (one pose)."""
 
     sqrt = staticmethod(math.sqrt)
@@ -76,20 +82,23 @@ class _Floats:
 
     @staticmethod
     def arcsin(x: float) -> float:
+        """asin, clipped to [-1, 1] against rounding."""
         return math.asin(1.0 if x > 1.0 else -1.0 if x < -1.0 else x)
 
     @staticmethod
     def where(cond: bool, a: float, b: float) -> float:
+        """``a`` if ``cond`` else ``b``."""
         return a if cond else b
 
     @staticmethod
     def all(x: bool) -> bool:
+        """Truth of one condition (``any`` is the same)."""
         return bool(x)
 
     any = all
 
 
-class _Arrays:
+class ArrayMath:
     """Math on numpy arrays (a chunk of poses)."""
 
     sqrt = staticmethod(np.sqrt)
@@ -103,6 +112,7 @@ class _Arrays:
 
     @staticmethod
     def hypot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """√(x² + y²) elementwise."""
         return np.sqrt(x * x + y * y)  # np.hypot is ~10x slower
 
     # Unclipped: a rounding excess beyond ±1 (a joint at ±90°, far outside every range) gives
@@ -231,7 +241,7 @@ def _wrist(xp, r00, r01, r10, r11, r02, r12, r22, previous):
     return t4, t5, t6, singular
 
 
-def _axis_frame(xp, ax, ay, az):
+def axis_frame(xp, ax, ay, az):
     """θ1, θ2 and the columns of R03 for a central axis along (ax, ay, az) (any length)."""
     # axis = |axis| (sin θ2, -sin θ1 cos θ2, cos θ1 cos θ2): the axes need no trigonometry
     ryz = xp.sqrt(ay * ay + az * az)
@@ -246,7 +256,7 @@ def _along_axis(xp, g: Geometry, ax, ay, az, reach, r, previous) -> tuple[list, 
     ``reach`` is |O0 O3| = θ3; ``r`` the 9 entries of R06 (row-major). Also returns whether
     the wrist is singular (θ4 kept by the branch rule).
     """
-    t1, t2, (x3, y3, z3) = _axis_frame(xp, ax, ay, az)
+    t1, t2, (x3, y3, z3) = axis_frame(xp, ax, ay, az)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
     # R36 = R03ᵀ R06: entry (i, j) is (column i of R03) · (column j of R06)
     c0, c1, c2 = (r00, r10, r20), (r01, r11, r21), (r02, r12, r22)
@@ -270,7 +280,7 @@ def _inverse(xp, g: Geometry, p, r, previous) -> tuple[list, object]:
     return _along_axis(xp, g, o5x, o5y, o5z, reach, r, previous)
 
 
-def _platform(xp, g: Geometry, o3, r) -> list:
+def platform_joints(xp, g: Geometry, o3, r) -> list:
     """All 24 joint values with the platform centre at ``o3`` and the tool at R06 = ``r``."""
     reach = xp.sqrt(o3[0] * o3[0] + o3[1] * o3[1] + o3[2] * o3[2])
     return _along_axis(xp, g, o3[0], o3[1], o3[2], reach, r, None)[0]
@@ -297,7 +307,7 @@ def _leg_gradients(xp, g: Geometry, x3, y3, z3, t3) -> list:
     return out
 
 
-def _leg_rates(xp, g: Geometry, x3, y3, z3, t3) -> list:
+def leg_rates(xp, g: Geometry, x3, y3, z3, t3) -> list:
     """The 9 entries (row-major) of K = ∂(l1, l2, l3)/∂(θ1, θ2, θ3), units m/rad and 1."""
     out = []
     for a, b, c, sq in _leg_gradients(xp, g, x3, y3, z3, t3):
@@ -377,7 +387,7 @@ def inverse_one(g: Geometry, position, rotation, previous=None) -> tuple[list[fl
     p = np.asarray(position, dtype=float).ravel().tolist()
     r = np.asarray(rotation, dtype=float).ravel().tolist()
     prev = None if previous is None else tuple(float(x) for x in previous[3:6])
-    joints, singular = _inverse(_Floats, g, p, r, prev)
+    joints, singular = _inverse(FloatMath, g, p, r, prev)
     return joints, bool(singular)
 
 
@@ -407,12 +417,12 @@ def forward_one(g: Geometry, a, guess=None, *, tol: float = 1e-12, max_iter: int
         ZeroDivisionError: Newton met a singular Jacobian.
     """
     a = [float(x) for x in a]
-    start = (central_axis_guess(_Floats, g, a[:3]) if guess is None
+    start = (central_axis_guess(FloatMath, g, a[:3]) if guess is None
              else tuple(float(x) for x in guess))
-    t1, t2, t3, residual, it = _central_axis(_Floats, g, a[:3], start, tol, max_iter)
-    x3, y3, z3 = _platform_axes(_Floats, t1, t2)
-    joints = _legs(_Floats, g, x3, y3, z3, t3) + [t1, t2, t3, *a[3:6]]
-    pos, rot = _tcp(_Floats, g, t1, t2, t3, *a[3:6])
+    t1, t2, t3, residual, it = _central_axis(FloatMath, g, a[:3], start, tol, max_iter)
+    x3, y3, z3 = _platform_axes(FloatMath, t1, t2)
+    joints = _legs(FloatMath, g, x3, y3, z3, t3) + [t1, t2, t3, *a[3:6]]
+    pos, rot = _tcp(FloatMath, g, t1, t2, t3, *a[3:6])
     return joints, pos, rot, residual, it
 
 
@@ -468,7 +478,7 @@ def inverse_batch(g: Geometry, positions: np.ndarray, rotations: np.ndarray,
             r = flat[s:e].T.copy()
             raise_bad_rotation(rotation_error(r), s)
             prev = None if previous is None else previous[s:e, 3:6].T.copy()
-            out, singular[s:e] = _inverse(_Arrays, g, positions[s:e].T.copy(), r, prev)
+            out, singular[s:e] = _inverse(ArrayMath, g, positions[s:e].T.copy(), r, prev)
             out = np.stack(out)
             joints[s:e] = out.T
             if checked:
@@ -514,12 +524,13 @@ def forward_batch(g: Geometry, actuated: np.ndarray, guess: np.ndarray | None = 
         for s in range(0, n, CHUNK):
             e = min(s + CHUNK, n)
             a = actuated[s:e].T.copy()
-            start = central_axis_guess(_Arrays, g, a[:3]) if guess is None else guess[s:e].T.copy()
-            t1, t2, t3, res, it = _central_axis(_Arrays, g, a[:3], start, tol, max_iter)
+            start = (central_axis_guess(ArrayMath, g, a[:3]) if guess is None
+                     else guess[s:e].T.copy())
+            t1, t2, t3, res, it = _central_axis(ArrayMath, g, a[:3], start, tol, max_iter)
             iterations = max(iterations, it)
-            x3, y3, z3 = _platform_axes(_Arrays, t1, t2)
-            joints[s:e] = np.stack(_legs(_Arrays, g, x3, y3, z3, t3) + [t1, t2, t3, *a[3:6]], 1)
-            pos, rot = _tcp(_Arrays, g, t1, t2, t3, *a[3:6])
+            x3, y3, z3 = _platform_axes(ArrayMath, t1, t2)
+            joints[s:e] = np.stack(_legs(ArrayMath, g, x3, y3, z3, t3) + [t1, t2, t3, *a[3:6]], 1)
+            pos, rot = _tcp(ArrayMath, g, t1, t2, t3, *a[3:6])
             positions[s:e] = np.stack(pos, 1)
             rotations[s:e] = np.stack(rot, 1)
             residual[s:e] = res
@@ -532,6 +543,34 @@ def forward_batch(g: Geometry, actuated: np.ndarray, guess: np.ndarray | None = 
                         iterations)
 
 
+def peak_abs_angles(joints: np.ndarray) -> dict[str, float]:
+    """Largest |angle| [rad] of each passive joint family of :data:`FAMILIES`.
+
+    ``joints``: (N, 24) in ``JOINT_NAMES`` order.
+    """
+    j = np.asarray(joints, float)
+    return {family: float(np.abs(j[:, [COLUMN[n] for n in names]]).max())
+            for family, names in FAMILIES.items()}
+
+
+def platform_configurations(model, points: np.ndarray, *,
+                            tool_rotation: np.ndarray | None = None) -> np.ndarray:
+    """Closed configurations q (N, nq) of ``model`` with O3 at ``points`` (N, 3) [m] in {0}.
+
+    The tool is held at R06 = ``tool_rotation`` (default the working orientation of
+    :mod:`pmwm_pin.task`); ``model`` is a :class:`pmwm_pin.model.PmwmModel` (its geometry and
+    its joint-name mapping). No range checks.
+    """
+    from .task import working_rotation
+
+    rot = working_rotation() if tool_rotation is None else np.asarray(tool_rotation, float)
+    r = tuple(float(x) for x in rot.ravel())
+    pts = np.asarray(points, dtype=float).T.copy()
+    with np.errstate(all="ignore"):
+        joints = np.stack(platform_joints(ArrayMath, model.geometry, pts, r), axis=1)
+    return model.q_from_joints(joints)
+
+
 def leg_mismatch(g: Geometry, joints: np.ndarray) -> np.ndarray:
     """How far the leg joints of ``joints`` (N, 24) are from closing the loops, (N,).
 
@@ -542,5 +581,5 @@ def leg_mismatch(g: Geometry, joints: np.ndarray) -> np.ndarray:
     t1, t2, t3 = j[:, COLUMN["central_ux"]], j[:, COLUMN["central_uy"]], \
         j[:, COLUMN["central_slide"]]
     with np.errstate(all="ignore"):
-        legs = np.stack(_legs(_Arrays, g, *_platform_axes(_Arrays, t1, t2), t3), axis=1)
+        legs = np.stack(_legs(ArrayMath, g, *_platform_axes(ArrayMath, t1, t2), t3), axis=1)
         return np.abs(wrap(legs - j[:, :18])).max(axis=1)

@@ -34,6 +34,7 @@ import numpy as np
 from .design import Design
 from .exceptions import InvalidInput, PmwmError
 from .files import add_to_manifest, read_settings, write_atomic
+from .task import WORKING_FORCE
 from .validation import MAX_LENGTH, integer, real
 
 PARAMETERS = ("r_B", "r_P", "l_min", "stroke")
@@ -56,7 +57,7 @@ class EvaluationSettings:
     resolution: float = 0.001
     scan_step: float = 0.01
     collision: bool = True
-    force: float = 10_000.0
+    force: float = WORKING_FORCE
     samples: int = 401
     stiffness_spacing: float = 0.05
 
@@ -126,9 +127,9 @@ def evaluate_candidate(cid: str, params: Mapping[str, float], base: Design,
     try:
         from .robot import load
         from .screw import screw_motion
-        from .statics import working_wrench
         from .stiffness import stiffness_map
-        from .workspace import desired_fit, working_rotation
+        from .task import working_wrench
+        from .workspace import desired_fit
 
         design = base.replace(**params)
         robot = load(design, q0="reference")
@@ -142,7 +143,7 @@ def evaluate_candidate(cid: str, params: Mapping[str, float], base: Design,
         motion = screw_motion(robot, fit.working_depth, force=settings.force,
                               samples=settings.samples)
         smap = stiffness_map(robot, fit.working_depth, spacing=settings.stiffness_spacing,
-                             wrench=working_wrench(working_rotation(), settings.force))
+                             wrench=working_wrench(force=settings.force))
         margins = fit.margins()
         binding = min(margins, key=margins.get)
         return {**record, "status": "ok", "reason": "",

@@ -385,7 +385,7 @@ class Robot(RobotWrapper):
             return jac.pinocchio_jacobian(self.model, self.data, self.closures,
                                           np.asarray(q, float), self.actuated_v, self.passive_v,
                                           self.model.getFrameId("tool"),
-                                          jac._length(self.geometry, None))
+                                          jac.characteristic_length(self.geometry, None))
         raise InvalidInput("method", f"{method!r} is not 'paper' or 'pinocchio'")
 
     def jacobian_batch(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -514,7 +514,7 @@ def load(case_or_design: str | Design = "II", *, q0: str = "working") -> Robot:
     robot = Robot(design)
     depth = working_depth(design) if q0 == "working" else None
     if depth is not None:
-        from .workspace import platform_configurations
+        from .kinematics import platform_configurations
 
         robot.q0 = platform_configurations(robot, np.array([[0.0, 0.0, depth]]))[0]
         robot.q0_source = "working depth of the desired fit"

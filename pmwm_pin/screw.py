@@ -9,39 +9,24 @@ axis (+z6), no moment. Efforts follow eq. (12) (:meth:`pmwm_pin.Robot.actuator_e
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .exceptions import InvalidInput, Unreachable
-from .kinematics import JOINT_NAMES
-from .statics import WORKING_FORCE, CentralAxisWrench, working_wrench
+from .exceptions import Unreachable
+from .kinematics import peak_abs_angles, platform_configurations
+from .statics import CentralAxisWrench
+from .task import (
+    DESIRED_HEIGHT,
+    DESIRED_RADIUS,
+    WORKING_FORCE,
+    helix,
+    helix_at,
+    helix_length,
+    working_rotation,
+    working_wrench,
+)
 from .validation import MAX_FEED, MAX_FORCE, finite_result, real
-from .workspace import DESIRED_HEIGHT, DESIRED_RADIUS, platform_configurations, working_rotation
-
-SPHERICAL = [JOINT_NAMES.index(f"leg{i}_{j}") for i in (1, 2, 3) for j in ("sx", "sy", "sz")]
-UNIVERSAL = [JOINT_NAMES.index(f"leg{i}_{j}") for i in (1, 2, 3) for j in ("ux", "uy")]
-CENTRAL = [JOINT_NAMES.index(n) for n in ("central_ux", "central_uy")]
-
-
-def helix(depth: float, *, radius: float = DESIRED_RADIUS, height: float = DESIRED_HEIGHT,
-          turns: float = 2.0, samples: int = 401) -> np.ndarray:
-    """(samples, 3) points of the helix around z0 centred at depth ``depth`` [m]."""
-    if samples < 2:
-        raise InvalidInput("samples", f"need at least 2 samples, got {samples}")
-    if not (radius > 0 and height >= 0 and turns > 0):
-        raise InvalidInput("helix", f"radius {radius}, height {height} and turns {turns} "
-                           "must be positive")
-    return _helix_points(np.linspace(0.0, 1.0, samples), depth, radius, height, turns)
-
-
-def _helix_points(s: np.ndarray, depth: float, radius: float, height: float,
-                  turns: float) -> np.ndarray:
-    """(N, 3) points of the helix at fractions ``s`` in [0, 1] of its length."""
-    angle = 2 * math.pi * turns * s
-    return np.column_stack([radius * np.cos(angle), radius * np.sin(angle),
-                            depth - height / 2 + height * s])
 
 
 @dataclass
@@ -81,10 +66,7 @@ class ScrewMotion:
 
     def peak_abs_angle(self) -> dict[str, float]:
         """Largest |angle| [rad] of the spherical, universal and central U joints."""
-        j = self.joints
-        return {"spherical": float(np.abs(j[:, SPHERICAL]).max()),
-                "universal": float(np.abs(j[:, UNIVERSAL]).max()),
-                "central": float(np.abs(j[:, CENTRAL]).max())}
+        return peak_abs_angles(self.joints)
 
 
 def _require_reachable(robot, joints: np.ndarray, where) -> None:
@@ -119,19 +101,6 @@ def screw_motion(robot, depth: float, *, force: float = WORKING_FORCE,
 
 
 # ---------------------------------------------------------------------------- dynamics
-def helix_length(*, radius: float = DESIRED_RADIUS, height: float = DESIRED_HEIGHT,
-                 turns: float = 2.0) -> float:
-    """Length [m] of the helix of the screw motion."""
-    return math.hypot(2 * math.pi * radius * turns, height)
-
-
-def helix_at(t: np.ndarray, depth: float, feed: float, *, radius: float = DESIRED_RADIUS,
-             height: float = DESIRED_HEIGHT, turns: float = 2.0) -> np.ndarray:
-    """O3 [m] at times ``t`` [s] when it runs along the helix at constant speed ``feed`` [m/s]."""
-    s = np.asarray(t, float) * feed / helix_length(radius=radius, height=height, turns=turns)
-    return _helix_points(s, depth, radius, height, turns)
-
-
 class HelixTrajectory:
     """The timed screw motion in actuated coordinates: positions, rates and accelerations.
 

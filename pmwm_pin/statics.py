@@ -23,18 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .exceptions import SingularConfiguration
-from .jacobian import SINGULAR_TOL, _length, paper_matrices, scaled
+from .jacobian import SINGULAR_TOL, characteristic_length, paper_matrices, scaled
 from .kinematics import Geometry
 
+
 #: The working load of the conventions: the tool pushes on the work with 10 kN along +z6.
-WORKING_FORCE = 10_000.0
-
-
-def working_wrench(tool_rotation: np.ndarray, force: float = WORKING_FORCE) -> np.ndarray:
-    """Wrench [F; N] (6,) of a push ``force`` [N] along the tool axis +z6, no moment."""
-    return np.concatenate([force * np.asarray(tool_rotation)[:, 2], np.zeros(3)])
-
-
 def _as_batch(wrench: np.ndarray, n: int, name: str) -> np.ndarray:
     from .exceptions import InvalidInput
 
@@ -57,7 +50,7 @@ def effort_matrix(g: Geometry, joints: np.ndarray, *, length: float | None = Non
             the legs cannot balance every wrench there.
     """
     m = paper_matrices(g, joints)
-    _require_regular(scaled(m.J_c, m.K, _length(g, length))[1], "parallel", tol)
+    _require_regular(scaled(m.J_c, m.K, characteristic_length(g, length))[1], "parallel", tol)
     jt = np.swapaxes(m.J_c, -1, -2)  # J_cᵀ: tool wrench -> generalized forces on θ1 … θ6
     legs = np.linalg.solve(np.swapaxes(m.K, -1, -2), jt[:, :3])
     return np.concatenate([legs, jt[:, 3:]], axis=1)
@@ -85,7 +78,7 @@ def tool_wrench(g: Geometry, joints: np.ndarray, tau: np.ndarray, *,
     """
     m = paper_matrices(g, joints)
     t = _as_batch(tau, len(m.K), "efforts")
-    _require_regular(scaled(m.J_c, m.K, _length(g, length))[0], "serial", tol)
+    _require_regular(scaled(m.J_c, m.K, characteristic_length(g, length))[0], "serial", tol)
     gen = np.concatenate([np.einsum("nji,nj->ni", m.K, t[:, :3]), t[:, 3:]], axis=1)  # K̂ᵀ τ
     return np.linalg.solve(np.swapaxes(m.J_c, -1, -2), gen[..., None])[..., 0]
 

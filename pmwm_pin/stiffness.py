@@ -30,6 +30,7 @@ import numpy as np
 from .jacobian import chains
 from .kinematics import COLUMN, Geometry
 from .statics import central_axis_matrix, effort_matrix
+from .task import DESIRED_HEIGHT, DESIRED_RADIUS
 
 
 @dataclass(frozen=True)
@@ -201,18 +202,18 @@ class StiffnessMap:
 
 
 def stiffness_map(robot, depth: float, *, materials: Materials | None = None,
-                  wrench: np.ndarray | None = None, radius: float = 0.3,
-                  height: float = 0.4, spacing: float = 0.05) -> StiffnessMap:
+                  wrench: np.ndarray | None = None, radius: float = DESIRED_RADIUS,
+                  height: float = DESIRED_HEIGHT, spacing: float = 0.05) -> StiffnessMap:
     """Deflection and smallest stiffness over the desired cylinder.
 
     Under ``wrench`` (default: the 10 kN working push), on a grid of the cylinder (every
     ``spacing`` [m], rim and faces included).
     """
-    from .statics import working_wrench
-    from .workspace import cylinder_grid, platform_configurations, working_rotation
+    from .kinematics import platform_configurations
+    from .task import cylinder_grid, working_wrench
 
     materials = materials or Materials.for_design(robot.design)
-    w = working_wrench(working_rotation()) if wrench is None else np.asarray(wrench, float)
+    w = working_wrench() if wrench is None else np.asarray(wrench, float)
     pts = cylinder_grid(depth, radius, height, spacing)
     joints = robot.joints_from_q(platform_configurations(robot, pts))
     comp = compliance(robot.geometry, joints, materials)

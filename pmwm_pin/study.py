@@ -25,7 +25,7 @@ from . import report as rp
 from .design import CASES, Design
 from .exceptions import InvalidInput
 from .files import built_folder, read_settings, write_atomic
-from .statics import WORKING_FORCE
+from .task import DESIRED_HEIGHT, DESIRED_RADIUS, WORKING_FORCE
 from .validation import MAX_FEED, MAX_FORCE, boolean, integer, real, text_list
 from .workspace import sweep_axes
 
@@ -62,8 +62,8 @@ class StudyConfig:
     force: float = WORKING_FORCE
     turns: float = 2.0
     samples: int = 401
-    radius: float = 0.3
-    height: float = 0.4
+    radius: float = DESIRED_RADIUS
+    height: float = DESIRED_HEIGHT
     resolution: float = 0.001
     sweep_spacing: float = 0.025
     figure_spacing: float = 0.008
@@ -143,14 +143,11 @@ class CaseResult:
 
 def _cylinder_peaks(robot, depth: float, radius: float, height: float) -> dict[str, float]:
     """Largest |angle| [rad] of the passive joint families over the whole desired cylinder."""
-    from .screw import CENTRAL, SPHERICAL, UNIVERSAL
-    from .workspace import cylinder_grid, platform_configurations
+    from .kinematics import peak_abs_angles, platform_configurations
+    from .task import cylinder_grid
 
     pts = cylinder_grid(depth, radius, height, 0.01)
-    j = robot.joints_from_q(platform_configurations(robot, pts))
-    return {"spherical": float(np.abs(j[:, SPHERICAL]).max()),
-            "universal": float(np.abs(j[:, UNIVERSAL]).max()),
-            "central": float(np.abs(j[:, CENTRAL]).max())}
+    return peak_abs_angles(robot.joints_from_q(platform_configurations(robot, pts)))
 
 
 #: The steps of one design, as the progress bar counts them; the last three need a band.
@@ -170,8 +167,8 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     from .description import write_urdf
     from .robot import load
     from .screw import screw_dynamics, screw_motion
-    from .statics import working_wrench
     from .stiffness import stiffness_map
+    from .task import working_wrench
 
     done = [0]
 
@@ -211,7 +208,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
         step("stiffness")
         smap = stiffness_map(robot, fit.working_depth, radius=config.radius,
                              height=config.height,
-                             wrench=working_wrench(ws.working_rotation(), config.force))
+                             wrench=working_wrench(force=config.force))
         figures.stiffness_figure(smap, folder / "figures" / f"stiffness_{name}.png", name=name)
     if bar is not None:
         bar.total -= len(STAGES) - done[0]  # the steps a design without a band skips

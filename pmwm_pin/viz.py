@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .task import DESIRED_HEIGHT, DESIRED_RADIUS
+
 ROOT = "pmwm"
 
 
@@ -105,7 +107,8 @@ class Viewer:
                 node.set_object(g.triad(scale if side == "leg" else 1.5 * scale))
                 node.set_transform(data.oMf[model.getFrameId(name)].homogeneous)
 
-    def show_cylinder(self, depth: float, *, radius: float = 0.3, height: float = 0.4,
+    def show_cylinder(self, depth: float, *, radius: float = DESIRED_RADIUS,
+                      height: float = DESIRED_HEIGHT,
                       colour: Sequence[float] = (0.1, 0.1, 0.1), opacity: float = 0.25) -> None:
         """The desired cylinder (axis z0) centred at depth ``depth`` [m]."""
         import meshcat.geometry as g
@@ -134,14 +137,14 @@ class Viewer:
         ``"singularity"`` (the smaller scaled σ_min, dark red small to yellow large).
         """
         from .exceptions import InvalidInput
-        from .figures import _FAMILY_OF, FAMILIES
+        from .figures import FAMILIES, FAMILY_OF
 
         feasible = sweep.feasible
         pts = sweep.points[feasible]
         ev = sweep.evaluation
         if colour_by == "binding":
             palette = np.array([_hex_to_rgb(c) for _, c in FAMILIES])
-            colours = palette[_FAMILY_OF[ev.binding[feasible]]]
+            colours = palette[FAMILY_OF[ev.binding[feasible]]]
         elif colour_by == "singularity":
             s = np.minimum(ev.sigma_parallel, ev.sigma_wrist)[feasible]
             t = np.clip(s / max(float(s.max(initial=0.0)), 1e-12), 0, 1)[:, None]
@@ -265,7 +268,7 @@ def screw_motion_scene(robot, *, depth: float | None = None, samples: int = 121,
         viewer.show_workspace(workspace, colour_by=colour_by)
     if collisions:
         viewer.highlight_collisions()
-    from .workspace import working_rotation
+    from .task import working_rotation
 
     d = robot.design
     z3 = motion.points / np.linalg.norm(motion.points, axis=1, keepdims=True)

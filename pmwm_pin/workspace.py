@@ -37,8 +37,9 @@ import numpy as np
 
 from . import kinematics as kin
 from .exceptions import InvalidInput
-from .jacobian import _length
-from .kinematics import JOINT_NAMES, Geometry, _Arrays
+from .jacobian import characteristic_length
+from .kinematics import JOINT_NAMES, ArrayMath, Geometry, platform_configurations
+from .task import DESIRED_HEIGHT, DESIRED_RADIUS, cylinder_grid, working_rotation
 
 #: Names of the constraints, in the order of the ``binding`` indices.
 CONSTRAINTS: tuple[str, ...] = tuple(
@@ -48,14 +49,6 @@ COLLISION = CONSTRAINTS.index("self-collision")
 SIGMA_THRESHOLD = 0.05  #: default threshold on the scaled smallest singular values
 FD_STEP = 1e-5  #: forward-difference step for the margin gradients [m]
 CHUNK = 4096
-DESIRED_RADIUS = 0.3  #: desired cylinder of the paper: diameter 0.6 m …
-DESIRED_HEIGHT = 0.4  #: … and height 0.4 m, axis on z0
-
-
-def working_rotation() -> np.ndarray:
-    """The working tool orientation of the conventions, R06 = Ry(45°) in {0}."""
-    c = math.cos(math.pi / 4)
-    return np.array([[c, 0.0, c], [0.0, 1.0, 0.0], [-c, 0.0, c]])
 
 
 # ---------------------------------------------------------------------------- evaluation
@@ -84,7 +77,7 @@ class Problem:
         """The problem of a loaded robot at the working orientation (or ``tool_rotation``)."""
         rot = working_rotation() if tool_rotation is None else np.asarray(tool_rotation, float)
         return cls(robot.geometry, robot.lower.copy(), robot.upper.copy(), rot,
-                   float(sigma_threshold), _length(robot.geometry, None))
+                   float(sigma_threshold), characteristic_length(robot.geometry, None))
 
 
 def _sigma_min_3x3(k: Sequence) -> np.ndarray:
@@ -125,9 +118,9 @@ def _measures(prob: Problem, pts: np.ndarray) -> np.ndarray:
     g = prob.geometry
     r = tuple(float(x) for x in prob.tool_rotation.ravel())
     out = np.empty((26, pts.shape[1]))
-    out[:24] = kin._platform(_Arrays, g, pts, r)
-    _, _, axes = kin._axis_frame(_Arrays, pts[0], pts[1], pts[2])
-    k = kin._leg_rates(_Arrays, g, *axes, out[kin.COLUMN["central_slide"]])
+    out[:24] = kin.platform_joints(ArrayMath, g, pts, r)
+    _, _, axes = kin.axis_frame(ArrayMath, pts[0], pts[1], pts[2])
+    k = kin.leg_rates(ArrayMath, g, *axes, out[kin.COLUMN["central_slide"]])
     out[24] = _sigma_min_3x3([x / prob.length if j % 3 < 2 else x for j, x in enumerate(k)])
     out[25] = np.sqrt(np.maximum(1.0 - np.abs(np.cos(out[kin.COLUMN["wrist_pitch"]])), 0.0))
     return out
@@ -245,17 +238,6 @@ def _concatenate(parts: Sequence[Evaluation]) -> Evaluation:
     return Evaluation(*(np.concatenate([getattr(p, f) for p in parts], axis=-1)
                         if getattr(parts[0], f) is not None else None
                         for f in Evaluation.__dataclass_fields__))
-
-
-def platform_configurations(robot, points: np.ndarray, *,
-                            tool_rotation: np.ndarray | None = None) -> np.ndarray:
-    """Closed configurations q (N, nq) with O3 at ``points`` and the tool at R06."""
-    rot = working_rotation() if tool_rotation is None else np.asarray(tool_rotation, float)
-    r = tuple(float(x) for x in rot.ravel())
-    pts = np.asarray(points, dtype=float).T.copy()
-    with np.errstate(all="ignore"):
-        joints = np.stack(kin._platform(_Arrays, robot.geometry, pts, r), axis=1)
-    return robot.q_from_joints(joints)
 
 
 # ---------------------------------------------------------------------------- dense sweep
@@ -678,25 +660,6 @@ def _prescreen(prob: Problem, levels: np.ndarray, radius: float,
                                            CONSTRAINTS[ev.binding[j]], len(disc), 0,
                                            _named(ev.distances[:, j]))
     return _Screen(levels, checks)
-
-
-def cylinder_grid(depth: float, radius: float, height: float, spacing: float) -> np.ndarray:
-    """(N, 3) fixed samples of the cylinder on z0 centred at ``depth`` [m].
-
-    Cell centres of an xy-grid of about ``spacing`` inside the disc plus points every
-    ``spacing`` on the rim, on levels every ``spacing`` from the top face to the bottom one.
-    """
-    n_xy = max(1, math.ceil(2 * radius / spacing))
-    c = (np.arange(n_xy) + 0.5) * (2 * radius / n_xy) - radius
-    x, y = np.meshgrid(c, c)
-    inside = x * x + y * y <= radius * radius
-    ring = np.linspace(0, 2 * math.pi, max(8, math.ceil(2 * math.pi * radius / spacing)),
-                       endpoint=False)
-    xy = np.vstack([np.column_stack([x[inside], y[inside]]),
-                    radius * np.column_stack([np.cos(ring), np.sin(ring)])])
-    z = np.linspace(depth - height / 2, depth + height / 2,
-                    max(2, math.ceil(height / spacing) + 1))
-    return np.column_stack([np.tile(xy, (len(z), 1)), np.repeat(z, len(xy))])
 
 
 def _best_attempt(prob: Problem, depths: np.ndarray, radius: float,

@@ -8,8 +8,7 @@ from test_jacobian import random_configurations
 from pmwm_pin import dynamics as dyn
 from pmwm_pin import screw
 from pmwm_pin.kinematics import ACTUATED_COLUMNS
-from pmwm_pin.statics import working_wrench
-from pmwm_pin.workspace import working_rotation
+from pmwm_pin.task import helix_at, helix_length, working_rotation, working_wrench
 
 
 @pytest.fixture(scope="module")
@@ -152,12 +151,12 @@ def test_screw_dynamics_parts_add_up(robots):
     assert set(req["legs"]) == {"leg1", "leg2", "leg3"}
     assert req["legs"]["leg1"]["peak_power"] > 0
     # the actuated rates are J ξ, with ξ the TCP twist of the helix run at the feed rate
-    length = screw.helix_length()
+    length = helix_length()
     des = robot.design
     for k in (0, 7, 19, 30):
         s = d.t[k] * d.feed / length
         phi = 4 * np.pi * s
-        o3 = screw.helix_at(d.t[k:k + 1], 1.3466, d.feed)[0]
+        o3 = helix_at(d.t[k:k + 1], 1.3466, d.feed)[0]
         do3 = d.feed / length * np.array([-0.3 * 4 * np.pi * np.sin(phi),
                                           0.3 * 4 * np.pi * np.cos(phi), 0.4])
         z3 = o3 / np.linalg.norm(o3)

@@ -11,7 +11,7 @@ from test_jacobian import random_configurations
 
 from pmwm_pin import InvalidInput, SingularConfiguration
 from pmwm_pin.kinematics import ACTUATED_COLUMNS
-from pmwm_pin.statics import WORKING_FORCE, working_wrench
+from pmwm_pin.task import WORKING_FORCE, working_wrench
 
 SETTINGS = settings(max_examples=30, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])

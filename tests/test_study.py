@@ -11,8 +11,9 @@ import pmwm_pin
 from pmwm_pin import InvalidInput
 from pmwm_pin.cli import main
 from pmwm_pin.files import write_manifest
-from pmwm_pin.screw import helix, screw_motion
+from pmwm_pin.screw import screw_motion
 from pmwm_pin.study import StudyConfig, run_study
+from pmwm_pin.task import helix
 
 QUICK = {"samples": 61, "resolution": 0.004, "sweep_spacing": 0.06, "figure_spacing": 0.03}
 

@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 import pmwm_pin
 from pmwm_pin import workspace as ws
 from pmwm_pin.jacobian import paper_matrices, scaled
-from pmwm_pin.kinematics import JOINT_NAMES
+from pmwm_pin.kinematics import JOINT_NAMES, platform_configurations
+from pmwm_pin.task import working_rotation
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +39,7 @@ def test_parallel_measure_equals_the_paper_matrices(robots):
     rng = np.random.default_rng(2)
     pts = np.column_stack([rng.uniform(-0.3, 0.3, 50), rng.uniform(-0.3, 0.3, 50),
                            rng.uniform(1.1, 1.6, 50)])
-    q = ws.platform_configurations(robot, pts)
+    q = platform_configurations(robot, pts)
     m = paper_matrices(robot.geometry, robot.joints_from_q(q))
     _, ks = scaled(m.J_c, m.K, 0.55)
     expected = np.linalg.svd(ks, compute_uv=False)[:, -1]
@@ -57,7 +58,7 @@ def test_evaluation_agrees_with_tcp_inverse_kinematics(robots):
                            rng.uniform(0.5, 2.2, n)])
     ev = ws.evaluate(ws.Problem.from_robot(robot), pts)
     # independent: the TCP pose of each point, through the robot's inverse kinematics
-    r06 = ws.working_rotation()
+    r06 = working_rotation()
     d = robot.design
     z3 = pts / np.linalg.norm(pts, axis=1, keepdims=True)
     tcp = pts + (d.d4 + d.d5) * z3 + d.d6 * r06[:, 2]
@@ -358,6 +359,6 @@ def test_leg_one_spherical_x_angle_is_the_central_axis_angle(robots):
     rng = np.random.default_rng(1)
     pts = np.column_stack([rng.uniform(-0.5, 0.5, 500), rng.uniform(-0.5, 0.5, 500),
                            rng.uniform(1.0, 2.0, 500)])
-    j = robot.joints_from_q(ws.platform_configurations(robot, pts))
+    j = robot.joints_from_q(platform_configurations(robot, pts))
     assert np.allclose(j[:, JOINT_NAMES.index("leg1_sx")],
                        j[:, JOINT_NAMES.index("central_ux")], atol=1e-12)

@@ -73,10 +73,19 @@ def build_closures(model: pin.Model, loops: Sequence[LoopClosure]) -> Closures:
                                             f2.parentJoint, f2.placement)
         am.name = loop.name
         anchors.append(am)
-    datas = pin.StdVec_RigidConstraintData()
+    return Closures(tuple(loops), rigid, _datas(rigid), anchors)
+
+
+def _datas(rigid: pin.StdVec_RigidConstraintModel) -> pin.StdVec_RigidConstraintData:
+    out = pin.StdVec_RigidConstraintData()
     for cm in rigid:
-        datas.append(cm.createData())
-    return Closures(tuple(loops), rigid, datas, anchors)
+        out.append(cm.createData())
+    return out
+
+
+def new_datas(closures: Closures) -> pin.StdVec_RigidConstraintData:
+    """Fresh datas of the rigid constraint models (for a solver that keeps its own)."""
+    return _datas(closures.rigid_models)
 
 
 def residuals(model: pin.Model, data: pin.Data, closures: Closures, q: np.ndarray,

@@ -157,6 +157,15 @@ class Design:
         return self.l_min + self.stroke
 
     @property
+    def mid_depth(self) -> float:
+        """Depth of O3 with every leg at mid-stroke and the platform parallel to the base [m].
+
+        The depth shown when a design has no working depth (no desired-fit band).
+        """
+        mid = self.l_min + self.stroke / 2
+        return math.sqrt(max(mid * mid - (self.r_B - self.r_P) ** 2, 0.0))
+
+    @property
     def leg_range(self) -> tuple[float, float]:
         """Range of ``leg{i}_slide`` = leg length [m]."""
         return (self.l_min, self.l_max)

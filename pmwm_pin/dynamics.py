@@ -28,6 +28,7 @@ import pinocchio as pin
 
 from . import closure
 from .exceptions import InvalidInput, NoConvergence
+from .validation import real_array
 
 
 @dataclass(frozen=True)
@@ -152,25 +153,35 @@ def inverse_dynamics(robot, motion: Motion, *, wrench: np.ndarray | None = None,
     if wrench is not None:
         joint, force = _tool_force(model, data, tool, wrench)
         fext[joint] += force
-    g_saved = model.gravity.copy()
-    if not gravity:
+    if not gravity:  # on a copy: the robot's model is shared and keeps its gravity
+        model = model.copy() if model is robot.model else model
         model.gravity = pin.Motion.Zero()
-    try:
-        tau = pin.rnea(model, data, q, v, a, fext).copy()
-        sel = np.zeros((model.nv, 6))
-        sel[robot.actuated_v] = np.eye(6)
-        sol = np.linalg.solve(np.hstack([sel, jc.T]), tau)
-        lam = sol[6:]
-        for k, cm in enumerate(robot.closures.rigid_models):
-            f = pin.Force(lam[6 * k: 6 * k + 6])
-            fext[cm.joint1_id] += cm.joint1_placement.act(f)
-            fext[cm.joint2_id] += cm.joint2_placement.act(-f)
-        check = pin.rnea(model, data, q, v, a, fext)
-    finally:
-        model.gravity = g_saved
+    tau = pin.rnea(model, data, q, v, a, fext).copy()
+    sel = np.zeros((model.nv, 6))
+    sel[robot.actuated_v] = np.eye(6)
+    sol = np.linalg.solve(np.hstack([sel, jc.T]), tau)
+    lam = sol[6:]
+    for k, cm in enumerate(robot.closures.rigid_models):
+        f = pin.Force(lam[6 * k: 6 * k + 6])
+        fext[cm.joint1_id] += cm.joint1_placement.act(f)
+        fext[cm.joint2_id] += cm.joint2_placement.act(-f)
+    check = pin.rnea(model, data, q, v, a, fext)
     jid = model.getJointId("central_slide")
     return InverseDynamics(sol[:6], lam, data.f[jid].vector.copy(),
                            float(np.abs(check[robot.passive_v]).max()))
+
+
+def equilibrium(model, q: np.ndarray, wrench: np.ndarray) -> InverseDynamics:
+    """Static equilibrium of the full Pinocchio tree under a tool wrench, no gravity.
+
+    Efforts, closure forces and the central wrench at rest: the independent check of
+    :func:`pmwm_pin.statics.actuator_efforts_at`.
+    """
+    q = model.check_q(q)
+    model.closed_joints(q)
+    rest = Motion(q, np.zeros(model.model.nv), np.zeros(model.model.nv))
+    return inverse_dynamics(model, rest, wrench=real_array("wrench", wrench, (6,)),
+                            gravity=False)
 
 
 # ---------------------------------------------------------------------------- forward
@@ -192,9 +203,7 @@ def forward_dynamics(robot, q: np.ndarray, v: np.ndarray, efforts: np.ndarray, *
     model = robot.model
     data = model.createData() if data is None else data
     if datas is None:
-        datas = pin.StdVec_RigidConstraintData()
-        for cm in robot.closures.rigid_models:
-            datas.append(cm.createData())
+        datas = closure.new_datas(robot.closures)
         pin.initConstraintDynamics(model, data, robot.closures.rigid_models, datas)
     prox = pin.ProximalSettings(accuracy, 1e-12, 50)
     ddq = pin.constraintDynamics(model, data, q, v, full_effort(robot, efforts),
@@ -279,9 +288,7 @@ def simulate(robot, q0: np.ndarray, v0: np.ndarray, *, duration: float, dt: floa
     """
     model = robot.model
     data = model.createData()
-    datas = pin.StdVec_RigidConstraintData()
-    for cm in robot.closures.rigid_models:
-        datas.append(cm.createData())
+    datas = closure.new_datas(robot.closures)
     pin.initConstraintDynamics(model, data, robot.closures.rigid_models, datas)
 
     def effort(t, q, v):

@@ -12,15 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from .files import figure_format, write_atomic
-from .workspace import (
-    CONSTRAINTS,
-    DESIRED_HEIGHT,
-    DESIRED_RADIUS,
-    Problem,
-    candidate_box,
-    evaluate,
-    sections,
-)
+from .task import DESIRED_HEIGHT, DESIRED_RADIUS
+from .workspace import CONSTRAINTS, Problem, candidate_box, evaluate, sections
 
 #: constraint families shown in one colour each, in legend order
 FAMILIES: tuple[tuple[str, str], ...] = (
@@ -107,7 +100,7 @@ def workspace_figure(robot, path: str | Path, *, working_depth: float | None = N
     d = robot.design
     prob = Problem.from_robot(robot)
     (lo, hi), (zlo, zhi) = candidate_box(d)
-    zc = working_depth if working_depth is not None else d.l_min + d.stroke / 2
+    zc = working_depth if working_depth is not None else d.mid_depth
     depths = [zc - height / 2, zc, zc + height / 2, zc + height / 2 + 0.15]
     fig = plt.figure(figsize=(15, 8.5))
     grid = fig.add_gridspec(2, 4, height_ratios=[1, 1.15])

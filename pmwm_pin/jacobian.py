@@ -44,7 +44,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import closure
-from .exceptions import SingularConfiguration
+from .exceptions import InvalidInput, SingularConfiguration
 from .kinematics import COLUMN, Geometry
 
 SINGULAR_TOL = 1e-9  #: smallest scaled singular value below which a matrix is singular
@@ -331,3 +331,40 @@ def singularity(g: Geometry, joints: np.ndarray, *, length: float | None = None,
     smin = np.minimum(sv_s[:, -1], sv_p[:, -1])
     return Singularity(det_j, det_jc, det_k, sv_s[:, -1], cond_s, sv_p[:, -1], cond_p, smin,
                        ser | par, kind, length)
+
+
+# ---------------------------------------------------------------------------- on a model
+def jacobian_at(model, q: np.ndarray, *, method: str = "paper") -> np.ndarray:
+    """The 6×6 Jacobian J with ȧ = J ξ at one closed configuration ``q`` of ``model``.
+
+    ξ = [v; ω] of the TCP in base axes (LOCAL_WORLD_ALIGNED). ``method``: ``"paper"``
+    (motor vectors, J = A B J_c⁻¹) or ``"pinocchio"`` (constraint Jacobian null space and
+    the tool frame Jacobian).
+
+    Raises:
+        SingularConfiguration: J is unbounded (serial singularity, e.g. wrist_pitch = 0)
+            or undefined (parallel singularity).
+    """
+    q = model.check_q(q)
+    joints = model.closed_joints(q)
+    if method == "paper":
+        j, serial = paper_jacobian(model.geometry, joints)
+        if serial[0]:
+            raise SingularConfiguration(float(singularity(model.geometry, joints)
+                                              .sigma_min_serial[0]), "serial")
+        return j[0]
+    if method == "pinocchio":
+        return pinocchio_jacobian(model.model, model.data, model.closures, q, model.actuated_v,
+                                  model.passive_v, model.model.getFrameId("tool"),
+                                  characteristic_length(model.geometry, None))
+    raise InvalidInput("method", f"{method!r} is not 'paper' or 'pinocchio'")
+
+
+def singularity_at(model, q: np.ndarray) -> Singularity:
+    """Singularity measures at ``q`` of ``model`` ((24,): scalar fields; (N, 24): arrays)."""
+    res = singularity(model.geometry, model.closed_joints(q))
+    if np.ndim(q) == 1:
+        for name, value in vars(res).items():
+            if isinstance(value, np.ndarray):
+                setattr(res, name, value[0].item())
+    return res

@@ -162,6 +162,20 @@ class ScrewDynamics:
     total: np.ndarray
     central: np.ndarray
 
+    def report(self, design_name: str, depth: float) -> dict:
+        """The efforts along the motion as a JSON-ready dict (SI).
+
+        Per part and in total, the peak and RMS of each actuator, and :meth:`requirements`.
+        """
+        def stats(v: np.ndarray) -> dict:
+            return {"peak": np.abs(v).max(axis=0).tolist(),
+                    "rms": np.sqrt((v ** 2).mean(axis=0)).tolist()}
+
+        return {"design": design_name, "working_depth": depth, "feed": self.feed,
+                "duration": float(self.t[-1]),
+                "parts": {k: stats(v) for k, v in self.parts().items()},
+                "total": stats(self.total), "requirements": self.requirements()}
+
     def requirements(self) -> dict:
         """What the actuators must deliver.
 

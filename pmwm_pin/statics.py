@@ -25,6 +25,7 @@ import numpy as np
 from .exceptions import SingularConfiguration
 from .jacobian import SINGULAR_TOL, characteristic_length, paper_matrices, scaled
 from .kinematics import Geometry
+from .validation import finite_result, real_array
 
 
 #: The working load of the conventions: the tool pushes on the work with 10 kN along +z6.
@@ -172,3 +173,43 @@ def central_axis_wrench(g: Geometry, joints: np.ndarray, wrench: np.ndarray) -> 
     to3 = np.swapaxes(c.r03, -1, -2)
     return CentralAxisWrench(np.einsum("nij,nj->ni", to3, f0), np.einsum("nij,nj->ni", to3, m3),
                              x[:, :3], x[:, 3:])
+
+
+# ---------------------------------------------------------------------------- on a model
+def _one_or_many(name: str, value) -> np.ndarray:
+    return real_array(name, value, (6,) if np.ndim(value) == 1 else (None, 6))
+
+
+def actuator_efforts_at(model, q: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+    """Efforts τ (leg forces N, wrist torques N·m) balancing the tool wrench at ``q``, eq. (12).
+
+    ``wrench`` = [F; N] the tool applies to the work, at O6 in base axes. With ``q`` of
+    shape (N, 24) the result is (N, 6) (``wrench`` (6,) or (N, 6)).
+
+    Raises:
+        SingularConfiguration: at a parallel singularity.
+        NonFiniteResult: the efforts overflow.
+    """
+    w = _one_or_many("wrench", wrench)
+    tau = finite_result("actuator efforts", efforts(model.geometry, model.closed_joints(q), w))
+    return tau[0] if np.ndim(q) == 1 else tau
+
+
+def tool_wrench_at(model, q: np.ndarray, efforts_: np.ndarray) -> np.ndarray:
+    """The tool wrench [F; N] = Jᵀ τ (at O6, base axes) balanced by the efforts at ``q``.
+
+    Raises:
+        SingularConfiguration: at a serial singularity (the wrench is not unique).
+    """
+    tau = _one_or_many("efforts", efforts_)
+    w = finite_result("tool wrench", tool_wrench(model.geometry, model.closed_joints(q), tau))
+    return w[0] if np.ndim(q) == 1 else w
+
+
+def central_axis_wrench_at(model, q: np.ndarray, wrench: np.ndarray) -> CentralAxisWrench:
+    """The wrench the central axis applies to the platform under a tool wrench, at ``q``.
+
+    At O3 in axes {3}: shear, bending and torsion, to size the central axis.
+    """
+    w = _one_or_many("wrench", wrench)
+    return central_axis_wrench(model.geometry, model.closed_joints(q), w)

@@ -250,13 +250,12 @@ def screw_motion_scene(robot, *, depth: float | None = None, samples: int = 121,
     ``workspace``: a sweep to show as points coloured by ``colour_by``; ``collisions``:
     highlight the bodies that collide at the first frame.
     """
-    from .robot import working_depth
     from .screw import screw_motion
+    from .workspace import working_depth
 
     if depth is None:
-        d = robot.design
-        depth = working_depth(d) or math.sqrt((d.l_min + d.stroke / 2) ** 2
-                                              - (d.r_B - d.r_P) ** 2)
+        depth = working_depth(robot)
+        depth = robot.design.mid_depth if depth is None else depth
     motion = screw_motion(robot, depth, samples=samples)
     viewer = Viewer(robot)
     viewer.display(motion.q[0])

@@ -7,9 +7,13 @@ profile's: 100 by default, 150 on CI, 2,000 in the long profile
 ``tools/fuzz.py`` fuzzes the command line for as long as it is given.
 """
 
+import math
 import os
 import shutil
+from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import settings
 
@@ -60,3 +64,48 @@ def system_tool(name):
 @pytest.fixture(scope="session")
 def chromium():
     return system_tool("chromium")
+
+
+def _random_configurations(robot, rng, n):
+    """Closed configurations from IK of random reachable poses around mid-stroke."""
+    d = robot.design
+    mid = math.sqrt((d.l_min + d.stroke / 2) ** 2 - (d.r_B - d.r_P) ** 2)
+    out = []
+    while len(out) < n:
+        s = [*rng.uniform(-0.15, 0.15, 2), mid + rng.uniform(-0.1, 0.1),
+             rng.uniform(-3, 3), rng.uniform(0.2, 1.4) * rng.choice([-1, 1]), rng.uniform(-3, 3)]
+        pose = (pin.SE3(pin.utils.rotate("x", s[0]) @ pin.utils.rotate("y", s[1]), np.zeros(3))
+                * pin.SE3(np.eye(3), np.array([0, 0, s[2] + d.d4]))
+                * pin.SE3(pin.utils.rotate("z", s[3]), np.array([0, 0, d.d5]))
+                * pin.SE3(pin.utils.rotate("y", s[4]) @ pin.utils.rotate("z", s[5]),
+                          np.zeros(3)) * pin.SE3(np.eye(3), np.array([0, 0, d.d6])))
+        try:
+            out.append(robot.inverse_kinematics(pose).q)
+        except pmwm_pin.Unreachable:
+            continue
+    return out
+
+
+@pytest.fixture(scope="session")
+def random_configurations():
+    """``f(robot, rng, n)``: n closed configurations of random reachable poses."""
+    return _random_configurations
+
+
+def _meshcat_servers() -> set[int]:
+    out = set()
+    for proc in Path("/proc").iterdir():
+        if proc.name.isdigit():
+            try:
+                cmd = (proc / "cmdline").read_bytes()
+            except OSError:
+                continue
+            if b"meshcat" in cmd and b"zmqserver" in cmd:
+                out.add(int(proc.name))
+    return out
+
+
+@pytest.fixture(scope="session")
+def meshcat_servers():
+    """``f()``: the process ids of the meshcat servers running now."""
+    return _meshcat_servers

@@ -3,7 +3,6 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-from test_jacobian import random_configurations
 
 from pmwm_pin import dynamics as dyn
 from pmwm_pin import screw
@@ -12,7 +11,7 @@ from pmwm_pin.task import helix_at, helix_length, working_rotation, working_wren
 
 
 @pytest.fixture(scope="module")
-def states(robots):
+def states(robots, random_configurations):
     rng = np.random.default_rng(31)
     out = {}
     for case, robot in robots.items():

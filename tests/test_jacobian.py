@@ -8,32 +8,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import pmwm_pin
 from pmwm_pin import InvalidInput, SingularConfiguration
 from pmwm_pin.jacobian import motor_vectors, paper_matrices
 
 SETTINGS = settings(max_examples=25, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
-
-
-def random_configurations(robot, rng, n):
-    """Closed configurations from IK of random reachable poses around mid-stroke."""
-    d = robot.design
-    mid = math.sqrt((d.l_min + d.stroke / 2) ** 2 - (d.r_B - d.r_P) ** 2)
-    out = []
-    while len(out) < n:
-        s = [*rng.uniform(-0.15, 0.15, 2), mid + rng.uniform(-0.1, 0.1),
-             rng.uniform(-3, 3), rng.uniform(0.2, 1.4) * rng.choice([-1, 1]), rng.uniform(-3, 3)]
-        pose = (pin.SE3(pin.utils.rotate("x", s[0]) @ pin.utils.rotate("y", s[1]), np.zeros(3))
-                * pin.SE3(np.eye(3), np.array([0, 0, s[2] + d.d4]))
-                * pin.SE3(pin.utils.rotate("z", s[3]), np.array([0, 0, d.d5]))
-                * pin.SE3(pin.utils.rotate("y", s[4]) @ pin.utils.rotate("z", s[5]),
-                          np.zeros(3)) * pin.SE3(np.eye(3), np.array([0, 0, d.d6])))
-        try:
-            out.append(robot.inverse_kinematics(pose).q)
-        except pmwm_pin.Unreachable:
-            continue
-    return out
 
 
 def test_motor_vectors_reproduce_pinocchio_on_the_ur5():
@@ -64,7 +43,8 @@ def test_motor_vectors_reproduce_pinocchio_on_the_ur5():
 
 
 @pytest.mark.parametrize("case", ["I", "II", "III"])
-def test_paper_and_pinocchio_routes_and_finite_differences_agree(robots, case):
+def test_paper_and_pinocchio_routes_and_finite_differences_agree(robots, case,
+                                                                 random_configurations):
     robot = robots[case]
     rng = np.random.default_rng(11)
     for q in random_configurations(robot, rng, 6):
@@ -152,7 +132,7 @@ def test_numerical_singularity_search_finds_the_analytic_locus(robots):
     assert (s.sigma_min_parallel > 0.5).all()  # the legs stay far from a parallel singularity
 
 
-def test_batched_matches_single(robots):
+def test_batched_matches_single(robots, random_configurations):
     robot = robots["III"]
     qs = np.array(random_configurations(robot, np.random.default_rng(5), 8))
     jb, serial = robot.jacobian_batch(qs)

@@ -9,25 +9,12 @@ from nbclient import NotebookClient
 NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("*.py"))
 
 
-def meshcat_servers() -> set[int]:
-    out = set()
-    for proc in Path("/proc").iterdir():
-        if proc.name.isdigit():
-            try:
-                cmd = (proc / "cmdline").read_bytes()
-            except OSError:
-                continue
-            if b"meshcat" in cmd and b"zmqserver" in cmd:
-                out.add(int(proc.name))
-    return out
-
-
 def test_there_are_notebooks():
     assert {p.stem for p in NOTEBOOKS} >= {"tour", "design_study"}
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_notebook_runs(path, tmp_path):
+def test_notebook_runs(path, tmp_path, meshcat_servers):
     before = meshcat_servers()
     nb = jupytext.read(path)
     NotebookClient(nb, timeout=600, kernel_name="python3",

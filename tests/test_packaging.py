@@ -18,3 +18,5 @@ def test_the_wheel_ships_the_description(tmp_path):
     expected = {f"pmwm_pin/assets/meshes/{p.name}" for p in (ROOT / "description" / "meshes")
                 .glob("*.stl")}
     assert meshes == expected and len(meshes) == 9
+    modules = {str(p.relative_to(ROOT)) for p in (ROOT / "pmwm_pin").rglob("*.py")}
+    assert modules <= names, sorted(modules - names)  # every subpackage ships

@@ -37,9 +37,9 @@ def test_load_accepts_a_design_and_gives_independent_datas():
 
 def test_visual_meshes_are_loaded_on_first_use():
     robot = pmwm_pin.load(Design.case("II", r_B=0.45), q0="reference")
-    assert robot.__dict__.get("_visual_model") is None  # a design search never pays for them
+    assert not robot.visual_loaded  # a design search never pays for them
     vm = robot.visual_model
-    assert vm.ngeoms == 26 and robot.visual_model is vm
+    assert robot.visual_loaded and vm.ngeoms == 26 and robot.visual_model is vm
     assert len(robot.visual_data.oMg) == 26
 
 
@@ -172,3 +172,24 @@ def test_srdf_disables_the_closure_pairs(robot):
         assert frozenset((f"leg{i}_rod", "platform")) not in active
         assert frozenset((f"leg{i}_housing", f"leg{i}_rod")) not in active
         assert frozenset((f"leg{i}_rod", "central_rod")) in active
+
+
+def test_load_builds_one_robot_and_finds_the_working_placement_lazily(monkeypatch):
+    from pmwm_pin import model as core
+    from pmwm_pin import workspace as ws
+
+    built = []
+    original = core.PmwmModel.__init__
+
+    def counting(self, design):
+        built.append(design)
+        original(self, design)
+
+    monkeypatch.setattr(core.PmwmModel, "__init__", counting)
+    design = Design.case("III", r_B=0.51)  # not cached by any other test
+    robot = pmwm_pin.load(design)
+    assert len(built) == 1  # load itself runs no analysis
+    depth = robot.q0_depth  # the first read runs the desired fit on this very robot
+    assert len(built) == 1 and depth == pytest.approx(ws.working_depth(robot), abs=1e-12)
+    again = pmwm_pin.load(design)
+    assert again.q0_depth == depth and len(built) == 2  # cached per design

@@ -7,7 +7,6 @@ import pinocchio as pin
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from test_jacobian import random_configurations
 
 from pmwm_pin import InvalidInput, SingularConfiguration
 from pmwm_pin.kinematics import ACTUATED_COLUMNS
@@ -19,7 +18,7 @@ wrenches = st.lists(st.floats(-1e4, 1e4), min_size=6, max_size=6).map(np.array)
 
 
 @pytest.fixture(scope="module")
-def configurations(robots):
+def configurations(robots, random_configurations):
     return {c: random_configurations(robots[c], np.random.default_rng(21), 4) for c in robots}
 
 

@@ -138,7 +138,7 @@ def test_a_failed_study_leaves_the_previous_one(tmp_path, monkeypatch):
     def boom(*_args, **_kw):
         raise RuntimeError("interrupted")
 
-    monkeypatch.setattr(st, "run_case", boom)
+    monkeypatch.setattr(st.run, "run_case", boom)
     with pytest.raises(RuntimeError, match="interrupted"):
         run_study(StudyConfig.from_mapping({**QUICK, "output": out, "cases": ["II"]}),
                   progress=False)

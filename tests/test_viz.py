@@ -7,7 +7,6 @@ import time
 
 import numpy as np
 import pytest
-from test_notebooks import meshcat_servers
 
 from pmwm_pin import viz
 
@@ -96,7 +95,7 @@ def serving_view():
     return proc
 
 
-def test_pmwm_view_serves_until_interrupted():
+def test_pmwm_view_serves_until_interrupted(meshcat_servers):
     before = meshcat_servers()
     proc = serving_view()
     time.sleep(1.0)
@@ -117,7 +116,7 @@ def test_pmwm_view_html(tmp_path):
     assert res.stdout.strip() == f"wrote {out}"  # no address of a server that is gone
 
 
-def test_pmwm_view_stops_its_server_on_sigterm():
+def test_pmwm_view_stops_its_server_on_sigterm(meshcat_servers):
     before = meshcat_servers()
     proc = serving_view()
     proc.send_signal(signal.SIGTERM)

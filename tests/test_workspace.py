@@ -13,6 +13,8 @@ from pmwm_pin import workspace as ws
 from pmwm_pin.jacobian import paper_matrices, scaled
 from pmwm_pin.kinematics import JOINT_NAMES, platform_configurations
 from pmwm_pin.task import working_rotation
+from pmwm_pin.workspace import band
+from pmwm_pin.workspace.cylinder import split_cells
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +29,7 @@ def test_closed_form_sigma_min_equals_svd(entries):
     σ_min when σ_mid ≈ σ_min (a double root of the quadratic)."""
     k = np.array(entries).reshape(3, 3)
     s_max, s_mid, s_min = np.linalg.svd(k, compute_uv=False)
-    got = ws._sigma_min_3x3([np.array([x]) for x in entries])[0]
+    got = ws.sigma_min_3x3([np.array([x]) for x in entries])[0]
     with np.errstate(over="ignore"):  # a huge bound (σ_mid ≈ 0) is no bound at all
         amplified = s_min * (s_max / s_mid) ** 2 if s_min > 0 else 0.0
     assert abs(got - s_min) <= 1e-14 * s_max + 1e-13 * amplified + 3e-8 * s_min
@@ -95,7 +97,7 @@ def test_first_order_distance_is_the_distance_to_the_boundary(robots):
     assert len(pick) >= 10
 
     def margin(x, c):
-        return ws._margins(prob, ws._measures(prob, np.asarray(x, float).reshape(3, -1)))[c]
+        return ws.raw_margins(prob, ws.point_measures(prob, np.asarray(x, float).reshape(3, -1)))[c]
 
     for k in pick:
         c, p = int(ev.binding[k]), pts[k]
@@ -233,19 +235,19 @@ def test_prescreen_rules_out_only_real_violations(robots):
     robot = robots["I"]
     prob = ws.Problem.from_robot(robot)
     levels = np.arange(0.05, 1.75, 0.008)
-    screen = ws._prescreen(prob, levels, 0.3)
+    screen = ws.prescreen(prob, levels, 0.3)
     assert 20 < len(screen.checks) < len(levels) - 20
     for k, c in screen.checks.items():
         p = c.worst_point
         assert np.hypot(p[0], p[1]) <= 0.3 + 1e-12 and p[2] == levels[k]
-        assert ws._feasibility(prob, p[:, None].copy())[0][0] < 0 and c.clearance < 0
+        assert ws.feasibility(prob, p[:, None].copy())[0][0] < 0 and c.clearance < 0
 
 
 @pytest.mark.parametrize("size", [(0.04, 0.04, 0.04), (0.04, 0.04, 0.005), (0.003, 0.003, 0.0007)])
 def test_split_cells_tile_their_parent(size):
     size = np.array(size)
     centre = np.array([[0.1, -0.2, 1.3]])
-    children, child = ws._split(centre, size, 0.001)
+    children, child = split_cells(centre, size, 0.001)
     assert np.prod(child) * len(children) == pytest.approx(np.prod(size))
     assert (np.abs(children - centre) <= size / 2 - child / 2 + 1e-15).all()
     assert len({tuple(c) for c in np.round(children, 12)}) == len(children)
@@ -253,10 +255,34 @@ def test_split_cells_tile_their_parent(size):
     assert child.max() <= max(size.max() / 2, 0.001) + 1e-15 or size.max() <= 0.001
 
 
+def _gaps(good, lo, hi):
+    """The sub-intervals of [lo, hi] outside the union of intervals ``good``."""
+    gaps, at = [], lo
+    for a, b in good:
+        if b < lo or a > hi:
+            continue
+        if a > at:
+            gaps.append((at, a))
+        at = max(at, b)
+    if at < hi:
+        gaps.append((at, hi))
+    return [(a, b) for a, b in gaps if b - a > 1e-12]
+
+
+def _assert_bands_match(bands, truth, res):
+    for lo, hi in bands:  # each found band lies in a true band, to the resolution
+        t_lo, t_hi = next(t for t in truth if t[0] - 1e-9 <= lo and hi <= t[1] + 1e-9)
+        assert lo <= t_lo + 2 * res + 1e-9 and hi >= t_hi - 2 * res - 1e-9
+    for t_lo, t_hi in truth:  # every true band wider than the resolution is found
+        if t_hi - t_lo > 3 * res:
+            assert any(lo <= hi and t_lo - 1e-9 <= lo and hi <= t_hi + 1e-9
+                       for lo, hi in bands), (t_lo, t_hi, bands)
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(0.07, 1.93), min_size=2, max_size=8, unique=True), st.booleans(),
        st.data())
-def test_band_search_finds_the_bands_of_a_known_set(robots, ends, screened, data):
+def test_band_search_finds_the_bands_of_a_known_set(ends, screened, data):
     """The search logic alone, on a stand-in feasible set: disc heights in a union of
     intervals G (a cylinder fits iff its height range lies in G), with or without a
     prescreen that knows G at its discs. Every band of feasible centre depths wider than the
@@ -264,19 +290,10 @@ def test_band_search_finds_the_bands_of_a_known_set(robots, ends, screened, data
     true band, and no other."""
     ends = sorted(ends)
     good = list(zip(ends[::2], ends[1::2], strict=False))
-    h, res = 0.4, 0.001
+    h, res, step = 0.4, 0.001, 0.008
 
     def bad_point(lo, hi):  # a height in [lo, hi] outside G, or None
-        gaps, at = [], lo
-        for a, b in good:
-            if b < lo or a > hi:
-                continue
-            if a > at:
-                gaps.append((at, a))
-            at = max(at, b)
-        if at < hi:
-            gaps.append((at, hi))
-        gaps = [(a, b) for a, b in gaps if b - a > 1e-12]
+        gaps = _gaps(good, lo, hi)
         if not gaps:
             return None
         a, b = gaps[data.draw(st.integers(0, len(gaps) - 1))]
@@ -285,36 +302,23 @@ def test_band_search_finds_the_bands_of_a_known_set(robots, ends, screened, data
     def violation(depth, zeta):
         return ws.CylinderCheck(depth, False, -0.001, np.array([0.3, 0.0, zeta]), "stand-in", 1, 0)
 
-    def fake_check(robot, prob, depth, *, radius, height, finest, collision):
+    def check(depth, height):
         zeta = bad_point(depth - height / 2, depth + height / 2)
         if zeta is None:
             return ws.CylinderCheck(depth, True, 0.01, np.array([0.0, 0.0, depth]), "", 1, 0)
         return violation(depth, zeta)
 
-    def fake_screen(prob, levels, radius):
-        bad = [k for k, z in enumerate(levels)
-               if screened and not any(a <= z <= b for a, b in good)]
-        return ws._Screen(levels, {k: violation(levels[k], levels[k]) for k in bad})
-
-    mp = pytest.MonkeyPatch()
-    mp.setattr(ws, "check_cylinder", fake_check)
-    mp.setattr(ws, "_prescreen", fake_screen)
-    try:
-        fit = ws.desired_fit(robots["II"], collision=False, explain=False, resolution=res)
-    finally:
-        mp.undo()
+    levels = np.arange(0.0, 2.0 + 1e-9, step)
+    bad = [z for z in levels if screened and not any(a <= z <= b for a, b in good)]
+    edges = ([(levels[0] - step, violation(0.0, levels[0] - step))]
+             + [(z, violation(z, z)) for z in bad]
+             + [(levels[-1] + step, violation(0.0, levels[-1] + step))])
+    found = band.search(check, band.initial_runs(edges, step, h, res), height=h, resolution=res)
     truth = [(a + h / 2, b - h / 2) for a, b in good if b - a >= h]
-    for lo, hi in fit.bands:  # each found band lies in a true band, to the resolution
-        t_lo, t_hi = next(t for t in truth if t[0] - 1e-9 <= lo and hi <= t[1] + 1e-9)
-        assert lo <= t_lo + 2 * res + 1e-9 and hi >= t_hi - 2 * res - 1e-9
-    for t_lo, t_hi in truth:  # every true band wider than the resolution is found
-        if t_hi - t_lo > 3 * res:
-            assert any(lo <= hi and t_lo - 1e-9 <= lo and hi <= t_hi + 1e-9
-                       for lo, hi in fit.bands), (t_lo, t_hi, fit.bands)
-    if fit.bands:
-        assert fit.depth_band == max(fit.bands, key=lambda b: b[1] - b[0])
-        assert len(fit.limits) == 2 and not any(c.fits for c in fit.limits)
-        for limit, end, sign in zip(fit.limits, fit.depth_band, (-1, 1), strict=True):
+    _assert_bands_match(sorted(found.found), truth, res)
+    for (lo, hi), limits in found.found.items():
+        assert len(limits) == 2 and not any(c.fits for c in limits)
+        for limit, end, sign in zip(limits, (lo, hi), (-1, 1), strict=True):
             assert 0 < sign * (limit.depth - end) <= 2 * res + 1e-12
             assert abs(limit.worst_point[2] - limit.depth) <= h / 2 + 1e-9
 

@@ -1,132 +1,21 @@
-"""The design study of the paper's section 4: ``pmwm study``, the project's main job.
-
-For each design (default: the three cases of Table I): the URDF, the workspace and the
-desired-workspace test (Fig. 3), the screw motion with the working load (Fig. 4: actuator forces
-and wrist torques; Fig. 5: spherical, universal and central-axis joints), and the choice of
-design parameters (Table II) derived from them, printed beside the paper's.
-
-Output folder (default ``study/``), written as a whole: built in a temporary folder beside it
-and swapped in at the end, so an interrupted or failed study leaves the previous one intact.
-``report.md`` and ``report.html`` (figures embedded) carry the numbers of ``summary.json``.
-"""
+"""The study's content: ``summary.json`` and the report's blocks, from the results."""
 
 from __future__ import annotations
 
-import json
 import math
-import os
-from collections.abc import Mapping
-from dataclasses import dataclass, field, fields, replace
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
+from ..design import Design
 from . import report as rp
-from .design import CASES, Design
-from .exceptions import InvalidInput
-from .files import built_folder, read_settings, write_atomic
-from .task import DESIRED_HEIGHT, DESIRED_RADIUS, WORKING_FORCE
-from .validation import MAX_FEED, MAX_FORCE, boolean, integer, real, text_list
-from .workspace import sweep_axes
+from .config import StudyConfig
 
 PAPER_TABLE_II = {"r_B": 0.500, "r_P": 0.250, "l_min": 0.900, "l_max": 1.700, "stroke": 0.800}
 PAPER_RANGES_DEG = {"spherical": 25.0, "universal": 20.0, "central": 25.0}
 PAPER_PERCENT_LESS = 24.0
 
 
-#: Admissible ranges of the numeric settings (SI; a lower bound 0 is excluded).
-_BOUNDS = {"force": (0.0, MAX_FORCE), "turns": (0.0, 100.0), "radius": (0.0, 2.0),
-           "height": (0.0, 2.0), "resolution": (1e-4, 0.05), "sweep_spacing": (0.0, 0.5),
-           "figure_spacing": (0.002, 0.1), "feed": (0.0, MAX_FEED)}
-
-
-@dataclass(frozen=True)
-class StudyConfig:
-    """Choices of the study (SI units). Defaults are the paper's.
-
-    Attributes:
-        designs: name -> design; default the three cases of Table I.
-        force: push of the tool on the work along its axis [N].
-        turns, samples: the screw motion's helix.
-        radius, height: the desired cylinder [m].
-        resolution: resolution of the depth band [m].
-        sweep_spacing: grid of the dense workspace sweep [m].
-        figure_spacing: grid of the workspace figures [m].
-        collision: check self-collision with coal.
-        feed: speed of O3 along the screw motion for the dynamics [m/s].
-        output: output folder.
-    """
-
-    designs: Mapping[str, Design] = field(
-        default_factory=lambda: {c: Design.case(c) for c in CASES})
-    force: float = WORKING_FORCE
-    turns: float = 2.0
-    samples: int = 401
-    radius: float = DESIRED_RADIUS
-    height: float = DESIRED_HEIGHT
-    resolution: float = 0.001
-    sweep_spacing: float = 0.025
-    figure_spacing: float = 0.008
-    collision: bool = True
-    feed: float = 0.1
-    output: Path = Path("study")
-
-    def __post_init__(self) -> None:
-        for name, (lo, hi) in _BOUNDS.items():
-            real(name, getattr(self, name), lo, hi, lo_open=lo == 0.0)
-        integer("samples", self.samples, 2, 100_000)
-        boolean("collision", self.collision)
-        if not isinstance(self.output, str | os.PathLike) or str(self.output) == "":
-            raise InvalidInput("output", f"must be a folder path, got {self.output!r}")
-        if not isinstance(self.designs, Mapping) or not self.designs:
-            raise InvalidInput("cases", "no design to study")
-        for name, design in self.designs.items():
-            if not isinstance(design, Design):
-                raise InvalidInput(f"designs.{name}", f"expected a Design, got {design!r}")
-            sweep_axes(design, self.sweep_spacing, "sweep_spacing")  # its size, before any work
-        object.__setattr__(self, "output", Path(self.output))
-
-    @classmethod
-    def from_file(cls, path: str | os.PathLike, **overrides) -> StudyConfig:
-        """Read a TOML or YAML file (see ``README``); ``overrides`` win over the file.
-
-        Keys: the fields above except ``designs``, plus ``cases`` (names of Table I) and
-        ``designs`` (name -> parameters, optionally ``case = "II"`` as the starting point).
-        """
-        data = read_settings(path, "--config")
-        return cls.from_mapping({**data, **{k: v for k, v in overrides.items()
-                                            if v is not None}})
-
-    @classmethod
-    def from_mapping(cls, data: Mapping[str, object]) -> StudyConfig:
-        """Build from a mapping of settings (unknown keys are rejected by name)."""
-        known = {f.name for f in fields(cls)} | {"cases"}
-        for key in data:
-            if key not in known:
-                raise InvalidInput(f"config key {key!r}",
-                                   f"unknown; valid: {', '.join(sorted(known))}")
-        kwargs = {k: v for k, v in data.items() if k not in ("cases", "designs")}
-        designs: dict[str, Design] = {}
-        for name in text_list("config key 'cases'", data.get("cases", [])):
-            designs[name] = Design.case(name)
-        table = data.get("designs", {})
-        if not isinstance(table, Mapping):
-            raise InvalidInput("config key 'designs'", "expected a table of designs (name = "
-                               f"{{parameters}}), got {type(table).__name__}")
-        for name, params in table.items():
-            if not isinstance(params, Mapping):
-                raise InvalidInput(f"designs.{name}", "expected a table of parameters, got "
-                                   f"{type(params).__name__}")
-            params = dict(params)
-            base = params.pop("case", None)
-            start = Design.case(base).parameters() if base is not None else {}
-            designs[str(name)] = replace(Design.from_mapping({**start, **params}), name=str(name))
-        if designs:
-            kwargs["designs"] = designs
-        return cls(**kwargs)
-
-
-# ---------------------------------------------------------------------------- running
 @dataclass
 class CaseResult:
     """Everything computed for one design."""
@@ -139,81 +28,6 @@ class CaseResult:
     cylinder_peaks: dict[str, float] | None
     dynamics: object | None = None
     stiffness: object | None = None
-
-
-def _cylinder_peaks(robot, depth: float, radius: float, height: float) -> dict[str, float]:
-    """Largest |angle| [rad] of the passive joint families over the whole desired cylinder."""
-    from .kinematics import peak_abs_angles, platform_configurations
-    from .task import cylinder_grid
-
-    pts = cylinder_grid(depth, radius, height, 0.01)
-    return peak_abs_angles(robot.joints_from_q(platform_configurations(robot, pts)))
-
-
-#: The steps of one design, as the progress bar counts them; the last three need a band.
-STAGES = ("URDF", "desired workspace", "workspace sweep", "Fig. 3", "screw motion",
-          "dynamics", "stiffness")
-
-
-def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
-             bar=None) -> CaseResult:
-    """Compute one design and write its URDF and figures into ``folder``.
-
-    ``bar``: a tqdm bar advanced once per step of :data:`STAGES` (a design that does not
-    meet the desired workspace takes the last three off its total).
-    """
-    from . import figures
-    from . import workspace as ws
-    from .description import write_urdf
-    from .robot import load
-    from .screw import screw_dynamics, screw_motion
-    from .stiffness import stiffness_map
-    from .task import working_wrench
-
-    done = [0]
-
-    def step(text: str) -> None:  # the previous step is complete; name the next
-        if bar is not None:
-            bar.update(1 if done[0] else 0)
-            bar.set_postfix_str(f"{name}: {text}")
-        done[0] += 1
-
-    step("URDF")
-    robot = load(design, q0="reference")
-    write_urdf(design, folder / "urdf" / f"pmwm_{name}.urdf")
-    step("desired workspace")
-    fit = ws.desired_fit(robot, radius=config.radius, height=config.height,
-                         resolution=config.resolution, collision=config.collision)
-    step("workspace sweep")
-    sweep = ws.sweep(robot, spacing=config.sweep_spacing, collision=config.collision)
-    step("Fig. 3")
-    figures.workspace_figure(robot, folder / "figures" / f"workspace_{name}.png",
-                             working_depth=fit.working_depth, spacing=config.figure_spacing,
-                             radius=config.radius, height=config.height)
-    motion = peaks = dynamics = smap = None
-    if fit.meets:
-        step("screw motion")
-        motion = screw_motion(robot, fit.working_depth, force=config.force,
-                              radius=config.radius, height=config.height,
-                              turns=config.turns, samples=config.samples)
-        peaks = _cylinder_peaks(robot, fit.working_depth, config.radius, config.height)
-        figures.joints_figure(motion, folder / "figures" / f"joints_{name}.png", name=name)
-        step("dynamics")
-        dynamics = screw_dynamics(robot, fit.working_depth, feed=config.feed,
-                                  force=config.force, radius=config.radius,
-                                  height=config.height, turns=config.turns,
-                                  samples=min(config.samples, 201))
-        figures.dynamics_figure(dynamics, folder / "figures" / f"dynamics_{name}.png",
-                                name=name)
-        step("stiffness")
-        smap = stiffness_map(robot, fit.working_depth, radius=config.radius,
-                             height=config.height,
-                             wrench=working_wrench(force=config.force))
-        figures.stiffness_figure(smap, folder / "figures" / f"stiffness_{name}.png", name=name)
-    if bar is not None:
-        bar.total -= len(STAGES) - done[0]  # the steps a design without a band skips
-        bar.update(1)
-    return CaseResult(name, design, fit, sweep, motion, peaks, dynamics, smap)
 
 
 def summary(results: list[CaseResult]) -> dict:
@@ -483,43 +297,3 @@ def _table_two(s: dict, chosen: str | None) -> list[rp.Block]:
                          "workspace with the smallest peak leg force on the screw motion "
                          "(lengths in mm)."),
             rp.Table(("parameter", "paper (Table II)", "this study"), tuple(rows))]
-
-
-# ---------------------------------------------------------------------------- entry point
-def run_study(config: StudyConfig | None = None, *, progress: bool = False) -> Path:
-    """Run the study and write its folder; returns the path of ``report.md``.
-
-    The folder is built beside ``config.output`` and swapped in when complete
-    (:func:`pmwm_pin.files.built_folder`: an existing folder is replaced only when pmwm
-    made everything in it). ``progress`` shows a progress bar (tqdm) on stderr.
-    """
-    from tqdm import tqdm
-
-    from .figures import efforts_figure
-
-    config = config or StudyConfig()
-    with built_folder(config.output, "study") as tmp:
-        (tmp / "urdf").mkdir()
-        (tmp / "figures").mkdir()
-        with tqdm(total=len(STAGES) * len(config.designs), desc="study", unit="step",
-                  disable=not progress) as bar:
-            results = [run_case(n, d, config, tmp, bar) for n, d in config.designs.items()]
-        motions = {r.name: r.motion for r in results if r.motion is not None}
-        if motions:
-            efforts_figure(motions, tmp / "figures" / "efforts.png")
-        s = summary(results)
-        write_atomic(tmp / "summary.json", _json(s))
-        blocks = report_blocks(s, config)
-        write_atomic(tmp / "report.md", rp.to_markdown(blocks))
-        write_atomic(tmp / "report.html", rp.to_html(blocks, tmp, "PMWM design study"))
-    return config.output.resolve() / "report.md"
-
-
-def _json(data: dict) -> str:
-    """``summary.json``'s text; a non-finite number is an error (JSON has none)."""
-    from .exceptions import NonFiniteResult
-
-    try:
-        return json.dumps(data, indent=2, allow_nan=False) + "\n"
-    except ValueError:
-        raise NonFiniteResult("the study's summary") from None

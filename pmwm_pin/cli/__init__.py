@@ -1,0 +1,100 @@
+"""The ``pmwm`` command line: a thin layer over the library.
+
+Every input and output is SI (m, rad, N, N·m). Errors print one line ``pmwm: error: …`` on
+stderr and exit with code 2; nothing is written on error (files are written atomically, and
+destinations are checked before the work). :mod:`.parser` builds the parser from
+:mod:`.flags` (the shared flags) and :mod:`.commands` (one function a command).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from ..exceptions import InvalidInput, PmwmError
+from .parser import UsageError, build_parser
+
+__all__ = ["build_parser", "main"]
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that every ``finally`` runs (servers, temps)."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise _Terminated()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``pmwm``; returns the exit code.
+
+    0 on success; 2 on bad input or failure (one line on stderr, nothing written); 130 on
+    Ctrl-C and 143 on SIGTERM (one line; temporary files removed, servers stopped); 141,
+    silently, when the reader of the output went away (``pmwm ... | head -1``).
+    """
+    import signal
+    import threading
+
+    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    flags: dict[str, str] = {}
+    try:
+        args = parser.parse_args(argv)
+        flags = _given_flags(parser, args.command, argv)
+        return args.func(args)
+    except BrokenPipeError:
+        _silence_stdout()
+        return 141
+    except KeyboardInterrupt:
+        print("pmwm: interrupted", file=sys.stderr)
+        return 130
+    except _Terminated:
+        print("pmwm: terminated", file=sys.stderr)
+        return 143
+    except InvalidInput as exc:  # named by the flag the user typed, where it came from one
+        name = flags.get(exc.argument, exc.argument)
+        print(f"pmwm: error: {_one_line(f'{name}: {exc.reason}')}", file=sys.stderr)
+    except (UsageError, PmwmError) as exc:
+        print(f"pmwm: error: {_one_line(exc)}", file=sys.stderr)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"pmwm: error: {where}{exc.strerror or exc}", file=sys.stderr)
+    except MemoryError:
+        print("pmwm: error: out of memory: use a coarser grid or fewer samples", file=sys.stderr)
+    except ValueError as exc:  # e.g. numpy rejecting a malformed rotation
+        print(f"pmwm: error: {_one_line(InvalidInput('input', str(exc)))}", file=sys.stderr)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    return 2
+
+
+def _given_flags(parser: argparse.ArgumentParser, command: str,
+                 argv: Sequence[str]) -> dict[str, str]:
+    """Setting name -> flag, for the flags of ``command`` present in ``argv``."""
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    out = {}
+    for action in sub.choices[command]._actions:
+        for opt in action.option_strings:
+            if any(tok == opt or tok.startswith(opt + "=") for tok in argv):
+                out[action.dest] = opt
+    return out
+
+
+def _one_line(exc: BaseException | str) -> str:
+    return " ".join(str(exc).split())
+
+
+def _silence_stdout() -> None:
+    """After a broken pipe: send what is still buffered for stdout nowhere (no second error)."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout replaced (tests) or closed
+        pass

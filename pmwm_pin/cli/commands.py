@@ -1,0 +1,373 @@
+"""The ``pmwm`` commands: each takes the parsed arguments, prints, returns the exit code."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from ..validation import MAX_FEED, MAX_FORCE, MAX_LENGTH, MAX_MASS, integer
+from .flags import bounded, design_from
+
+
+def _print_table(title: str, rows: Sequence[tuple[str, float, str]]) -> None:
+    print(title)
+    width = max(len(r[0]) for r in rows)
+    for name, value, unit in rows:
+        print(f"  {name:<{width}}  {value:>12.6f} {unit}")
+
+
+def _joint_rows(names: Sequence[str], values: Sequence[float]) -> list[tuple[str, float, str]]:
+    rows = []
+    for n, v in zip(names, values, strict=True):
+        if n.endswith("_slide"):
+            rows.append((n, float(v) + 0.0, "m"))
+        else:
+            rows.append((n, float(v) + 0.0, f"rad  ({math.degrees(v) + 0.0:9.4f}°)"))
+    return rows
+
+
+def _rotation(args: argparse.Namespace) -> np.ndarray:
+    import pinocchio as pin
+
+    from ..task import working_rotation
+
+    if args.rotation is not None:
+        r = np.array(args.rotation, dtype=float).reshape(3, 3)
+    elif args.rpy is not None:
+        r = pin.rpy.rpyToMatrix(*args.rpy)
+    else:  # the working orientation of the conventions: R06 = Ry(45°)
+        r = working_rotation()
+    return r
+
+
+def _singularity_note(robot, q) -> dict:
+    """The singularity measures of ``q``; a warning on stderr when one is below threshold.
+
+    The threshold is the workspace's, on the scaled σ_min.
+    """
+    from ..workspace import SIGMA_THRESHOLD
+
+    sing = robot.singularity(q)
+    note = {"threshold": SIGMA_THRESHOLD,
+            "sigma_min_serial": float(sing.sigma_min_serial),
+            "sigma_min_parallel": float(sing.sigma_min_parallel),
+            "serial": bool(sing.sigma_min_serial < SIGMA_THRESHOLD),
+            "parallel": bool(sing.sigma_min_parallel < SIGMA_THRESHOLD)}
+    for kind, what in (("serial", "wrist_pitch near 0: θ4 and θ6 act about one axis"),
+                       ("parallel", "the legs do not hold the platform")):
+        if note[kind]:
+            print(f"pmwm: warning: {kind} singularity ({what}); scaled σ_min "
+                  f"{note[f'sigma_min_{kind}']:.3g} < {SIGMA_THRESHOLD}", file=sys.stderr)
+    return note
+
+
+def urdf(args: argparse.Namespace) -> int:
+    """``pmwm urdf``: the URDF of a design, to stdout or a file."""
+    from ..description import urdf, write_urdf
+    from ..files import file_target
+
+    design = design_from(args)
+    if args.output in (None, "-"):
+        sys.stdout.write(urdf(design))
+    else:
+        file_target(args.output, "URDF")
+        path = write_urdf(design, args.output)
+        print(f"wrote {path}")
+    return 0
+
+
+def ik(args: argparse.Namespace) -> int:
+    """``pmwm ik``: inverse kinematics of a TCP pose."""
+    import pinocchio as pin
+
+    from ..kinematics import ACTUATED_NAMES, SERIAL_NAMES
+    from ..robot import load
+
+    robot = load(design_from(args), q0="reference")
+    pose = pin.SE3(_rotation(args), np.array(args.position, dtype=float))
+    res = robot.inverse_kinematics(pose)
+    passive = robot.passive_angles(res.q)
+    note = _singularity_note(robot, res.q)
+    if args.json:
+        _print_json({"a": dict(zip(ACTUATED_NAMES, res.a.tolist(), strict=True)),
+                     "s": dict(zip(SERIAL_NAMES, res.s.tolist(), strict=True)),
+                     "passive": passive, "singular_wrist": res.singular_wrist,
+                     "singularity": note})
+        return 0
+    _print_table("actuated coordinates a", _joint_rows(ACTUATED_NAMES, res.a))
+    _print_table("serial coordinates s", _joint_rows(SERIAL_NAMES, res.s))
+    _print_table("passive joints", _joint_rows(list(passive), list(passive.values())))
+    return 0
+
+
+def fk(args: argparse.Namespace) -> int:
+    """``pmwm fk``: forward kinematics of actuated coordinates."""
+    import pinocchio as pin
+
+    from ..kinematics import SERIAL_NAMES
+    from ..robot import load
+
+    robot = load(design_from(args), q0="reference")
+    res = robot.forward_kinematics(np.array(args.actuated, dtype=float))
+    rpy = pin.rpy.matrixToRpy(res.pose.rotation)
+    passive = robot.passive_angles(res.q)
+    note = _singularity_note(robot, res.q)
+    if args.json:
+        _print_json({"position": res.pose.translation.tolist(),
+                     "rotation": res.pose.rotation.tolist(), "rpy": rpy.tolist(),
+                     "s": dict(zip(SERIAL_NAMES, res.s.tolist(), strict=True)),
+                     "passive": passive, "iterations": res.iterations, "singularity": note})
+        return 0
+    _print_table("TCP position in {0}", [(c, float(v), "m") for c, v in
+                                         zip("xyz", res.pose.translation, strict=True)])
+    _print_table("TCP orientation (roll, pitch, yaw)",
+                 [(c, float(v), f"rad  ({math.degrees(v):9.4f}°)")
+                  for c, v in zip(("roll", "pitch", "yaw"), rpy, strict=True)])
+    _print_table("serial coordinates s", _joint_rows(SERIAL_NAMES, res.s))
+    _print_table("passive joints", _joint_rows(list(passive), list(passive.values())))
+    return 0
+
+
+def workspace(args: argparse.Namespace) -> int:
+    """``pmwm workspace``: sweep, sections and the desired fit."""
+    from ..robot import load
+    from ..workspace import sweep_axes, workspace_report
+
+    design = design_from(args)
+    sweep_axes(design, args.spacing, "--spacing")  # the grid's size, before any work
+    if args.plot:
+        from ..files import figure_target
+
+        figure_target(args.plot)
+    robot = load(design, q0="reference")
+    rep = workspace_report(robot, spacing=args.spacing, collision=not args.no_collision,
+                           progress=not args.json)
+    fit = rep.pop("fit")
+    if args.plot:
+        from ..figures import workspace_figure
+
+        workspace_figure(robot, args.plot, working_depth=fit.working_depth)
+    if args.json:
+        _print_json(rep)
+        return 0
+    print(f"design {rep['design']}: workspace volume {rep['volume_sweep']:.4f} m³ "
+          f"(dense sweep, {rep['sweep_spacing'] * 1e3:.0f} mm grid)")
+    for sec in rep["sections"]:
+        x0, x1, y0, y1 = sec["extents"]
+        print(f"  section z = {sec['z']:.3f} m: area {sec['area']:.4f} m², x [{x0:.3f}, "
+              f"{x1:.3f}] m, y [{y0:.3f}, {y1:.3f}] m")
+    print(f"  singular points {rep['singular_points']}, colliding points "
+          f"{rep['colliding_points']}")
+    if fit.meets:
+        lo, hi = fit.depth_band
+        print(f"desired cylinder ⌀{2 * fit.radius:.1f} × {fit.height:.1f} m: MEETS; centre depths "
+              f"verified to fit [{lo:.4f}, {hi:.4f}] m (resolution {fit.resolution * 1e3:g} mm), "
+              f"working depth {fit.working_depth:.4f} m")
+        for lim, end in zip(fit.limits, ("shallow", "deep"), strict=False):
+            print(f"  {end} end limited by {lim.binding}")
+        print("  smallest margins at the working depth:")
+        for name, value in list(rep["margins"].items())[:6]:
+            print(f"    {name:28s} {value * 1e3:9.2f} mm")
+    else:
+        best = fit.limits[0]
+        print(f"desired cylinder ⌀{2 * fit.radius:.1f} × {fit.height:.1f} m: DOES NOT MEET; "
+              f"closest at centre depth {best.depth:.3f} m, where {best.binding} is violated "
+              f"by {-best.clearance * 1e3:.1f} mm")
+    if args.plot:
+        print(f"figure: {args.plot}")
+    return 0
+
+
+def view(args: argparse.Namespace) -> int:
+    """``pmwm view``: meshcat, live or as a page."""
+    import contextlib
+    import io
+
+    from ..robot import load
+    from ..viz import screw_motion_scene
+
+    integer("--samples", args.samples, 2, 10_000)
+    if args.html:
+        from ..files import file_target
+
+        file_target(args.html, "page")
+    robot = load(design_from(args))
+    workspace = None
+    if args.workspace:
+        from ..workspace import sweep
+
+        workspace = sweep(robot, spacing=0.04, collision=False)
+    quiet = contextlib.redirect_stdout(io.StringIO()) if args.html else contextlib.nullcontext()
+    with quiet:  # meshcat prints its server's address; a page written to a file has none
+        viewer, qs = screw_motion_scene(robot, samples=args.samples, frames=args.frames,
+                                        cylinder=not args.no_cylinder, workspace=workspace,
+                                        colour_by=args.colour_by, collisions=args.collisions)
+    try:
+        if args.html:
+            path = viewer.save_html(args.html)
+            print(f"wrote {path}")
+            return 0
+        print(f"meshcat: {viewer.url}  (Ctrl-C to stop)")
+        viewer.display(robot.q0)
+        viewer.play(qs, loop=True)
+        return 0
+    finally:
+        viewer.close()
+
+
+def dynamics(args: argparse.Namespace) -> int:
+    """``pmwm dynamics``: the efforts of the screw motion at a feed."""
+    from ..dynamics import Payload
+    from ..robot import load
+    from ..screw import screw_dynamics
+    from ..workspace import working_depth
+
+    feed = bounded("--feed", args.feed, 0.0, MAX_FEED, lo_open=True)
+    force = bounded("--force", args.force, -MAX_FORCE, MAX_FORCE)
+    samples = integer("--samples", args.samples, 2, 100_000)
+    payload = None
+    if args.payload is not None:
+        mass = bounded("--payload", args.payload, 0.0, MAX_MASS)
+        com = tuple(bounded("--payload-com", c, -MAX_LENGTH, MAX_LENGTH) for c in args.payload_com)
+        payload = Payload(mass, com) if mass > 0 else None
+    if args.plot:
+        from ..files import figure_target
+
+        figure_target(args.plot)
+    robot = load(design_from(args), q0="reference")
+    depth = working_depth(robot)
+    if depth is None:
+        raise InvalidInput("--case", f"design {robot.design.name} does not meet the desired "
+                           "workspace: no working placement for the screw motion")
+    dyn = screw_dynamics(robot, depth, feed=feed, force=force, payload=payload, samples=samples)
+    rep = dyn.report(robot.design.name, depth)
+    parts = rep["parts"]
+    if args.plot:
+        from ..figures import dynamics_figure
+
+        dynamics_figure(dyn, args.plot, name=robot.design.name)
+    if args.json:
+        _print_json(rep)
+        return 0
+    print(f"design {rep['design']}: screw motion at {feed * 1e3:.0f} mm/s "
+          f"({rep['duration']:.1f} s), working depth {depth:.4f} m")
+    print(f"  {'effort':12s} " + " ".join(f"{n:>14s}" for n in
+                                            ("leg1 [N]", "leg2 [N]", "leg3 [N]", "roll [N·m]",
+                                             "pitch [N·m]", "tool [N·m]")))
+    for name, values in list(parts.items()) + [("total", rep["total"])]:
+        print(f"  {name + ' peak':12s} " + " ".join(f"{v:14.2f}" for v in values["peak"]))
+    req = rep["requirements"]
+    for leg, r in req["legs"].items():
+        print(f"  {leg}: peak force {r['peak_force'] / 1e3:.2f} kN, peak power "
+              f"{r['peak_power']:.1f} W, peak speed {r['peak_speed'] * 1e3:.1f} mm/s")
+    for joint, r in req["wrist"].items():
+        print(f"  {joint}: peak torque {r['peak_torque']:.3f} N·m, peak speed "
+              f"{r['peak_speed']:.3f} rad/s")
+    if args.plot:
+        print(f"figure: {args.plot}")
+    return 0
+
+
+def optimize(args: argparse.Namespace) -> int:
+    """``pmwm optimize``: the design search."""
+    from pathlib import Path
+
+    from ..files import check_output_folder
+    from .. import optimize as opt
+
+    bounds = opt.read_bounds(args.bounds) if args.bounds else {}
+    for key in opt.PARAMETERS:
+        value = getattr(args, f"bound_{key}")
+        if value is not None:
+            bounds[key] = tuple(value)
+    workers = integer("--workers", args.workers, 1, 256)
+    config = opt.SearchConfig(bounds={**opt.DEFAULT_BOUNDS, **bounds},
+                              base=design_from(args), objective=args.objective,
+                              samples=args.samples, rounds=args.rounds,
+                              per_round=args.per_round, seed=args.seed)
+    out = Path(args.output)
+    check_output_folder(out, "optimize", replace=False)
+    opt.ResultsFile.check(out / "results.jsonl", config.fingerprint())
+    client = None
+    if args.serial:
+        runner = opt.serial_runner(config)
+    else:
+        if args.scheduler:
+            from distributed import Client
+
+            try:
+                client = Client(args.scheduler, timeout=10)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise InvalidInput("--scheduler", f"cannot reach {args.scheduler}: "
+                                   f"{exc}") from None
+        else:
+            client = opt.local_client(workers)
+        runner = opt.dask_runner(config, client)
+    from tqdm import tqdm
+
+    bar = tqdm(total=config.samples + config.rounds * config.per_round, desc="candidates",
+               unit="design", disable=args.quiet)
+    try:
+        result = opt.search(config, out / "results.jsonl", runner,
+                            progress=lambda rec: bar.update(1))
+    finally:
+        bar.close()
+        if client is not None:
+            cluster = client.cluster
+            client.close()
+            if cluster is not None and not args.scheduler:
+                cluster.close()
+    path = opt.write_outputs(config, result, out, study=not args.no_study,
+                             progress=not args.quiet)
+    ok = len(result.records) - len(result.failures)
+    print(f"{len(result.records)} candidates, {ok} meet the desired workspace, "
+          f"{len(result.failures)} failed (reasons in {path})")
+    if result.best is None:
+        print("no candidate meets the desired workspace")
+        return 0
+    b = result.best
+    p = b["params"]
+    o = b["objectives"]
+    print(f"best by {config.objective}: r_B {p['r_B']:.3f} m, r_P {p['r_P']:.3f} m, l_min "
+          f"{p['l_min']:.3f} m, stroke {p['stroke']:.3f} m -> margin {o['margin'] * 1e3:.1f} "
+          f"mm, peak leg force {o['force'] / 1e3:.2f} kN, deflection "
+          f"{o['deflection'] * 1e3:.3f} mm")
+    print(f"Pareto set: {len(result.front)} designs; results: {out / 'results.jsonl'}")
+    return 0
+
+
+def study(args: argparse.Namespace) -> int:
+    """``pmwm study``: the design study (the main job)."""
+    from ..files import check_output_folder
+    from ..study import StudyConfig, run_study
+
+    settings = {"cases": args.cases, "force": args.force, "turns": args.turns,
+                "feed": args.feed,
+                "samples": args.samples, "resolution": args.resolution,
+                "sweep_spacing": args.sweep_spacing, "figure_spacing": args.figure_spacing,
+                "output": args.output, "collision": False if args.no_collision else None}
+    if args.config:
+        config = StudyConfig.from_file(args.config, **settings)
+    else:
+        config = StudyConfig.from_mapping({k: v for k, v in settings.items() if v is not None})
+    check_output_folder(config.output, "study", replace=True)
+    path = run_study(config, progress=not args.quiet)
+    print(f"report: {path}")
+    return 0
+
+
+def _print_json(data: dict) -> None:
+    """Print ``data`` as JSON; a non-finite number is an error, never ``NaN`` in the output."""
+    from ..exceptions import NonFiniteResult
+
+    try:
+        text = json.dumps(data, indent=2, allow_nan=False)
+    except ValueError:
+        raise NonFiniteResult("a result") from None
+    print(text)

@@ -1,0 +1,63 @@
+"""The flags several commands share: the design parameters (``parents=``) and ``--json``."""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import fields
+
+from ..design import CASES, Design
+from ..validation import real
+
+_UNITS = {"mount_tilt": "rad"}
+
+
+def _unit(name: str) -> str:
+    if name.startswith("m_"):
+        return "kg"
+    if name.endswith("_range"):
+        return "m" if name == "central_slide_range" else "rad"
+    return _UNITS.get(name, "m")
+
+
+def design_parent() -> argparse.ArgumentParser:
+    """The design flags every command that builds a robot takes (``parents=``)."""
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--case", default="II", help=f"design case of Table I ({', '.join(CASES)}); "
+                   "default II")
+    g = p.add_argument_group("design parameters (SI), overriding the case's")
+    case_ii = Design.case("II")
+    for f in fields(Design):
+        if f.name == "name":
+            continue
+        flag = "--" + f.name.replace("_", "-")
+        value = getattr(case_ii, f.name)
+        if f.name.endswith("_range"):
+            g.add_argument(flag, dest=f"design_{f.name}", nargs=2, type=float,
+                           metavar=("LOWER", "UPPER"), default=None,
+                           help=f"{f.name} [{_unit(f.name)}]; default from --case (II: "
+                           f"{value[0]:.6g} {value[1]:.6g})")
+        else:
+            g.add_argument(flag, dest=f"design_{f.name}", type=float, metavar="X", default=None,
+                           help=f"{f.name} [{_unit(f.name)}]; default from --case (II: "
+                           f"{value:.6g})")
+    return p
+
+
+def json_parent() -> argparse.ArgumentParser:
+    """``--json``."""
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--json", action="store_true", help="print JSON instead of tables "
+                   "(default: tables)")
+    return p
+
+
+def design_from(args: argparse.Namespace) -> Design:
+    """The design of ``--case`` with the design flags given applied."""
+    overrides = {k[len("design_"):]: v for k, v in vars(args).items()
+                 if k.startswith("design_") and v is not None}
+    return Design.case(args.case, **overrides)
+
+
+def bounded(flag: str, value: float, lo: float, hi: float, *, lo_open: bool = False) -> float:
+    """``value`` of ``flag`` checked to be finite and in [lo, hi] ((lo, hi] with lo_open)."""
+    return real(flag, value, lo, hi, lo_open=lo_open)

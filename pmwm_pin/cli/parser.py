@@ -1,0 +1,148 @@
+"""The ``pmwm`` argument parser: one sub-parser a command, shared parent parsers."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..design import CASES
+from ..optimize import DEFAULT_BOUNDS
+from ..validation import MAX_FEED, MAX_FORCE
+from . import commands
+from .flags import design_parent, json_parent
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump) and exit code 2."""
+
+    def error(self, message: str) -> None:  # noqa: D102 - argparse API
+        raise UsageError(message)
+
+
+class UsageError(Exception):
+    """A command line argparse rejects (one line, exit 2)."""
+
+    pass
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``pmwm`` argument parser."""
+    parser = Parser(prog="pmwm", description="Design and analysis of the PMWM machining robot "
+                     "(SI units: m, rad, N, N·m). Commands that write replace only what pmwm "
+                     "made itself.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    design, js = design_parent(), json_parent()
+
+    p = sub.add_parser("urdf", help="write the URDF of a design", parents=[design])
+    p.add_argument("-o", "--output", help="output file (written atomically); default: stdout")
+    p.set_defaults(func=commands.urdf)
+
+    p = sub.add_parser("ik", help="inverse kinematics of a TCP pose in {0}", parents=[design, js])
+    p.add_argument("--position", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
+                   help="TCP position O6 in {0} [m] (required)")
+    rot = p.add_mutually_exclusive_group()
+    rot.add_argument("--rotation", nargs=9, type=float, metavar="R",
+                     help="tool rotation R06, 9 numbers row by row; default: Ry(45°)")
+    rot.add_argument("--rpy", nargs=3, type=float, metavar=("ROLL", "PITCH", "YAW"),
+                     help="tool rotation as roll, pitch, yaw [rad]; default: (0, π/4, 0)")
+    p.set_defaults(func=commands.ik)
+
+    p = sub.add_parser("fk", help="forward kinematics of actuated coordinates",
+                       parents=[design, js])
+    p.add_argument("--actuated", nargs=6, type=float, required=True,
+                   metavar=("L1", "L2", "L3", "T4", "T5", "T6"),
+                   help="leg lengths [m] and wrist angles [rad] (required)")
+    p.set_defaults(func=commands.fk)
+
+    p = sub.add_parser("workspace", help="workspace, singularities, collisions and the "
+                       "desired-workspace test (Fig. 3)", parents=[design, js])
+    p.add_argument("--spacing", type=float, default=0.02, help="dense sweep grid [m]; "
+                   "default 0.02")
+    p.add_argument("--no-collision", action="store_true", help="skip the coal checks "
+                   "(default: checked)")
+    p.add_argument("--plot", help="write the Fig. 3-like figure here (.png, .pdf or .svg); "
+                   "default: none")
+    p.set_defaults(func=commands.workspace)
+
+    p = sub.add_parser("dynamics", help="inverse dynamics of the screw motion at a feed rate",
+                       parents=[design, js])
+    p.add_argument("--feed", type=float, default=0.1, help="speed of O3 along the path [m/s]; "
+                   f"default 0.1, at most {MAX_FEED:g}")
+    p.add_argument("--force", type=float, default=10_000.0, help="process push [N]; default "
+                   f"10000, |force| at most {MAX_FORCE:g}")
+    p.add_argument("--payload", type=float, help="payload mass on the tool [kg]; default: none")
+    p.add_argument("--payload-com", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                   metavar=("X", "Y", "Z"), help="payload centre of mass in the tool frame "
+                   "[m]; default 0 0 0")
+    p.add_argument("--samples", type=int, default=201, help="samples along the path; "
+                   "default 201")
+    p.add_argument("--plot", help="write the figure of the efforts here (.png, .pdf or .svg); "
+                   "default: none")
+    p.set_defaults(func=commands.dynamics)
+
+    p = sub.add_parser("optimize", help="search r_B, r_P, l_min, stroke for the best design",
+                       parents=[design])
+    p.add_argument("--objective", choices=("margin", "force", "deflection"), default="force",
+                   help="what ranks the candidates; default force")
+    p.add_argument("--samples", type=int, default=16, help="Latin-hypercube candidates; "
+                   "default 16")
+    p.add_argument("--rounds", type=int, default=1, help="refinement rounds; default 1")
+    p.add_argument("--per-round", type=int, default=8, help="candidates per round; default 8")
+    p.add_argument("--seed", type=int, default=0, help="random seed (≥ 0); default 0")
+    p.add_argument("--bounds", help="TOML or YAML file with a [bounds] table: r_B = [lo, hi] "
+                   "...; default: the built-in bounds")
+    for key in ("r_B", "r_P", "l_min", "stroke"):
+        lo, hi = DEFAULT_BOUNDS[key]
+        p.add_argument(f"--bound-{key.replace('_', '-')}", dest=f"bound_{key}", type=float,
+                       nargs=2, metavar=("LO", "HI"),
+                       help=f"search range of {key} [m]; default {lo:g} {hi:g}")
+    p.add_argument("--scheduler", help="address of a Dask scheduler (tcp://host:port); "
+                   "default: a local cluster")
+    p.add_argument("--workers", type=int, default=2, help="local cluster workers; default 2")
+    p.add_argument("--serial", action="store_true", help="no Dask: evaluate in this process "
+                   "(default: Dask)")
+    p.add_argument("--output", default="optimize", help="output folder (resumable); default "
+                   "optimize/")
+    p.add_argument("--no-study", action="store_true", help="skip the winner's study "
+                   "(default: run it)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
+    p.set_defaults(func=commands.optimize)
+
+    p = sub.add_parser("view", help="meshcat: the robot playing the screw motion",
+                       parents=[design])
+    p.add_argument("--html", help="write a self-contained page with the animation and exit; "
+                   "default: serve it live")
+    p.add_argument("--samples", type=int, default=121, help="frames of the screw motion; "
+                   "default 121")
+    p.add_argument("--frames", action="store_true", help="show the loop-closure frames "
+                   "(default: hidden)")
+    p.add_argument("--workspace", action="store_true", help="show the workspace points "
+                   "(default: hidden)")
+    p.add_argument("--colour-by", choices=("binding", "singularity"), default="binding",
+                   help="colour of the workspace points; default binding")
+    p.add_argument("--collisions", action="store_true",
+                   help="highlight the bodies that collide at the first frame (default: off)")
+    p.add_argument("--no-cylinder", action="store_true", help="hide the desired cylinder "
+                   "(default: shown)")
+    p.set_defaults(func=commands.view)
+
+    p = sub.add_parser("study", help="the design study of the paper (main job): report, "
+                       "figures, URDFs, summary.json")
+    p.add_argument("--cases", nargs="+", metavar="CASE", help=f"cases of Table I "
+                   f"({', '.join(CASES)}); default: all")
+    p.add_argument("--config", help="TOML or YAML file of settings and custom designs; "
+                   "default: none")
+    p.add_argument("--output", help="output folder; default study/")
+    p.add_argument("--force", type=float, help="push along the tool axis [N]; default 10000")
+    p.add_argument("--turns", type=float, help="helix turns; default 2")
+    p.add_argument("--samples", type=int, help="helix samples; default 401")
+    p.add_argument("--resolution", type=float, help="depth band resolution [m]; default 0.001")
+    p.add_argument("--sweep-spacing", type=float, help="workspace sweep grid [m]; "
+                   "default 0.025")
+    p.add_argument("--figure-spacing", type=float, help="workspace figure grid [m]; "
+                   "default 0.008")
+    p.add_argument("--feed", type=float, help="O3 speed for the dynamics [m/s]; default 0.1")
+    p.add_argument("--no-collision", action="store_true", help="skip the coal checks "
+                   "(default: checked)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
+    p.set_defaults(func=commands.study)
+    return parser

@@ -1,0 +1,106 @@
+"""The study's settings: :class:`StudyConfig`, from arguments, a mapping or a TOML/YAML file."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+
+from ..design import CASES, Design
+from ..exceptions import InvalidInput
+from ..files import read_settings
+from ..task import DESIRED_HEIGHT, DESIRED_RADIUS, WORKING_FORCE
+from ..validation import MAX_FEED, MAX_FORCE, boolean, integer, real, text_list
+from ..workspace import sweep_axes
+
+#: Admissible ranges of the numeric settings (SI; a lower bound 0 is excluded).
+_BOUNDS = {"force": (0.0, MAX_FORCE), "turns": (0.0, 100.0), "radius": (0.0, 2.0),
+           "height": (0.0, 2.0), "resolution": (1e-4, 0.05), "sweep_spacing": (0.0, 0.5),
+           "figure_spacing": (0.002, 0.1), "feed": (0.0, MAX_FEED)}
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """Choices of the study (SI units). Defaults are the paper's.
+
+    Attributes:
+        designs: name -> design; default the three cases of Table I.
+        force: push of the tool on the work along its axis [N].
+        turns, samples: the screw motion's helix.
+        radius, height: the desired cylinder [m].
+        resolution: resolution of the depth band [m].
+        sweep_spacing: grid of the dense workspace sweep [m].
+        figure_spacing: grid of the workspace figures [m].
+        collision: check self-collision with coal.
+        feed: speed of O3 along the screw motion for the dynamics [m/s].
+        output: output folder.
+    """
+
+    designs: Mapping[str, Design] = field(
+        default_factory=lambda: {c: Design.case(c) for c in CASES})
+    force: float = WORKING_FORCE
+    turns: float = 2.0
+    samples: int = 401
+    radius: float = DESIRED_RADIUS
+    height: float = DESIRED_HEIGHT
+    resolution: float = 0.001
+    sweep_spacing: float = 0.025
+    figure_spacing: float = 0.008
+    collision: bool = True
+    feed: float = 0.1
+    output: Path = Path("study")
+
+    def __post_init__(self) -> None:
+        for name, (lo, hi) in _BOUNDS.items():
+            real(name, getattr(self, name), lo, hi, lo_open=lo == 0.0)
+        integer("samples", self.samples, 2, 100_000)
+        boolean("collision", self.collision)
+        if not isinstance(self.output, str | os.PathLike) or str(self.output) == "":
+            raise InvalidInput("output", f"must be a folder path, got {self.output!r}")
+        if not isinstance(self.designs, Mapping) or not self.designs:
+            raise InvalidInput("cases", "no design to study")
+        for name, design in self.designs.items():
+            if not isinstance(design, Design):
+                raise InvalidInput(f"designs.{name}", f"expected a Design, got {design!r}")
+            sweep_axes(design, self.sweep_spacing, "sweep_spacing")  # its size, before any work
+        object.__setattr__(self, "output", Path(self.output))
+
+    @classmethod
+    def from_file(cls, path: str | os.PathLike, **overrides) -> StudyConfig:
+        """Read a TOML or YAML file (see ``README``); ``overrides`` win over the file.
+
+        Keys: the fields above except ``designs``, plus ``cases`` (names of Table I) and
+        ``designs`` (name -> parameters, optionally ``case = "II"`` as the starting point).
+        """
+        data = read_settings(path, "--config")
+        return cls.from_mapping({**data, **{k: v for k, v in overrides.items()
+                                            if v is not None}})
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, object]) -> StudyConfig:
+        """Build from a mapping of settings (unknown keys are rejected by name)."""
+        known = {f.name for f in fields(cls)} | {"cases"}
+        for key in data:
+            if key not in known:
+                raise InvalidInput(f"config key {key!r}",
+                                   f"unknown; valid: {', '.join(sorted(known))}")
+        kwargs = {k: v for k, v in data.items() if k not in ("cases", "designs")}
+        designs: dict[str, Design] = {}
+        for name in text_list("config key 'cases'", data.get("cases", [])):
+            designs[name] = Design.case(name)
+        table = data.get("designs", {})
+        if not isinstance(table, Mapping):
+            raise InvalidInput("config key 'designs'", "expected a table of designs (name = "
+                               f"{{parameters}}), got {type(table).__name__}")
+        for name, params in table.items():
+            if not isinstance(params, Mapping):
+                raise InvalidInput(f"designs.{name}", "expected a table of parameters, got "
+                                   f"{type(params).__name__}")
+            params = dict(params)
+            base = params.pop("case", None)
+            start = Design.case(base).parameters() if base is not None else {}
+            designs[str(name)] = replace(Design.from_mapping({**start, **params}), name=str(name))
+        if designs:
+            kwargs["designs"] = designs
+        return cls(**kwargs)

@@ -1,0 +1,126 @@
+"""Running the study: each design computed and drawn, the folder built and swapped in."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..design import Design
+from ..files import built_folder, write_atomic
+from . import report as rp
+from .config import StudyConfig
+from .content import CaseResult, report_blocks, summary
+
+
+def _cylinder_peaks(robot, depth: float, radius: float, height: float) -> dict[str, float]:
+    """Largest |angle| [rad] of the passive joint families over the whole desired cylinder."""
+    from ..kinematics import peak_abs_angles, platform_configurations
+    from ..task import cylinder_grid
+
+    pts = cylinder_grid(depth, radius, height, 0.01)
+    return peak_abs_angles(robot.joints_from_q(platform_configurations(robot, pts)))
+
+
+#: The steps of one design, as the progress bar counts them; the last three need a band.
+STAGES = ("URDF", "desired workspace", "workspace sweep", "Fig. 3", "screw motion",
+          "dynamics", "stiffness")
+
+
+def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
+             bar=None) -> CaseResult:
+    """Compute one design and write its URDF and figures into ``folder``.
+
+    ``bar``: a tqdm bar advanced once per step of :data:`STAGES` (a design that does not
+    meet the desired workspace takes the last three off its total).
+    """
+    from .. import figures
+    from .. import workspace as ws
+    from ..description import write_urdf
+    from ..robot import load
+    from ..screw import screw_dynamics, screw_motion
+    from ..stiffness import stiffness_map
+    from ..task import working_wrench
+
+    done = [0]
+
+    def step(text: str) -> None:  # the previous step is complete; name the next
+        if bar is not None:
+            bar.update(1 if done[0] else 0)
+            bar.set_postfix_str(f"{name}: {text}")
+        done[0] += 1
+
+    step("URDF")
+    robot = load(design, q0="reference")
+    write_urdf(design, folder / "urdf" / f"pmwm_{name}.urdf")
+    step("desired workspace")
+    fit = ws.desired_fit(robot, radius=config.radius, height=config.height,
+                         resolution=config.resolution, collision=config.collision)
+    step("workspace sweep")
+    sweep = ws.sweep(robot, spacing=config.sweep_spacing, collision=config.collision)
+    step("Fig. 3")
+    figures.workspace_figure(robot, folder / "figures" / f"workspace_{name}.png",
+                             working_depth=fit.working_depth, spacing=config.figure_spacing,
+                             radius=config.radius, height=config.height)
+    motion = peaks = dynamics = smap = None
+    if fit.meets:
+        step("screw motion")
+        motion = screw_motion(robot, fit.working_depth, force=config.force,
+                              radius=config.radius, height=config.height,
+                              turns=config.turns, samples=config.samples)
+        peaks = _cylinder_peaks(robot, fit.working_depth, config.radius, config.height)
+        figures.joints_figure(motion, folder / "figures" / f"joints_{name}.png", name=name)
+        step("dynamics")
+        dynamics = screw_dynamics(robot, fit.working_depth, feed=config.feed,
+                                  force=config.force, radius=config.radius,
+                                  height=config.height, turns=config.turns,
+                                  samples=min(config.samples, 201))
+        figures.dynamics_figure(dynamics, folder / "figures" / f"dynamics_{name}.png",
+                                name=name)
+        step("stiffness")
+        smap = stiffness_map(robot, fit.working_depth, radius=config.radius,
+                             height=config.height,
+                             wrench=working_wrench(force=config.force))
+        figures.stiffness_figure(smap, folder / "figures" / f"stiffness_{name}.png", name=name)
+    if bar is not None:
+        bar.total -= len(STAGES) - done[0]  # the steps a design without a band skips
+        bar.update(1)
+    return CaseResult(name, design, fit, sweep, motion, peaks, dynamics, smap)
+
+
+def run_study(config: StudyConfig | None = None, *, progress: bool = False) -> Path:
+    """Run the study and write its folder; returns the path of ``report.md``.
+
+    The folder is built beside ``config.output`` and swapped in when complete
+    (:func:`pmwm_pin.files.built_folder`: an existing folder is replaced only when pmwm
+    made everything in it). ``progress`` shows a progress bar (tqdm) on stderr.
+    """
+    from tqdm import tqdm
+
+    from ..figures import efforts_figure
+
+    config = config or StudyConfig()
+    with built_folder(config.output, "study") as tmp:
+        (tmp / "urdf").mkdir()
+        (tmp / "figures").mkdir()
+        with tqdm(total=len(STAGES) * len(config.designs), desc="study", unit="step",
+                  disable=not progress) as bar:
+            results = [run_case(n, d, config, tmp, bar) for n, d in config.designs.items()]
+        motions = {r.name: r.motion for r in results if r.motion is not None}
+        if motions:
+            efforts_figure(motions, tmp / "figures" / "efforts.png")
+        s = summary(results)
+        write_atomic(tmp / "summary.json", _json(s))
+        blocks = report_blocks(s, config)
+        write_atomic(tmp / "report.md", rp.to_markdown(blocks))
+        write_atomic(tmp / "report.html", rp.to_html(blocks, tmp, "PMWM design study"))
+    return config.output.resolve() / "report.md"
+
+
+def _json(data: dict) -> str:
+    """``summary.json``'s text; a non-finite number is an error (JSON has none)."""
+    from ..exceptions import NonFiniteResult
+
+    try:
+        return json.dumps(data, indent=2, allow_nan=False) + "\n"
+    except ValueError:
+        raise NonFiniteResult("the study's summary") from None

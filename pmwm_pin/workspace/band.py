@@ -1,0 +1,154 @@
+"""The search for the bands of centre depths at which a cylinder fits, on a given checker.
+
+Pure logic: it knows heights and checks, not robots. The cylinder at centre depth z fits iff
+every disc z' = const of it, z' in [z - h/2, z + h/2], fits; so a violating sample at height
+ζ rules out every centre depth within h/2 of ζ, and the cylinders of all centre depths in
+[a, b] together fill one cylinder of height h + b - a: a band end moves from a to b by a
+check of the *slab* that union gains.
+
+``check(depth, height)`` returns a :class:`~pmwm_pin.workspace.cylinder.CylinderCheck` of the
+cylinder of that centre depth and height [m]: ``fits`` only when verified, else
+``worst_point`` holds a sample (a violation, or an unverified cell) inside it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+
+from .cylinder import CylinderCheck
+
+Check = Callable[[float, float], CylinderCheck]
+
+
+@dataclass
+class Run:
+    """Disc heights (lo, hi) strictly between two known violations, which may hold a band.
+
+    ``lo_check``, ``hi_check``: the checks holding the violating samples at lo and hi;
+    ``lo_guess``, ``hi_guess``: the outermost clean discs known inside (a prescreen's).
+    """
+
+    lo: float
+    hi: float
+    lo_check: CylinderCheck
+    hi_check: CylinderCheck
+    lo_guess: float | None = None
+    hi_guess: float | None = None
+
+
+@dataclass
+class Bands:
+    """What a search found.
+
+    Attributes:
+        found: band (lo, hi) of centre depths whose cylinders are verified -> the two checks
+            beyond its ends (their ``depth`` set to the centre depth they rule out).
+        failed: the checks of runs' middle cylinders that did not fit.
+    """
+
+    found: dict[tuple[float, float], list[CylinderCheck]] = field(default_factory=dict)
+    failed: list[CylinderCheck] = field(default_factory=list)
+
+
+def initial_runs(edges: Sequence[tuple[float, CylinderCheck]], step: float, height: float,
+                 resolution: float) -> list[Run]:
+    """The runs between consecutive violating heights ``edges`` ((height, check), sorted).
+
+    Discs ``step`` apart were screened: the disc next to each violation is clean. Runs too
+    short to hold a band wider than ``resolution`` are left out.
+    """
+    return [Run(a, b, ca, cb, a + step, b - step)
+            for (a, ca), (b, cb) in zip(edges[:-1], edges[1:], strict=True)
+            if b - a > height + resolution]
+
+
+def _extend(check: Check, a: float, bad: float, beyond: CylinderCheck, guess: float | None,
+            sign: int, height: float, resolution: float) -> tuple[float, float, CylinderCheck]:
+    """Move the band end a (its cylinder fits) outwards, towards the violation at ``bad``.
+
+    To ``resolution``, over verified slabs only; returns the end, and the height and check
+    of the violation beyond it.
+    """
+    half = height / 2
+    b = bad - sign * half  # the nearest centre depth whose cylinder holds the violation
+    mid = None if guess is None else guess - sign * half
+    while abs(b - a) > resolution * (1 + 1e-9):
+        if mid is None or not 0 < sign * (mid - a) < abs(b - a):
+            mid = 0.5 * (a + b)
+        near, far = a + sign * half, mid + sign * half
+        res = check(0.5 * (near + far), abs(far - near))  # the slab the union gains
+        if res.fits:
+            a = mid
+        else:  # the sample ζ lies in every cylinder centred between ζ ∓ h/2 and b
+            b = a + sign * min(max(sign * (float(res.worst_point[2]) - sign * half - a), 0.0),
+                               abs(mid - a))
+            bad, beyond = b + sign * half, res
+        mid = None
+    return a, bad, beyond
+
+
+def _explore(check: Check, run: Run, out: Bands, height: float,
+             resolution: float) -> list[Run]:
+    """Test a run by its middle cylinder; record the band it holds; return the runs left."""
+    centre = 0.5 * (run.lo + run.hi)
+    res = check(centre, height)
+    if not res.fits:
+        zeta = float(res.worst_point[2])
+        out.failed.append(res)
+        return [Run(run.lo, zeta, run.lo_check, res, run.lo_guess, None),
+                Run(zeta, run.hi, res, run.hi_check, None, run.hi_guess)]
+    half = height / 2
+    lo, lo_bad, lo_check = _extend(check, centre, run.lo, run.lo_check, run.lo_guess, -1,
+                                   height, resolution)
+    hi, hi_bad, hi_check = _extend(check, centre, run.hi, run.hi_check, run.hi_guess, +1,
+                                   height, resolution)
+    out.found[(lo, hi)] = [replace(lo_check, depth=lo_bad + half),
+                           replace(hi_check, depth=hi_bad - half)]
+    left = []  # what lies beyond the violations that stop the band
+    if lo_bad > run.lo:
+        left.append(Run(run.lo, lo_bad, run.lo_check, lo_check, run.lo_guess, None))
+    if hi_bad < run.hi:
+        left.append(Run(hi_bad, run.hi, hi_check, run.hi_check, None, run.hi_guess))
+    return left
+
+
+def search(check: Check, runs: list[Run], *, height: float, resolution: float,
+           bar=None) -> Bands:
+    """Every band of centre depths wider than ``resolution`` within ``runs``.
+
+    1. a run (lo, hi) longer than ``height + resolution`` is tested by the cylinder at its
+       middle; a violating sample ζ splits it into (lo, ζ) and (ζ, hi), each tested again;
+    2. when that cylinder fits, each end of the band grows outwards by slab checks: first up
+       to the run's known clean disc, then by bisection to ``resolution`` (a violating sample
+       ζ bounds the end by ζ ∓ height / 2 at once); what lies beyond the violation that
+       stops the band is a run again.
+
+    The band ends are rounded inward to ``resolution`` (:func:`round_inward`). ``bar``: a
+    tqdm bar counting the runs tested.
+    """
+    out = Bands()
+    runs = list(runs)
+    while runs:
+        run = runs.pop(0)
+        if run.hi - run.lo > height + resolution:  # a shorter one holds no band wider than it
+            runs += _explore(check, run, out, height, resolution)
+        if bar is not None:
+            bar.total = bar.n + 1 + len(runs)
+            bar.update()
+    if bar is not None:
+        bar.refresh()
+    out.found = {inward: out.found[band] for band in out.found
+                 if (inward := round_inward(band, resolution)) is not None}
+    return out
+
+
+def round_inward(band: tuple[float, float], resolution: float) -> tuple[float, float] | None:
+    """A verified band's ends rounded inward to multiples of ``resolution`` [m], or None.
+
+    Rounding noise below 1e-9 m (a nanometre) is not counted as outward.
+    """
+    lo = resolution * math.ceil(band[0] / resolution - 1e-9 / resolution)
+    hi = resolution * math.floor(band[1] / resolution + 1e-9 / resolution)
+    return (lo, hi) if lo <= hi else None

@@ -1,0 +1,231 @@
+"""Whether the desired cylinder fits at one centre depth: adaptive cells, certified samples."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..kinematics import platform_configurations
+from ..task import DESIRED_HEIGHT, DESIRED_RADIUS, cylinder_grid
+from .measures import (
+    CONSTRAINTS,
+    Problem,
+    evaluate,
+    evaluate_serial,
+    feasibility,
+    point_measures_batch,
+    smallest_margin,
+)
+from .sweep import grid_points
+
+
+@dataclass
+class CylinderCheck:
+    """Whether the desired cylinder at one centre depth fits.
+
+    Attributes:
+        depth: centre depth z_c [m].
+        fits: the cylinder is verified to fit: every cell is certified (its sample's clearance
+            is at least 1.25 × its half-diagonal, so no constraint boundary crosses it, to
+            first order) and no sample collides. A cylinder with a violation, or with a cell
+            of the finest size that could not be certified (``unresolved``), does not fit.
+        clearance: smallest clearance over the samples [m] (negative: a violation).
+        worst_point: (3,) sample with that clearance.
+        binding: the constraint giving it.
+        samples: number of points evaluated.
+        unresolved: cells of the finest spacing whose sample is feasible but closer than the
+            cell size to a boundary (a violation, if any, is within that cell).
+        distances: per constraint, the smallest first-order distance over the samples [m];
+            at the working depth also "self-collision", the smallest distance between the
+            bodies of an active collision pair on 40 mm samples [m].
+        collision_pair: the links of that smallest distance.
+    """
+
+    depth: float
+    fits: bool
+    clearance: float
+    worst_point: np.ndarray
+    binding: str
+    samples: int
+    unresolved: int
+    distances: dict[str, float] = field(default_factory=dict)
+    collision_pair: tuple[str, str] | None = None
+
+
+SAFETY = 1.25  #: a cell is certified when its sample's clearance ≥ SAFETY × half-diagonal
+#: self-collision is sampled at the samples of cells at least this long [m] (bodies keep
+#: centimetres apart: the finest cells near a joint-range boundary add nothing to it)
+COLLISION_CELL = 0.005
+
+
+def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRED_RADIUS,
+                   height: float = DESIRED_HEIGHT, coarse: float = 0.04,
+                   finest: float = 0.001, collision: bool = True) -> CylinderCheck:
+    """Check the cylinder (``radius``, ``height``, axis z0, centre depth ``depth``) [m].
+
+    Adaptive cells: the cylinder's bounding box is cut into cells of about ``coarse`` [m];
+    each cell is represented by its centre projected onto the cylinder (every point of the
+    cylinder in the cell lies within the cell's half-diagonal ρ of it). A sample with
+    negative clearance is a violation: the cylinder does not fit. A sample whose clearance
+    is at least 1.25 ρ certifies its cell (the clearance is a first-order distance to the
+    nearest constraint boundary). Other cells are halved along their long axes
+    (:func:`split_cells`), down to ``finest``.
+    Self-collision is checked by coal at the samples of every cell of at least 5 mm
+    (:data:`COLLISION_CELL`; in one batch, once the joint ranges and singularity thresholds
+    hold everywhere).
+    """
+    from ..collision import in_collision_batch
+
+    centres, size = cylinder_cells(depth, radius, height, coarse)
+    total, unresolved = 0, 0
+    worst = (math.inf, np.zeros(3), "")
+    dmin = np.full(len(CONSTRAINTS) - 1, np.inf)
+    checked: list[np.ndarray] = []
+    while len(centres):
+        centres, samples = project_cells(centres, size, radius)
+        measures = point_measures_batch(prob, samples.T.copy())
+        raw, _ = smallest_margin(prob, measures)  # cheap: no gradients
+        if (raw < 0).any():  # a violating sample: no need to refine
+            k = int(np.argmin(raw))
+            return violation_check(prob, depth, samples[k], total + len(samples), unresolved)
+        ev = evaluate_serial(prob, samples, True, measures)
+        total += len(samples)
+        dmin = np.minimum(dmin, ev.distances.min(axis=1, initial=np.inf))
+        k = int(np.argmin(ev.clearance))
+        if ev.clearance[k] < worst[0]:
+            worst = (float(ev.clearance[k]), samples[k], CONSTRAINTS[ev.binding[k]])
+        if size.max() >= COLLISION_CELL * (1 - 1e-9):
+            checked.append(samples)
+        rho = 0.5 * float(np.linalg.norm(size))
+        open_cells = centres[ev.clearance < SAFETY * rho]
+        if size.max() <= finest * (1 + 1e-9):
+            unresolved += len(open_cells)
+            break
+        centres, size = split_cells(open_cells, size, finest)
+    if unresolved:  # not verified: the worst sample's cell may hold a violation
+        return CylinderCheck(depth, False, worst[0], worst[1], worst[2], total, unresolved,
+                             named_distances(dmin))
+    if collision and checked:  # the samples of the cells ≥ 5 mm, in one coal batch
+        samples = np.vstack(checked)
+        hit = in_collision_batch(robot, platform_configurations(
+            robot, samples, tool_rotation=prob.tool_rotation))
+        if hit.any():
+            k = int(np.argmax(hit))
+            return CylinderCheck(depth, False, -math.inf, samples[k], "self-collision",
+                                 total, unresolved, named_distances(dmin))
+    return CylinderCheck(depth, True, worst[0], worst[1], worst[2], total, unresolved,
+                         named_distances(dmin))
+
+
+def split_cells(centres: np.ndarray, size: np.ndarray,
+           finest: float) -> tuple[np.ndarray, np.ndarray]:
+    """Halve cells (centres (M, 3), common size (3,)) along their long axes.
+
+    An axis is cut when it is longer than ``finest`` and than half the longest one (a thin
+    slab's cells are cut in x and y only, until they are about as tall as wide).
+    """
+    cut = (size > finest * (1 + 1e-9)) & (size > 0.5 * size.max() * (1 + 1e-9))
+    size = np.where(cut, size / 2, size)
+    signs = np.array(np.meshgrid(*[(-1.0, 1.0) if c else (0.0,) for c in cut],
+                                 indexing="ij")).reshape(3, -1).T
+    return (centres[:, None, :] + (signs * size / 2)[None]).reshape(-1, 3), size
+
+
+def cylinder_cells(depth: float, radius: float, height: float,
+                    coarse: float) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (M, 3) and size (3,) of cells of about ``coarse`` [m] tiling the cylinder's box."""
+    n_xy = max(1, math.ceil(2 * radius / coarse))
+    n_z = max(1, math.ceil(height / coarse))
+    size = np.array([2 * radius / n_xy, 2 * radius / n_xy, height / n_z])
+    c = (np.arange(n_xy) + 0.5) * size[0] - radius
+    cz = (np.arange(n_z) + 0.5) * size[2] + depth - height / 2
+    return grid_points((c, c, cz)), size
+
+
+def project_cells(centres: np.ndarray, size: np.ndarray,
+             radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Keep the cells that meet the cylinder; their centres projected onto it (samples)."""
+    # the nearest point of a cell's xy-rectangle must lie within the radius
+    nx = np.maximum(np.abs(centres[:, 0]) - size[0] / 2, 0.0)
+    ny = np.maximum(np.abs(centres[:, 1]) - size[1] / 2, 0.0)
+    centres = centres[nx * nx + ny * ny <= radius * radius]
+    r = np.hypot(centres[:, 0], centres[:, 1])
+    scale = np.where(r > radius, radius / np.maximum(r, 1e-300), 1.0)
+    return centres, centres * np.column_stack([scale, scale, np.ones_like(scale)])
+
+
+def violation_check(prob: Problem, depth: float, sample: np.ndarray, total: int,
+               unresolved: int) -> CylinderCheck:
+    """The failed check of a cylinder whose ``sample`` violates a constraint."""
+    ev = evaluate(prob, sample[None], distances=True, workers=1)
+    return CylinderCheck(depth, False, float(min(ev.clearance[0], -0.0)), sample,
+                         CONSTRAINTS[ev.binding[0]], total, unresolved,
+                         named_distances(ev.distances[:, 0]))
+
+
+@dataclass
+class Screen:
+    """Discs z = const of the desired radius sampled without gradients (:func:`prescreen`).
+
+    Attributes:
+        levels: (L,) disc heights [m].
+        checks: per index of a level where a sample violates a constraint, the most
+            violated sample evaluated (depth: the level).
+    """
+
+    levels: np.ndarray
+    checks: dict[int, CylinderCheck]
+
+
+def prescreen(prob: Problem, levels: np.ndarray, radius: float,
+               coarse: float = 0.06) -> Screen:
+    """Sample the discs at heights ``levels`` [m], all at once, with raw margins.
+
+    At the projected centres of ``coarse`` [m] cells, without gradients: a violating sample
+    is a real violation; a clean disc may still hold one between its samples.
+    """
+    levels = np.asarray(levels, float)
+    cells, size = cylinder_cells(0.0, radius, coarse, coarse)
+    _, disc = project_cells(cells, size, radius)
+    pts = np.repeat(disc[None], len(levels), axis=0)
+    pts[:, :, 2] = levels[:, None]
+    raw, _ = feasibility(prob, pts.reshape(-1, 3).T.copy())
+    raw = raw.reshape(len(levels), len(disc))
+    worst = np.argmin(raw, axis=1)
+    idx = np.flatnonzero(raw[np.arange(len(levels)), worst] < 0)
+    checks = {}
+    if len(idx):  # one batched evaluation of every bad disc's worst sample
+        samples = pts[idx, worst[idx]]
+        ev = evaluate(prob, samples, distances=True, workers=1)
+        for j, k in enumerate(idx):
+            checks[int(k)] = CylinderCheck(float(levels[k]), False,
+                                           float(min(ev.clearance[j], -0.0)), samples[j],
+                                           CONSTRAINTS[ev.binding[j]], len(disc), 0,
+                                           named_distances(ev.distances[:, j]))
+    return Screen(levels, checks)
+
+
+def best_attempt(prob: Problem, depths: np.ndarray, radius: float,
+                  height: float, spacing: float = 0.02) -> CylinderCheck:
+    """The depth where the cylinder misses least.
+
+    The largest smallest clearance over a fixed grid of samples (every ``spacing`` [m], rim
+    and faces included), without stopping at the first violation.
+    """
+    best = None
+    for depth in depths:
+        pts = cylinder_grid(depth, radius, height, spacing)
+        ev = evaluate(prob, pts, distances=True, workers=1)
+        k = int(np.argmin(ev.clearance))
+        if best is None or ev.clearance[k] > best.clearance:
+            best = CylinderCheck(float(depth), False, float(ev.clearance[k]), pts[k],
+                                 CONSTRAINTS[ev.binding[k]], len(pts), 0,
+                                 named_distances(ev.distances.min(axis=1)))
+    return best
+
+
+def named_distances(dmin: np.ndarray) -> dict[str, float]:
+    """Per-constraint distances (an array in :data:`CONSTRAINTS` order) by name, finite ones."""
+    return {CONSTRAINTS[i]: float(v) for i, v in enumerate(dmin) if math.isfinite(v)}

@@ -1,0 +1,197 @@
+"""The desired workspace: the bands of centre depths at which the desired cylinder fits."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..design import Design
+from ..kinematics import platform_configurations
+from ..task import DESIRED_HEIGHT, DESIRED_RADIUS
+from . import band
+from .cylinder import (
+    CylinderCheck,
+    best_attempt,
+    check_cylinder,
+    cylinder_cells,
+    prescreen,
+    project_cells,
+)
+from .measures import SIGMA_THRESHOLD, Problem
+
+
+@dataclass
+class DesiredFit:
+    """Whether the desired workspace fits a design, and where.
+
+    Attributes:
+        meets: some centre depth z_c lets the whole cylinder fit.
+        depth_band: (lo, hi) of the centre depths verified to fit [m] (the widest band,
+            rounded inward to ``resolution``), or None.
+        bands: every feasible band found.
+        working_depth: middle of ``depth_band`` [m], or None.
+        resolution: resolution of the band ends [m].
+        working: the check at the working depth (margins per constraint), or None.
+        limits: the checks just outside the band ends (what stops it), or the best failing
+            check when the cylinder never fits.
+        radius, height: the cylinder [m].
+    """
+
+    meets: bool
+    depth_band: tuple[float, float] | None
+    bands: list[tuple[float, float]]
+    working_depth: float | None
+    resolution: float
+    working: CylinderCheck | None
+    limits: list[CylinderCheck]
+    radius: float = DESIRED_RADIUS
+    height: float = DESIRED_HEIGHT
+
+    def margins(self) -> dict[str, float]:
+        """Smallest distance [m] to each constraint over the cylinder at the working depth."""
+        return dict(sorted(self.working.distances.items(), key=lambda kv: kv[1])) \
+            if self.working else {}
+
+
+def out_of_scan(height: float, radius: float, why: str) -> CylinderCheck:
+    """The bound of the scanned disc heights, as a failing check (no sample violates there)."""
+    return CylinderCheck(height, False, -math.inf, np.array([radius, 0.0, height]), why, 0, 0)
+
+
+def _scan(prob: Problem, design, radius: float, height: float, resolution: float,
+          scan_step: float):
+    """The prescreen of disc heights, its runs, and the scanned centre depths."""
+    half = height / 2
+    if scan_step > resolution:  # rounded down to resolution x 2^k: bisection ends on it
+        scan_step = resolution * 2.0 ** math.floor(math.log2(scan_step / resolution) + 1e-9)
+    z_lo = half + 0.05  # the top face 50 mm below the base plane
+    z_hi = design.l_max + design.r_P - half  # the bottom face at the deepest reachable O3
+    depths = np.arange(z_lo, z_hi + 1e-12, scan_step)
+    window = int(math.floor(height / scan_step + 1e-9)) + 1  # discs in one cylinder
+    screen = prescreen(prob, depths[0] - half + scan_step * np.arange(len(depths) + window - 1),
+                       radius)
+    levels = screen.levels.tolist()
+    edges = [(levels[0] - scan_step, out_of_scan(
+        levels[0] - scan_step, radius, "top face within 50 mm of the base plane"))]
+    edges += [(levels[k], c) for k, c in sorted(screen.checks.items())]  # the bad discs
+    edges.append((levels[-1] + scan_step, out_of_scan(
+        levels[-1] + scan_step, radius, "bottom face beyond the deepest reachable platform")))
+    return screen, band.initial_runs(edges, scan_step, height, resolution), depths, window, \
+        scan_step
+
+
+def _least_violated(screen, depths: np.ndarray, window: int,
+                    failed: list[CylinderCheck]) -> CylinderCheck:
+    """The least violated depth among the checks made (no band): cheap, no new samples."""
+    clear = np.full(len(screen.levels), np.inf)
+    for k, c in screen.checks.items():
+        clear[k] = c.clearance
+    k = np.lib.stride_tricks.sliding_window_view(clear, window).argmin(axis=1) \
+        + np.arange(len(depths))
+    options = [replace(screen.checks[int(j)], depth=float(z))
+               for j, z in zip(k, depths, strict=True) if int(j) in screen.checks]
+    return max(options + failed, key=lambda c: c.clearance)
+
+
+def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
+                height: float = DESIRED_HEIGHT, resolution: float = 0.001,
+                scan_step: float = 0.01, sigma_threshold: float = SIGMA_THRESHOLD,
+                collision: bool = True, progress: bool = False,
+                explain: bool = True) -> DesiredFit:
+    """Find the bands of centre depths at which the desired cylinder fits.
+
+    ``design_or_model``: a :class:`~pmwm_pin.model.PmwmModel`, a :class:`Design` or a case
+    name. The discs every ``scan_step`` [m] are first sampled at once on 60 mm cells without
+    gradients (:func:`prescreen`; the step is rounded down to ``resolution`` times a power of
+    two, 10 mm -> 8 mm); the violating discs cut the heights into runs, searched by
+    :func:`pmwm_pin.workspace.band.search` with :func:`check_cylinder` as its checker. So
+    every band wider than ``resolution`` is found whatever its width. Every check refines its
+    cells to ``resolution`` and samples self-collision with coal (``collision``). A band end
+    moves only over slabs *verified* to fit (every cell certified, none merely unresolved),
+    and the ends are rounded inward to ``resolution``: every centre depth of a reported band
+    is verified. The widest band is reported, with the checks beyond its ends (a violation,
+    or a cell of the finest size within reach of a boundary). When the cylinder fits
+    nowhere, ``explain`` finds the depth where it misses least on fixed grids (otherwise the
+    least violated depth among the checks is reported, which is cheaper).
+    """
+    from tqdm import tqdm
+
+    model = _model(design_or_model)
+    prob = Problem.from_robot(model, sigma_threshold=sigma_threshold)
+    screen, runs, depths, window, step = _scan(prob, model.design, radius, height, resolution,
+                                               scan_step)
+
+    def check(depth: float, h: float) -> CylinderCheck:
+        return check_cylinder(model, prob, depth, radius=radius, height=h, finest=resolution,
+                              collision=collision)
+
+    with tqdm(total=len(runs), desc=f"desired fit {model.design.name}", unit="run",
+              leave=False, disable=not progress) as bar:
+        found = band.search(check, runs, height=height, resolution=resolution, bar=bar)
+    if not found.found:
+        if not explain:
+            best = _least_violated(screen, depths, window, found.failed)
+        else:  # where does it miss least? coarse over every depth, then finer near it
+            best = best_attempt(prob, depths, radius, height, spacing=0.08)
+            near = depths[np.abs(depths - best.depth) <= 3.5 * step]
+            best = best_attempt(prob, near, radius, height, spacing=0.02)
+        return DesiredFit(False, None, [], None, resolution, None, [best], radius, height)
+    bands = sorted(found.found)
+    widest = max(bands, key=lambda b: b[1] - b[0])
+    mid = 0.5 * (widest[0] + widest[1])
+    working = check(mid, height)
+    if collision:
+        working.distances["self-collision"], working.collision_pair = \
+            _collision_distance(model, prob, mid, radius, height)
+    return DesiredFit(True, widest, bands, mid, resolution, working, found.found[widest],
+                      radius, height)
+
+
+def _collision_distance(model, prob: Problem, depth: float, radius: float,
+                        height: float) -> tuple[float, tuple[str, str]]:
+    """The smallest distance between active collision pairs over the cylinder, 40 mm samples."""
+    from ..collision import min_distance
+
+    cells, size = cylinder_cells(depth, radius, height, 0.04)
+    _, samples = project_cells(cells, size, radius)
+    return min_distance(model, platform_configurations(model, samples,
+                                                       tool_rotation=prob.tool_rotation))
+
+
+def _model(design_or_model):
+    """A model from a model, a :class:`Design` or a case name (built without a facade)."""
+    from ..model import PmwmModel
+
+    if isinstance(design_or_model, str):
+        design_or_model = Design.case(design_or_model)
+    if isinstance(design_or_model, Design):
+        return PmwmModel(design_or_model)
+    return design_or_model
+
+
+_DEPTHS: dict[Design, float | None] = {}  #: working depth per design (a Design is hashable)
+
+
+def working_depth(model) -> float | None:
+    """The working depth [m] of ``model``'s design, or None when it has no band.
+
+    The middle of its desired-fit band. Cached per design; the first call runs
+    :func:`desired_fit` on ``model`` itself (no other model is built).
+    """
+    if model.design not in _DEPTHS:
+        _DEPTHS[model.design] = desired_fit(model).working_depth
+    return _DEPTHS[model.design]
+
+
+def working_placement(model) -> np.ndarray | None:
+    """The working placement of ``model``: a closed configuration (nq,), or None.
+
+    O3 on z0 at the working depth, the tool at the working orientation; None when the
+    design does not meet the desired workspace.
+    """
+    depth = working_depth(model)
+    if depth is None:
+        return None
+    return platform_configurations(model, np.array([[0.0, 0.0, depth]]))[0]

@@ -1,0 +1,262 @@
+"""Evaluation of workspace points: every joint range, both singularity measures, clearances.
+
+The paper's section 3.3 and Fig. 3 in the conventions of ``shared/design/conventions.md``.
+A point is the platform centre O3 in {0} [m]; the platform orientation follows from it (the
+central axis points at O3) and the tool is held at the working orientation R06 = Ry(45°), so
+every joint of the closed chain, wrist included, is a function of the point.
+
+Constraints of a point (:data:`CONSTRAINTS`): the lower and upper bound of every joint range
+(leg lengths, Table II's spherical, universal and central ranges, the central slide, the
+wrist), two singularity thresholds, and self-collision:
+
+- ``parallel singularity``: σ_min of the scaled K = ∂(l1, l2, l3)/∂(θ1, θ2, θ3) (the leg part,
+  lengths divided by L = d4 + d5 + d6) below ``sigma_threshold``;
+- ``wrist singularity``: σ_min of the matrix of the three wrist axes, √(1 - |cos θ5|), below
+  ``sigma_threshold`` (J_c is singular exactly when this vanishes: det J_c ∝ sin θ5);
+- ``self-collision``: coal through Pinocchio with the SRDF pairs, at the closed configuration.
+
+Margins are made comparable as *first-order distances* to each constraint's boundary:
+``margin / |∇ margin|`` [m], the gradient by forward differences (step 10 µm). The smallest is
+the point's *clearance*; the constraint that gives it *binds* there (negative: violated).
+
+Two independent routes for the workspace: :func:`sweep` classifies a dense grid of points,
+:func:`sections` follows Gosselin: in each plane, along rays from the z0 axis, the boundary of
+the intersection of all constraint regions is found by bisection (to 1e-9 m).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import kinematics as kin
+from ..jacobian import characteristic_length
+from ..kinematics import CHUNK, JOINT_NAMES, ArrayMath, Geometry
+from ..task import working_rotation
+
+#: Names of the constraints, in the order of the ``binding`` indices.
+CONSTRAINTS: tuple[str, ...] = tuple(
+    f"{name} {side}" for name in JOINT_NAMES for side in ("lower", "upper")
+) + ("parallel singularity", "wrist singularity", "self-collision")
+COLLISION = CONSTRAINTS.index("self-collision")
+SIGMA_THRESHOLD = 0.05  #: default threshold on the scaled smallest singular values
+FD_STEP = 1e-5  #: forward-difference step for the margin gradients [m]
+
+
+# ---------------------------------------------------------------------------- evaluation
+@dataclass(frozen=True)
+class Problem:
+    """Everything a point evaluation needs (picklable, for worker processes).
+
+    Attributes:
+        geometry: design geometry.
+        lower, upper: (24,) joint ranges in ``JOINT_NAMES`` order.
+        tool_rotation: (3, 3) tool orientation R06 held at every point.
+        sigma_threshold: singularity threshold on the scaled σ_min (dimensionless).
+        length: L, the characteristic length of the scaled measures [m].
+    """
+
+    geometry: Geometry
+    lower: np.ndarray
+    upper: np.ndarray
+    tool_rotation: np.ndarray
+    sigma_threshold: float = SIGMA_THRESHOLD
+    length: float = 0.55
+
+    @classmethod
+    def from_robot(cls, robot, *, tool_rotation: np.ndarray | None = None,
+                   sigma_threshold: float = SIGMA_THRESHOLD) -> Problem:
+        """The problem of a loaded robot at the working orientation (or ``tool_rotation``)."""
+        rot = working_rotation() if tool_rotation is None else np.asarray(tool_rotation, float)
+        return cls(robot.geometry, robot.lower.copy(), robot.upper.copy(), rot,
+                   float(sigma_threshold), characteristic_length(robot.geometry, None))
+
+
+def sigma_min_3x3(k: Sequence) -> np.ndarray:
+    """Smallest singular value of 3×3 matrices given by their 9 entries (row-major arrays).
+
+    The largest eigenvalue λ1 of the Gram matrix A = KᵀK comes from the trigonometric solution
+    of its characteristic cubic (accurate to rounding relative to λ1); the other two solve
+    λ2 + λ3 = tr A - λ1, λ2 λ3 = det(K)² / λ1, and σ_min = |det K| / √(λ1 λ2). Vectorised,
+    no SVD. Error: rounding of σ_max, of σ_min times (σ_max / σ_mid)², and a relative 3e-8
+    when σ_mid ≈ σ_min; so it stays accurate when K is nearly singular.
+    """
+    k00, k01, k02, k10, k11, k12, k20, k21, k22 = k
+    a00 = k00 * k00 + k10 * k10 + k20 * k20
+    a11 = k01 * k01 + k11 * k11 + k21 * k21
+    a22 = k02 * k02 + k12 * k12 + k22 * k22
+    a01 = k00 * k01 + k10 * k11 + k20 * k21
+    a02 = k00 * k02 + k10 * k12 + k20 * k22
+    a12 = k01 * k02 + k11 * k12 + k21 * k22
+    q = (a00 + a11 + a22) / 3.0
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)
+    p = np.sqrt(p2 / 6.0)
+    det_b = (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+             + a02 * (a01 * a12 - b11 * a02))
+    det_k = (k00 * (k11 * k22 - k12 * k21) - k01 * (k10 * k22 - k12 * k20)
+             + k02 * (k10 * k21 - k11 * k20))
+    with np.errstate(all="ignore"):
+        r = np.where(p > 0, np.clip(det_b / (2.0 * p * p * p), -1.0, 1.0), 0.0)
+        l1 = q + 2.0 * p * np.cos(np.arccos(r) / 3.0)
+        rest = np.maximum(3.0 * q - l1, 0.0)  # λ2 + λ3
+        prod = det_k * det_k / l1  # λ2 λ3
+        l2 = 0.5 * (rest + np.sqrt(np.maximum(rest * rest - 4.0 * prod, 0.0)))
+        return np.where(l1 * l2 > 0, np.abs(det_k) / np.sqrt(l1 * l2), 0.0)
+
+
+def point_measures(prob: Problem, pts: np.ndarray) -> np.ndarray:
+    """The 24 joint values and the two singularity measures (26, n) of points ``pts`` (3, n)."""
+    g = prob.geometry
+    r = tuple(float(x) for x in prob.tool_rotation.ravel())
+    out = np.empty((26, pts.shape[1]))
+    out[:24] = kin.platform_joints(ArrayMath, g, pts, r)
+    _, _, axes = kin.axis_frame(ArrayMath, pts[0], pts[1], pts[2])
+    k = kin.leg_rates(ArrayMath, g, *axes, out[kin.COLUMN["central_slide"]])
+    out[24] = sigma_min_3x3([x / prob.length if j % 3 < 2 else x for j, x in enumerate(k)])
+    out[25] = np.sqrt(np.maximum(1.0 - np.abs(np.cos(out[kin.COLUMN["wrist_pitch"]])), 0.0))
+    return out
+
+
+def raw_margins(prob: Problem, measures: np.ndarray) -> np.ndarray:
+    """Raw margins (n_constraints - 1, n) from :func:`point_measures`: ≥ 0 where satisfied.
+
+    Joint bounds in m or rad, singularity measures minus the threshold (dimensionless); the
+    self-collision row is not included (coal is called separately).
+    """
+    out = np.empty((len(CONSTRAINTS) - 1, measures.shape[1]))
+    out[0:48:2] = measures[:24] - prob.lower[:, None]
+    out[1:48:2] = prob.upper[:, None] - measures[:24]
+    out[48:50] = measures[24:26] - prob.sigma_threshold
+    return out
+
+
+#: rows of :func:`point_measures` that can jump by 2π (the two roll angles, ranges ±π)
+_ROLL_ROWS = [kin.COLUMN["wrist_roll"], kin.COLUMN["tool_roll"]]
+
+
+@dataclass
+class Evaluation:
+    """Evaluation of N points (arrays of shape (N,), except ``distances``).
+
+    Attributes:
+        clearance: smallest first-order distance to a constraint boundary [m]; < 0: violated.
+        binding: index in :data:`CONSTRAINTS` of the constraint giving the clearance.
+        reachable: every joint within its range.
+        singular: below a singularity threshold (parallel or wrist).
+        sigma_parallel, sigma_wrist: the two scaled singularity measures.
+        distances: (n_constraints - 1, N) first-order distances per constraint [m], when asked.
+    """
+
+    clearance: np.ndarray
+    binding: np.ndarray
+    reachable: np.ndarray
+    singular: np.ndarray
+    sigma_parallel: np.ndarray
+    sigma_wrist: np.ndarray
+    distances: np.ndarray | None = None
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """Reachable and away from singularities (self-collision is checked separately)."""
+        return self.clearance >= 0
+
+    def binding_names(self) -> np.ndarray:
+        """Names of the binding constraints."""
+        return np.array(CONSTRAINTS)[self.binding]
+
+
+def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool,
+                    v0: np.ndarray | None = None) -> tuple:
+    with np.errstate(all="ignore"):
+        v0 = point_measures(prob, pts) if v0 is None else v0
+        n = pts.shape[1]
+        shifted = np.tile(pts, 3)  # the points moved by FD_STEP along x, y and z: one call
+        for axis in range(3):
+            shifted[axis, axis * n:(axis + 1) * n] += FD_STEP
+        diff = point_measures(prob, shifted).reshape(26, 3, n) - v0[:, None, :]
+        diff[_ROLL_ROWS] = kin.wrap(diff[_ROLL_ROWS])  # a jump of 2π is not motion
+        norm = np.sqrt((diff * diff).sum(axis=1)) / FD_STEP
+        m0 = raw_margins(prob, v0)
+        dist = m0 / np.concatenate([np.repeat(norm[:24], 2, axis=0), norm[24:]])
+        dist[~np.isfinite(m0)] = -np.inf  # NaN joint values: outside every range
+        dist[np.isnan(dist)] = np.inf  # 0/0: a constraint the point does not move
+    binding = np.argmin(dist, axis=0)
+    clearance = dist[binding, np.arange(dist.shape[1])]
+    reachable = (m0[:48] >= 0).all(axis=0)
+    return (clearance, binding.astype(np.int16), reachable,
+            (m0[48] < 0) | (m0[49] < 0), v0[24], v0[25],
+            dist.astype(np.float32) if keep else None)
+
+
+def evaluate_serial(prob: Problem, points: np.ndarray, keep: bool,
+                     measures: np.ndarray | None = None) -> Evaluation:
+    """:func:`evaluate` in one process; ``measures`` (26, N): those of the points, if known."""
+    parts = [Evaluation(*_evaluate_chunk(prob, points[s:s + CHUNK].T.copy(), keep,
+                                         None if measures is None else measures[:, s:s + CHUNK]))
+             for s in range(0, len(points), CHUNK)]
+    return concatenate(parts or [Evaluation(*_evaluate_chunk(prob, np.zeros((3, 0)), keep))])
+
+
+def _worker(args):
+    prob, points, keep = args
+    return evaluate_serial(prob, points, keep)
+
+
+def evaluate(prob: Problem, points: np.ndarray, *, distances: bool = False,
+             workers: int | None = None) -> Evaluation:
+    """Evaluate every constraint but self-collision at points ``points`` (N, 3) [m].
+
+    Args:
+        prob: the problem (design, ranges, tool orientation, thresholds).
+        points: (N, 3) platform centres O3 in {0}.
+        distances: also return the per-constraint distances (memory: 200 bytes a point).
+        workers: processes to use (default: every core for N ≥ 200,000, else one).
+    """
+    pts = np.ascontiguousarray(points, dtype=float)
+    n = len(pts)
+    if workers is None:
+        workers = (os.cpu_count() or 1) if n >= 200_000 else 1
+    if workers <= 1 or n < 2 * CHUNK:
+        return evaluate_serial(prob, pts, distances)
+    bounds = np.linspace(0, n, workers + 1).astype(int)
+    jobs = [(prob, pts[a:b], distances) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
+        return concatenate(list(pool.map(_worker, jobs)))
+
+
+def concatenate(parts: Sequence[Evaluation]) -> Evaluation:
+    """One evaluation from the evaluations of consecutive blocks of points."""
+    return Evaluation(*(np.concatenate([getattr(p, f) for p in parts], axis=-1)
+                        if getattr(parts[0], f) is not None else None
+                        for f in Evaluation.__dataclass_fields__))
+
+
+def point_measures_batch(prob: Problem, pts: np.ndarray) -> np.ndarray:
+    """:func:`point_measures` (26, n) of points ``pts`` (3, n), in cache-sized chunks."""
+    out = np.empty((26, pts.shape[1]))
+    with np.errstate(all="ignore"):
+        for s in range(0, pts.shape[1], CHUNK):
+            out[:, s:s + CHUNK] = point_measures(prob, np.ascontiguousarray(pts[:, s:s + CHUNK]))
+    return out
+
+
+def feasibility(prob: Problem, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The smallest raw margin (continuous; ≥ 0 where feasible) and its constraint.
+
+    Of points ``pts`` (3, n).
+    """
+    return smallest_margin(prob, point_measures_batch(prob, pts))
+
+
+def smallest_margin(prob: Problem, measures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`feasibility` from the :func:`point_measures` (26, n) of the points."""
+    m = raw_margins(prob, measures)
+    m[~np.isfinite(m)] = -np.inf
+    arg = np.argmin(m, axis=0)
+    return m[arg, np.arange(m.shape[1])], arg

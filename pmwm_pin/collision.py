@@ -9,6 +9,7 @@ closure) are removed. Distances are in metres.
 from __future__ import annotations
 
 import os
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,22 +97,29 @@ def in_collision_batch(robot, q: np.ndarray, *, threads: int | None = None,
     if not len(q):
         return out
     threads = threads or int(os.environ.get("PMWM_THREADS", 0)) or (os.cpu_count() or 1)
-    pool = robot.__dict__.get("_broadphase_pool")
-    if pool is None or robot.__dict__.get("_broadphase_threads") != threads:
+    pool = _pool(robot, threads)
+    from tqdm import tqdm
+
+    for s in tqdm(range(0, len(q), chunk), desc="self-collision", unit="chunk", leave=False,
+                  disable=not progress):
+        block = np.asfortranarray(q[s:s + chunk].T)
+        out[s:s + chunk] = pin.computeCollisionsInParallel(threads, pool, block, True, False)
+    return out
+
+
+_POOLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  #: model -> (threads, pool)
+
+
+def _pool(robot, threads: int):
+    """The broad-phase pool of ``robot``'s collision model for ``threads`` (kept per model)."""
+    kept = _POOLS.get(robot)
+    if kept is None or kept[0] != threads:
         pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(
             robot.model, robot.collision_model, threads)
         for gdata in pool.getGeometryDatas():
             independent(gdata)
-        robot._broadphase_pool, robot._broadphase_threads = pool, threads
-    starts = range(0, len(q), chunk)
-    if progress:
-        from tqdm import tqdm
-
-        starts = tqdm(starts, desc="self-collision", unit="chunk", leave=False)
-    for s in starts:
-        block = np.asfortranarray(q[s:s + chunk].T)
-        out[s:s + chunk] = pin.computeCollisionsInParallel(threads, pool, block, True, False)
-    return out
+        kept = _POOLS[robot] = (threads, pool)
+    return kept[1]
 
 
 def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:

@@ -27,8 +27,8 @@ import numpy as np
 import pinocchio as pin
 
 from . import closure
-from .exceptions import InvalidInput, NoConvergence
-from .validation import real_array
+from .exceptions import NoConvergence
+from .validation import MAX_MASS, real, real_array
 
 
 @dataclass(frozen=True)
@@ -44,10 +44,10 @@ class Payload:
     inertia: tuple[float, float, float, float, float, float] = (0.0,) * 6  # xx yy zz xy xz yz
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.mass) and self.mass >= 0):
-            raise InvalidInput("payload mass", f"must be finite and ≥ 0, got {self.mass}")
-        if len(self.com) != 3 or len(self.inertia) != 6:
-            raise InvalidInput("payload", "com needs 3 values and inertia 6 (xx yy zz xy xz yz)")
+        object.__setattr__(self, "mass", real("payload mass", self.mass, 0.0, MAX_MASS))
+        object.__setattr__(self, "com", tuple(real_array("payload com", self.com, (3,))))
+        object.__setattr__(self, "inertia", tuple(real_array("payload inertia (xx yy zz xy xz yz)",
+                                                             self.inertia, (6,))))
 
     def spatial_inertia(self) -> pin.Inertia:
         """The payload as a ``pin.Inertia`` in the tool frame."""

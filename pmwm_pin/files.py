@@ -18,6 +18,7 @@
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import shutil
@@ -126,6 +127,34 @@ def figure_target(path: str | os.PathLike) -> Path:
     """Check a figure destination before the work: its type and :func:`file_target`."""
     figure_format(path)
     return file_target(path, "figure")
+
+
+# ---------------------------------------------------------------------------- cache
+def cache_dir() -> Path:
+    """Folder for rendered files: ``$XDG_CACHE_HOME/pmwm_pin`` (``~/.cache/pmwm_pin``)."""
+    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    path = root / "pmwm_pin"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(path, f"cannot create the cache folder: {exc.strerror}") from None
+    return path
+
+
+def cached_file(folder: Path, stem: str, suffix: str, text: str) -> Path:
+    """``folder/<stem>-<hash of text><suffix>``, written (atomically) unless already there.
+
+    The name carries the content's hash, so a file cached by another version or for another
+    design is never taken for this content.
+    """
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    path = folder / f"{stem}-{digest}{suffix}"
+    try:
+        if path.read_text() == text:
+            return path
+    except (OSError, UnicodeDecodeError):
+        pass
+    return write_atomic(path, text)
 
 
 # ---------------------------------------------------------------------------- settings

@@ -28,18 +28,10 @@ from .kinematics import Geometry
 from .validation import finite_result, real_array
 
 
-#: The working load of the conventions: the tool pushes on the work with 10 kN along +z6.
 def _as_batch(wrench: np.ndarray, n: int, name: str) -> np.ndarray:
-    from .exceptions import InvalidInput
-
-    w = np.asarray(wrench, dtype=float)
-    if w.shape == (6,):
-        w = np.broadcast_to(w, (n, 6))
-    if w.shape != (n, 6):
-        raise InvalidInput(name, f"expected shape (6,) or ({n}, 6), got {w.shape}")
-    if not np.isfinite(w).all():
-        raise InvalidInput(name, "non-finite value")
-    return w
+    """A wrench (6,) or (n, 6) as (n, 6), validated (real, finite)."""
+    w = real_array(name, wrench, (6,) if np.ndim(wrench) == 1 else (n, 6))
+    return np.broadcast_to(w, (n, 6))
 
 
 def effort_matrix(g: Geometry, joints: np.ndarray, *, length: float | None = None,

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from pmwm_pin import InvalidInput, SingularConfiguration
 from pmwm_pin.jacobian import motor_vectors, paper_matrices
+from pmwm_pin.kinematics import COLUMN
 
 SETTINGS = settings(max_examples=25, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -121,7 +122,7 @@ def test_numerical_singularity_search_finds_the_analytic_locus(robots):
     base = robot.joints_from_q(robot.q0)
     t5 = np.linspace(-1.0, 1.0, 2001)
     joints = np.repeat(base[None], len(t5), axis=0)
-    joints[:, 22] = t5
+    joints[:, COLUMN["wrist_pitch"]] = t5
     s = robot.singularity(robot.q_from_joints(joints))
     k = int(np.argmin(s.sigma_min_serial))
     assert t5[k] == pytest.approx(0.0, abs=1e-12)
@@ -147,7 +148,7 @@ def test_batched_matches_single(robots, random_configurations):
 def test_jacobian_rejects_open_configurations_and_bad_methods(robots):
     robot = robots["II"]
     q = robot.q0.copy()
-    q[robot.q_index[1]] += 0.01
+    q[robot.q_index[COLUMN["leg1_sy"]]] += 0.01
     with pytest.raises(InvalidInput, match="does not close the loops"):
         robot.jacobian(q)
     with pytest.raises(InvalidInput, match="method"):

@@ -283,7 +283,7 @@ def test_edge_ik_reproduces_every_pose_near_the_wrist_singularity(robots, data):
         abs(abs(math.sin(theta5)) - SINGULAR_SIN) < 1e-15
     if ik.singular_wrist:
         kept = 0.0 if prev is None else math.pi - (math.pi - prev[3]) % (2 * math.pi)
-        assert ik.a[3] == pytest.approx(kept, abs=1e-12)
+        assert ik.a[ACTUATED_NAMES.index("wrist_roll")] == pytest.approx(kept, abs=1e-12)
     batch = robot.inverse_kinematics_batch(pose.translation[None], pose.rotation[None],
                                            previous=None if prev is None else [prev])
     assert np.allclose(batch.a[0], ik.a, atol=1e-12, rtol=0)
@@ -305,7 +305,8 @@ def test_previous_is_validated_and_wrapped_once_for_single_and_batch(robots):
     one = robot.inverse_kinematics(pose, previous=wound)
     many = robot.inverse_kinematics_batch(pose.translation[None], pose.rotation[None],
                                           previous=[wound])
-    assert one.singular_wrist and one.a[3] == pytest.approx(0.4, abs=1e-12)
+    assert one.singular_wrist
+    assert one.a[ACTUATED_NAMES.index("wrist_roll")] == pytest.approx(0.4, abs=1e-12)
     assert np.allclose(many.a[0], one.a, atol=1e-12)
     assert np.allclose(robot.inverse_kinematics(pose, previous=base).a, one.a, atol=1e-12)
 

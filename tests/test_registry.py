@@ -21,3 +21,8 @@ def test_example_robot_data_loads_the_same_model(tmp_path, monkeypatch):
     assert np.array_equal(q0, pmwm_pin.load("III").q0)
     assert Path(urdf_path).read_text() == robot.urdf
     assert Path(srdf_path).parent == tmp_path / "pmwm_pin"
+    # the cache is named by content: a stale file of another version is not taken
+    assert Path(urdf_path).name.startswith("pmwm_III-") and urdf_path.endswith(".urdf")
+    Path(urdf_path).write_text("<robot name='damaged'/>")  # a cached file is checked
+    again = example_robot_data.load_full("pmwm_III")[2]
+    assert again == urdf_path and Path(again).read_text() == robot.urdf

@@ -6,7 +6,7 @@ import pytest
 
 import pmwm_pin
 from pmwm_pin import Design
-from pmwm_pin.kinematics import ACTUATED_NAMES
+from pmwm_pin.kinematics import ACTUATED_NAMES, COLUMN
 
 
 def ry(t):
@@ -32,7 +32,7 @@ def test_load_accepts_a_design_and_gives_independent_datas():
     a = pmwm_pin.load(Design.case("II", stroke=0.7))
     b = pmwm_pin.load(Design.case("II", stroke=0.7))
     assert a.data is not b.data
-    assert a.model.upperPositionLimit[a.q_index[3]] == pytest.approx(1.6)
+    assert a.model.upperPositionLimit[a.q_index[COLUMN["leg1_slide"]]] == pytest.approx(1.6)
 
 
 def test_visual_meshes_are_loaded_on_first_use():
@@ -139,7 +139,7 @@ def test_no_collision_at_q0(robot):
 
 def test_leg_swung_into_the_central_axis_collides(robot):
     q = robot.q0.copy()
-    q[robot.q_index[1]] = -0.7  # leg1_sy: leg 1 swings inward across the central axis
+    q[robot.q_index[COLUMN["leg1_sy"]]] = -0.7  # leg 1 swings inward across the central axis
     assert robot.in_collision(q)
     hits = robot.contacts(q)
     pairs = {frozenset((c.link1, c.link2)) for c in hits}

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from pmwm_pin import viz
+from pmwm_pin.kinematics import COLUMN
 
 
 def screenshot(chromium, page, png, budget_ms, profile):
@@ -72,7 +73,7 @@ def test_viewer_extras_and_lifetime(robots):
             viewer.show_workspace(sweep, colour_by="mass")
         assert viewer.highlight_collisions() == []
         q = robot.q0.copy()
-        q[robot.q_index[1]] = -0.7
+        q[robot.q_index[COLUMN["leg1_sy"]]] = -0.7
         viewer.display(q)
         hits = viewer.highlight_collisions()
         assert {"central_tube", "leg1_housing"} <= {h.link1 for h in hits} | {h.link2

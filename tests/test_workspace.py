@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 import pmwm_pin
 from pmwm_pin import workspace as ws
 from pmwm_pin.jacobian import paper_matrices, scaled
-from pmwm_pin.kinematics import JOINT_NAMES, platform_configurations
+from pmwm_pin.kinematics import COLUMN, JOINT_NAMES, platform_configurations
 from pmwm_pin.task import working_rotation
 from pmwm_pin.workspace import band
 from pmwm_pin.workspace.cylinder import split_cells
@@ -340,8 +340,8 @@ def test_sweep_classifies_and_collision_points_really_collide(robots):
     assert sw.evaluation.feasible.sum() > 1000
     # no self-collision in the workspace; a leg swung across the axis collides, with distance < 0
     q = np.repeat(robot.q0[None], 3, axis=0)
-    q[1, robot.q_index[1]] = -0.7
-    q[2, robot.q_index[7]] = -0.7
+    q[1, robot.q_index[COLUMN["leg1_sy"]]] = -0.7
+    q[2, robot.q_index[COLUMN["leg2_sy"]]] = -0.7
     hit = pmwm_pin.collision.in_collision_batch(robot, q)
     assert hit.tolist() == [False, True, True]
     for qq, h in zip(q, hit, strict=True):

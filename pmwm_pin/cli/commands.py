@@ -278,8 +278,8 @@ def optimize(args: argparse.Namespace) -> int:
     """``pmwm optimize``: the design search."""
     from pathlib import Path
 
-    from ..files import check_output_folder
     from .. import optimize as opt
+    from ..files import check_output_folder
 
     bounds = opt.read_bounds(args.bounds) if args.bounds else {}
     for key in opt.PARAMETERS:

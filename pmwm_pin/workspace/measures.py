@@ -44,6 +44,16 @@ CONSTRAINTS: tuple[str, ...] = tuple(
     f"{name} {side}" for name in JOINT_NAMES for side in ("lower", "upper")
 ) + ("parallel singularity", "wrist singularity", "self-collision")
 COLLISION = CONSTRAINTS.index("self-collision")
+#: Rows of :func:`point_measures`: the joints in ``JOINT_NAMES`` order, then the two measures.
+N_JOINTS = len(JOINT_NAMES)
+PARALLEL, WRIST = N_JOINTS, N_JOINTS + 1
+N_MEASURES = N_JOINTS + 2
+#: Rows of :func:`raw_margins` (the constraints but self-collision, in CONSTRAINTS order).
+LOWER = slice(CONSTRAINTS.index(f"{JOINT_NAMES[0]} lower"), 2 * N_JOINTS, 2)
+UPPER = slice(CONSTRAINTS.index(f"{JOINT_NAMES[0]} upper"), 2 * N_JOINTS, 2)
+JOINT_ROWS = slice(0, 2 * N_JOINTS)
+PARALLEL_ROW = CONSTRAINTS.index("parallel singularity")
+WRIST_ROW = CONSTRAINTS.index("wrist singularity")
 SIGMA_THRESHOLD = 0.05  #: default threshold on the scaled smallest singular values
 FD_STEP = 1e-5  #: forward-difference step for the margin gradients [m]
 
@@ -111,15 +121,16 @@ def sigma_min_3x3(k: Sequence) -> np.ndarray:
 
 
 def point_measures(prob: Problem, pts: np.ndarray) -> np.ndarray:
-    """The 24 joint values and the two singularity measures (26, n) of points ``pts`` (3, n)."""
+    """The joint values and the two singularity measures (N_MEASURES, n) of points (3, n)."""
     g = prob.geometry
     r = tuple(float(x) for x in prob.tool_rotation.ravel())
-    out = np.empty((26, pts.shape[1]))
-    out[:24] = kin.platform_joints(ArrayMath, g, pts, r)
+    out = np.empty((N_MEASURES, pts.shape[1]))
+    out[:N_JOINTS] = kin.platform_joints(ArrayMath, g, pts, r)
     _, _, axes = kin.axis_frame(ArrayMath, pts[0], pts[1], pts[2])
     k = kin.leg_rates(ArrayMath, g, *axes, out[kin.COLUMN["central_slide"]])
-    out[24] = sigma_min_3x3([x / prob.length if j % 3 < 2 else x for j, x in enumerate(k)])
-    out[25] = np.sqrt(np.maximum(1.0 - np.abs(np.cos(out[kin.COLUMN["wrist_pitch"]])), 0.0))
+    out[PARALLEL] = sigma_min_3x3([x / prob.length if j % 3 < 2 else x
+                                   for j, x in enumerate(k)])
+    out[WRIST] = np.sqrt(np.maximum(1.0 - np.abs(np.cos(out[kin.COLUMN["wrist_pitch"]])), 0.0))
     return out
 
 
@@ -130,9 +141,10 @@ def raw_margins(prob: Problem, measures: np.ndarray) -> np.ndarray:
     self-collision row is not included (coal is called separately).
     """
     out = np.empty((len(CONSTRAINTS) - 1, measures.shape[1]))
-    out[0:48:2] = measures[:24] - prob.lower[:, None]
-    out[1:48:2] = prob.upper[:, None] - measures[:24]
-    out[48:50] = measures[24:26] - prob.sigma_threshold
+    out[LOWER] = measures[:N_JOINTS] - prob.lower[:, None]
+    out[UPPER] = prob.upper[:, None] - measures[:N_JOINTS]
+    out[PARALLEL_ROW] = measures[PARALLEL] - prob.sigma_threshold
+    out[WRIST_ROW] = measures[WRIST] - prob.sigma_threshold
     return out
 
 
@@ -179,24 +191,25 @@ def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool,
         shifted = np.tile(pts, 3)  # the points moved by FD_STEP along x, y and z: one call
         for axis in range(3):
             shifted[axis, axis * n:(axis + 1) * n] += FD_STEP
-        diff = point_measures(prob, shifted).reshape(26, 3, n) - v0[:, None, :]
+        diff = point_measures(prob, shifted).reshape(N_MEASURES, 3, n) - v0[:, None, :]
         diff[_ROLL_ROWS] = kin.wrap(diff[_ROLL_ROWS])  # a jump of 2π is not motion
         norm = np.sqrt((diff * diff).sum(axis=1)) / FD_STEP
         m0 = raw_margins(prob, v0)
-        dist = m0 / np.concatenate([np.repeat(norm[:24], 2, axis=0), norm[24:]])
+        dist = m0 / np.concatenate([np.repeat(norm[:N_JOINTS], 2, axis=0),
+                                    norm[[PARALLEL, WRIST]]])
         dist[~np.isfinite(m0)] = -np.inf  # NaN joint values: outside every range
         dist[np.isnan(dist)] = np.inf  # 0/0: a constraint the point does not move
     binding = np.argmin(dist, axis=0)
     clearance = dist[binding, np.arange(dist.shape[1])]
-    reachable = (m0[:48] >= 0).all(axis=0)
+    reachable = (m0[JOINT_ROWS] >= 0).all(axis=0)
     return (clearance, binding.astype(np.int16), reachable,
-            (m0[48] < 0) | (m0[49] < 0), v0[24], v0[25],
+            (m0[PARALLEL_ROW] < 0) | (m0[WRIST_ROW] < 0), v0[PARALLEL], v0[WRIST],
             dist.astype(np.float32) if keep else None)
 
 
 def evaluate_serial(prob: Problem, points: np.ndarray, keep: bool,
                      measures: np.ndarray | None = None) -> Evaluation:
-    """:func:`evaluate` in one process; ``measures`` (26, N): those of the points, if known."""
+    """:func:`evaluate` in one process; ``measures`` (N_MEASURES, N) of the points, if known."""
     parts = [Evaluation(*_evaluate_chunk(prob, points[s:s + CHUNK].T.copy(), keep,
                                          None if measures is None else measures[:, s:s + CHUNK]))
              for s in range(0, len(points), CHUNK)]
@@ -238,8 +251,8 @@ def concatenate(parts: Sequence[Evaluation]) -> Evaluation:
 
 
 def point_measures_batch(prob: Problem, pts: np.ndarray) -> np.ndarray:
-    """:func:`point_measures` (26, n) of points ``pts`` (3, n), in cache-sized chunks."""
-    out = np.empty((26, pts.shape[1]))
+    """:func:`point_measures` of points ``pts`` (3, n), in cache-sized chunks."""
+    out = np.empty((N_MEASURES, pts.shape[1]))
     with np.errstate(all="ignore"):
         for s in range(0, pts.shape[1], CHUNK):
             out[:, s:s + CHUNK] = point_measures(prob, np.ascontiguousarray(pts[:, s:s + CHUNK]))
@@ -255,7 +268,7 @@ def feasibility(prob: Problem, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 
 def smallest_margin(prob: Problem, measures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`feasibility` from the :func:`point_measures` (26, n) of the points."""
+    """:func:`feasibility` from the :func:`point_measures` of the points."""
     m = raw_margins(prob, measures)
     m[~np.isfinite(m)] = -np.inf
     arg = np.argmin(m, axis=0)

@@ -103,11 +103,10 @@ def sweep(robot, *, spacing: float = 0.02, collision: bool = True,
     axes = sweep_axes(robot.design, spacing)
     pts = grid_points(axes)
     prob = Problem.from_robot(robot, sigma_threshold=sigma_threshold)
-    blocks = range(0, len(pts), 500_000)
-    if progress:
-        from tqdm import tqdm
+    from tqdm import tqdm
 
-        blocks = tqdm(blocks, desc="workspace sweep", unit="block", leave=False)
+    blocks = tqdm(range(0, len(pts), 500_000), desc="workspace sweep", unit="block",
+                  leave=False, disable=not progress)
     ev = concatenate([evaluate(prob, pts[s:s + 500_000], workers=workers) for s in blocks])
     coll = np.zeros(len(pts), dtype=bool)
     if collision:

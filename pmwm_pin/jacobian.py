@@ -213,7 +213,7 @@ def paper_jacobian(g: Geometry, joints: np.ndarray, *, length: float | None = No
         singular value of the scaled J_c below ``tol``; ``length`` as in :func:`scaled`).
     """
     m = paper_matrices(g, joints)
-    jcs, _ = scaled(m.J_c, m.K, characteristic_length(g, length))
+    jcs, _ = scaled(m.J_c, m.K, characteristic_length(g, length), joints)
     serial = ~(np.linalg.svd(jcs, compute_uv=False)[:, -1] >= tol)
     j_c = np.where(serial[:, None, None], np.eye(6), m.J_c)
     with np.errstate(all="ignore"):
@@ -271,17 +271,28 @@ def pinocchio_jacobian(model: pin.Model, data: pin.Data, closures: closure.Closu
 
 
 # ---------------------------------------------------------------------------- measures
-def scaled(j_c: np.ndarray, k: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
-    """Dimensionless ``J_c`` and ``K``: lengths divided by the characteristic length L [m].
+def scaled(j_c: np.ndarray, k: np.ndarray, length: float,
+           joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Dimensionless ``J_c`` and ``K`` at closed configurations ``joints`` (N, 24).
 
-    ``J_c`` maps (rad/s, rad/s, m/s, rad/s …) to (m/s, rad/s): its v rows are divided by L and
-    its θ3 column by L. ``K`` maps (rad/s, rad/s, m/s) to m/s: divided by L, θ3 column times L.
+    ``J_c`` maps (rad/s, rad/s, m/s, rad/s …) to (m/s, rad/s): its v rows and its θ3 column
+    are divided by the characteristic length L [m] (the wrist's reach).
+    ``K`` maps (θ̇1, θ̇2, θ̇3) to the leg rates; it is turned into the legs' positional
+    Jacobian ∂l/∂O3 (m/m, dimensionless): O3 = θ3 z3(θ1, θ2), and ∂O3/∂θ1, ∂O3/∂θ2, ∂O3/∂θ3
+    are orthogonal with lengths θ3 cos θ2, θ3 and 1, so ``K diag(1/(θ3 cos θ2), 1/θ3, 1)``
+    has the singular values of ∂l/∂O3. Its σ_min is the smallest leg-length rate per unit
+    speed of the platform centre: 1/σ_min bounds how much a force on the platform is
+    amplified in the legs.
     """
     jcs = j_c.copy()
     jcs[..., :3, :] /= length
     jcs[..., :, 2] *= length
-    ks = k / length
-    ks[..., :, 2] *= length
+    j = np.asarray(joints, float)
+    t2, t3 = j[..., COLUMN["central_uy"]], j[..., COLUMN["central_slide"]]
+    ks = k.copy()
+    with np.errstate(all="ignore"):
+        ks[..., :, 0] /= (t3 * np.cos(t2))[..., None]
+        ks[..., :, 1] /= t3[..., None]
     return jcs, ks
 
 
@@ -294,10 +305,13 @@ class Singularity:
         det_J_c, det_K: determinants of the serial and parallel parts (unscaled).
         sigma_min_serial, cond_serial: smallest singular value and condition number of the
             scaled J_c (dimensionless).
-        sigma_min_parallel, cond_parallel: the same for the scaled K.
+        sigma_min_parallel, cond_parallel: the same for the legs' positional Jacobian
+            ∂l/∂O3 (dimensionless; see :func:`scaled`).
         sigma_min: the smaller of the two; ``singular`` where it is below the tolerance.
         kind: "serial", "parallel", "serial+parallel" or "" per configuration.
         length_scale: L [m].
+        sigma_min_J, cond_J: of the whole J made dimensionless, diag(1, 1, 1, L, L, L) J
+            diag(1, 1, 1, 1/L, 1/L, 1/L) (NaN and inf where J_c is singular).
     """
 
     det_J: np.ndarray
@@ -311,6 +325,8 @@ class Singularity:
     singular: np.ndarray
     kind: np.ndarray
     length_scale: float
+    sigma_min_J: np.ndarray
+    cond_J: np.ndarray
 
 
 def singularity(g: Geometry, joints: np.ndarray, *, length: float | None = None,
@@ -318,7 +334,7 @@ def singularity(g: Geometry, joints: np.ndarray, *, length: float | None = None,
     """Singularity measures of closed configurations ``joints`` (N, 24) (see module doc)."""
     length = characteristic_length(g, length)
     m = paper_matrices(g, joints)
-    jcs, ks = scaled(m.J_c, m.K, length)
+    jcs, ks = scaled(m.J_c, m.K, length, joints)
     sv_s = np.linalg.svd(jcs, compute_uv=False)
     sv_p = np.linalg.svd(ks, compute_uv=False)
     det_jc, det_k = np.linalg.det(m.J_c), np.linalg.det(m.K)
@@ -329,8 +345,15 @@ def singularity(g: Geometry, joints: np.ndarray, *, length: float | None = None,
     ser, par = sv_s[:, -1] < tol, sv_p[:, -1] < tol
     kind = np.array(["", "serial", "parallel", "serial+parallel"])[ser + 2 * par]
     smin = np.minimum(sv_s[:, -1], sv_p[:, -1])
+    j, serial = paper_jacobian(g, joints, length=length, tol=tol)
+    d = np.array([1.0] * 3 + [length] * 3)
+    js = np.where(serial[:, None, None], 0.0, j) * d[None, :, None] / d[None, None, :]
+    sv_j = np.linalg.svd(js, compute_uv=False)
+    with np.errstate(all="ignore"):
+        smin_j = np.where(serial, np.nan, sv_j[:, -1])
+        cond_j = np.where(serial, np.inf, sv_j[:, 0] / sv_j[:, -1])
     return Singularity(det_j, det_jc, det_k, sv_s[:, -1], cond_s, sv_p[:, -1], cond_p, smin,
-                       ser | par, kind, length)
+                       ser | par, kind, length, smin_j, cond_j)
 
 
 # ---------------------------------------------------------------------------- on a model

@@ -43,7 +43,8 @@ def effort_matrix(g: Geometry, joints: np.ndarray, *, length: float | None = Non
             the legs cannot balance every wrench there.
     """
     m = paper_matrices(g, joints)
-    _require_regular(scaled(m.J_c, m.K, characteristic_length(g, length))[1], "parallel", tol)
+    _require_regular(scaled(m.J_c, m.K, characteristic_length(g, length), joints)[1],
+                     "parallel", tol)
     jt = np.swapaxes(m.J_c, -1, -2)  # J_cᵀ: tool wrench -> generalized forces on θ1 … θ6
     legs = np.linalg.solve(np.swapaxes(m.K, -1, -2), jt[:, :3])
     return np.concatenate([legs, jt[:, 3:]], axis=1)
@@ -71,7 +72,8 @@ def tool_wrench(g: Geometry, joints: np.ndarray, tau: np.ndarray, *,
     """
     m = paper_matrices(g, joints)
     t = _as_batch(tau, len(m.K), "efforts")
-    _require_regular(scaled(m.J_c, m.K, characteristic_length(g, length))[0], "serial", tol)
+    _require_regular(scaled(m.J_c, m.K, characteristic_length(g, length), joints)[0],
+                     "serial", tol)
     gen = np.concatenate([np.einsum("nji,nj->ni", m.K, t[:, :3]), t[:, 3:]], axis=1)  # K̂ᵀ τ
     return np.linalg.solve(np.swapaxes(m.J_c, -1, -2), gen[..., None])[..., 0]
 

@@ -130,7 +130,8 @@ def test_numerical_singularity_search_finds_the_analytic_locus(robots):
     # σ_min grows linearly away from the locus, like |sin θ5|
     ratio = s.sigma_min_serial[k + 10] / s.sigma_min_serial[k + 20]
     assert ratio == pytest.approx(0.5, rel=1e-3)
-    assert (s.sigma_min_parallel > 0.5).all()  # the legs stay far from a parallel singularity
+    # the legs stay far from a parallel singularity (σ_min of ∂l/∂O3, threshold 0.05)
+    assert (s.sigma_min_parallel > 0.3).all()
 
 
 def test_batched_matches_single(robots, random_configurations):

@@ -35,18 +35,28 @@ def test_closed_form_sigma_min_equals_svd(entries):
     assert abs(got - s_min) <= 1e-14 * s_max + 1e-13 * amplified + 3e-8 * s_min
 
 
-def test_parallel_measure_equals_the_paper_matrices(robots):
-    """K from the leg-length gradients equals S_i3 · O4J_c of eq. (9), and σ_min matches."""
+def test_parallel_measure_equals_the_paper_matrices_and_dl_do3(robots):
+    """K from the leg-length gradients equals S_i3 · O4J_c of eq. (9), and σ_min matches; it
+    is σ_min of ∂l/∂O3 by central differences of the closed form."""
     robot = robots["II"]
     rng = np.random.default_rng(2)
     pts = np.column_stack([rng.uniform(-0.3, 0.3, 50), rng.uniform(-0.3, 0.3, 50),
                            rng.uniform(1.1, 1.6, 50)])
     q = platform_configurations(robot, pts)
     m = paper_matrices(robot.geometry, robot.joints_from_q(q))
-    _, ks = scaled(m.J_c, m.K, 0.55)
+    _, ks = scaled(m.J_c, m.K, 0.55, robot.joints_from_q(q))
     expected = np.linalg.svd(ks, compute_uv=False)[:, -1]
     ev = ws.evaluate(ws.Problem.from_robot(robot), pts)
     assert np.allclose(ev.sigma_parallel, expected, atol=1e-7)
+    legs = [JOINT_NAMES.index(f"leg{i}_slide") for i in (1, 2, 3)]
+    h = 1e-6
+    for k in range(0, 50, 7):
+        cols = [(robot.joints_from_q(platform_configurations(robot, (pts[k] + h * e)[None]))
+                 - robot.joints_from_q(platform_configurations(robot, (pts[k] - h * e)[None])))
+                [0, legs] / (2 * h) for e in np.eye(3)]
+        dl_do3 = np.column_stack(cols)
+        assert ev.sigma_parallel[k] == pytest.approx(
+            np.linalg.svd(dl_do3, compute_uv=False)[-1], abs=1e-7)
     # and the wrist measure vanishes with sin θ5
     t5 = robot.joints_from_q(q)[:, JOINT_NAMES.index("wrist_pitch")]
     assert np.allclose(ev.sigma_wrist, np.sqrt(1 - np.abs(np.cos(t5))), atol=1e-12)

@@ -1,6 +1,6 @@
 """Evaluation of workspace points: every joint range, both singularity measures, clearances.
 
-The paper's section 3.3 and Fig. 3 in the conventions of ``shared/design/conventions.md``.
+The paper's section 3.3 and Fig. 3.
 A point is the platform centre O3 in {0} [m]; the platform orientation follows from it (the
 central axis points at O3) and the tool is held at the working orientation R06 = Ry(45°), so
 every joint of the closed chain, wrist included, is a function of the point.
@@ -9,8 +9,9 @@ Constraints of a point (:data:`CONSTRAINTS`): the lower and upper bound of every
 (leg lengths, Table II's spherical, universal and central ranges, the central slide, the
 wrist), two singularity thresholds, and self-collision:
 
-- ``parallel singularity``: σ_min of the scaled K = ∂(l1, l2, l3)/∂(θ1, θ2, θ3) (the leg part,
-  lengths divided by L = d4 + d5 + d6) below ``sigma_threshold``;
+- ``parallel singularity``: σ_min of the legs' positional Jacobian ∂(l1, l2, l3)/∂O3
+  (dimensionless: the smallest leg-length rate per unit speed of O3; 1/σ_min bounds how
+  much a force on the platform is amplified in the legs) below ``sigma_threshold``;
 - ``wrist singularity``: σ_min of the matrix of the three wrist axes, √(1 - |cos θ5|), below
   ``sigma_threshold`` (J_c is singular exactly when this vanishes: det J_c ∝ sin θ5);
 - ``self-collision``: coal through Pinocchio with the SRDF pairs, at the closed configuration.
@@ -35,7 +36,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import kinematics as kin
-from ..jacobian import characteristic_length
 from ..kinematics import CHUNK, JOINT_NAMES, ArrayMath, Geometry
 from ..task import working_rotation
 
@@ -68,7 +68,6 @@ class Problem:
         lower, upper: (24,) joint ranges in ``JOINT_NAMES`` order.
         tool_rotation: (3, 3) tool orientation R06 held at every point.
         sigma_threshold: singularity threshold on the scaled σ_min (dimensionless).
-        length: L, the characteristic length of the scaled measures [m].
     """
 
     geometry: Geometry
@@ -76,7 +75,6 @@ class Problem:
     upper: np.ndarray
     tool_rotation: np.ndarray
     sigma_threshold: float = SIGMA_THRESHOLD
-    length: float = 0.55
 
     @classmethod
     def from_robot(cls, robot, *, tool_rotation: np.ndarray | None = None,
@@ -84,7 +82,7 @@ class Problem:
         """The problem of a loaded robot at the working orientation (or ``tool_rotation``)."""
         rot = working_rotation() if tool_rotation is None else np.asarray(tool_rotation, float)
         return cls(robot.geometry, robot.lower.copy(), robot.upper.copy(), rot,
-                   float(sigma_threshold), characteristic_length(robot.geometry, None))
+                   float(sigma_threshold))
 
 
 def sigma_min_3x3(k: Sequence) -> np.ndarray:
@@ -128,8 +126,10 @@ def point_measures(prob: Problem, pts: np.ndarray) -> np.ndarray:
     out[:N_JOINTS] = kin.platform_joints(ArrayMath, g, pts, r)
     _, _, axes = kin.axis_frame(ArrayMath, pts[0], pts[1], pts[2])
     k = kin.leg_rates(ArrayMath, g, *axes, out[kin.COLUMN["central_slide"]])
-    out[PARALLEL] = sigma_min_3x3([x / prob.length if j % 3 < 2 else x
-                                   for j, x in enumerate(k)])
+    t3 = out[kin.COLUMN["central_slide"]]
+    # σ_min of ∂l/∂O3 (dimensionless): K's θ1 column over θ3 cos θ2, its θ2 column over θ3
+    scale = (t3 * np.cos(out[kin.COLUMN["central_uy"]]), t3, 1.0)
+    out[PARALLEL] = sigma_min_3x3([x / scale[j % 3] for j, x in enumerate(k)])
     out[WRIST] = np.sqrt(np.maximum(1.0 - np.abs(np.cos(out[kin.COLUMN["wrist_pitch"]])), 0.0))
     return out
 

@@ -51,6 +51,12 @@
   <xacro:arg name="m_wrist_roll" default="8.0"/>
   <xacro:arg name="m_wrist_pitch" default="5.0"/>
   <xacro:arg name="m_spindle" default="12.0"/>
+  <!-- drive trains (see pmwm_pin.drives): ball-screw lead [m/rev], gear ratios, efficiencies -->
+  <xacro:arg name="leg_screw_lead" default="0.01"/>
+  <xacro:arg name="leg_gear_ratio" default="2.0"/>
+  <xacro:arg name="leg_efficiency" default="0.9"/>
+  <xacro:arg name="wrist_gear_ratio" default="100.0"/>
+  <xacro:arg name="wrist_efficiency" default="0.85"/>
   <!-- where the meshes are; by default the absolute path of meshes/ beside this file -->
   <xacro:arg name="mesh_dir" default="${xacro.abs_filename('meshes')}"/>
 
@@ -358,4 +364,27 @@
     <origin xyz="0 0 ${d6}" rpy="0 0 0"/>
   </joint>
   <link name="tool"/>
+
+  <!-- Transmissions of the six actuated joints. mechanicalReduction is motor angle per joint
+       unit: 2 pi i / lead [rad/m] for a leg (ball screw behind a gearbox), i for a wrist
+       joint. Efficiencies are not part of URDF; pmwm_pin.drives applies them. -->
+  <xacro:macro name="transmission" params="joint reduction">
+    <transmission name="${joint}_transmission">
+      <type>transmission_interface/SimpleTransmission</type>
+      <joint name="${joint}">
+        <hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface>
+      </joint>
+      <actuator name="${joint}_motor">
+        <mechanicalReduction>${reduction}</mechanicalReduction>
+      </actuator>
+    </transmission>
+  </xacro:macro>
+  <xacro:property name="leg_reduction"
+                  value="${2 * pi * $(arg leg_gear_ratio) / $(arg leg_screw_lead)}"/>
+  <xacro:transmission joint="leg1_slide" reduction="${leg_reduction}"/>
+  <xacro:transmission joint="leg2_slide" reduction="${leg_reduction}"/>
+  <xacro:transmission joint="leg3_slide" reduction="${leg_reduction}"/>
+  <xacro:transmission joint="wrist_roll" reduction="$(arg wrist_gear_ratio)"/>
+  <xacro:transmission joint="wrist_pitch" reduction="$(arg wrist_gear_ratio)"/>
+  <xacro:transmission joint="tool_roll" reduction="$(arg wrist_gear_ratio)"/>
 </robot>

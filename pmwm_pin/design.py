@@ -58,6 +58,12 @@ class Design:
         m_joint: mass of each small joint body (spherical and universal crosses) [kg].
         m_central_tube, m_central_rod, m_platform: central axis and platform masses [kg].
         m_wrist_roll, m_wrist_pitch, m_spindle: wrist body masses [kg].
+        leg_screw_lead: lead of each actuator's ball screw [m/rev] (10 mm, usual for a
+            20 kN screw of this length).
+        leg_gear_ratio: motor turns per screw turn (a 2:1 belt or gear stage).
+        leg_efficiency: of the screw and its stage together (0.9, a ground ball screw).
+        wrist_gear_ratio: motor turns per wrist-joint turn (100:1, a strain-wave gear).
+        wrist_efficiency: of the wrist gears (0.85).
     """
 
     r_B: float = 0.5
@@ -84,6 +90,11 @@ class Design:
     m_wrist_roll: float = 8.0
     m_wrist_pitch: float = 5.0
     m_spindle: float = 12.0
+    leg_screw_lead: float = 0.01
+    leg_gear_ratio: float = 2.0
+    leg_efficiency: float = 0.9
+    wrist_gear_ratio: float = 100.0
+    wrist_efficiency: float = 0.85
     name: str = field(default="custom", compare=False)
 
     # ----------------------------------------------------------------- construction
@@ -193,7 +204,16 @@ LENGTH_LIMIT = 10.0
 MASS_LIMIT = 10_000.0
 
 
+#: Bounds of the drive-train parameters: (lower, excluded), (upper, included).
+_DRIVE_LIMITS = {"leg_screw_lead": (0.0, 0.1), "leg_gear_ratio": (0.0, 1000.0),
+                 "leg_efficiency": (0.0, 1.0), "wrist_gear_ratio": (0.0, 10_000.0),
+                 "wrist_efficiency": (0.0, 1.0)}
+
+
 def _check_positive(name: str, value: object) -> float:
+    if name in _DRIVE_LIMITS:
+        lo, hi = _DRIVE_LIMITS[name]
+        return real(name, value, lo, hi, lo_open=True, error=InvalidDesign)
     if name == "mount_tilt":
         x = real(name, value, 0.0, math.pi / 2, error=InvalidDesign)
         if x == math.pi / 2:

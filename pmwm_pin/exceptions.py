@@ -66,6 +66,10 @@ class OutputError(PmwmError):
         super().__init__(f"{path}: {reason}")
 
 
+class FigureError(PmwmError):
+    """A figure would show an empty panel (a defect: nothing is written)."""
+
+
 class NonFiniteResult(PmwmError, ArithmeticError):
     """A computation overflowed: its result holds infinities or NaN (the inputs are too large).
 

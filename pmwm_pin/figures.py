@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .exceptions import FigureError
 from .files import figure_format, write_atomic
 from .task import DESIRED_HEIGHT, DESIRED_RADIUS
 from .workspace import CONSTRAINTS, Problem, candidate_box, evaluate, sections
@@ -52,8 +53,33 @@ def family(constraint: str) -> int:
 FAMILY_OF = np.array([family(c) for c in CONSTRAINTS])
 
 
+def empty_axes(fig) -> list[str]:
+    """Titles of the axes of ``fig`` that show no data (axes turned off are legends)."""
+    out = []
+    for ax in fig.axes:
+        if not ax.axison:
+            continue
+        data = [ln for ln in ax.lines if len(ln.get_xdata()) and np.isfinite(
+            np.asarray(ln.get_xdata(), float)).any()]
+        shown = data or ax.images or [c for c in ax.collections if len(c.get_offsets())
+                                      or getattr(c, "get_array", lambda: None)() is not None]
+        if not shown:
+            out.append(ax.get_title() or ax.get_ylabel() or "(untitled)")
+    return out
+
+
 def _save(fig, path: str | Path) -> Path:
-    """Write ``fig`` atomically in the type of ``path``'s extension (png, pdf, svg)."""
+    """Write ``fig`` atomically in the type of ``path``'s extension (png, pdf, svg).
+
+    Raises:
+        FigureError: a panel of the figure shows no data (a defect of the figure).
+    """
+    empty = empty_axes(fig)
+    if empty:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+        raise FigureError(f"{path}: panels without data: {', '.join(empty)}")
     buf = io.BytesIO()
     fig.savefig(buf, format=figure_format(path), dpi=110)
     import matplotlib.pyplot as plt
@@ -83,13 +109,15 @@ def _plane(ax, prob: Problem, pts: np.ndarray, u: np.ndarray, v: np.ndarray, sha
 
 def workspace_figure(robot, path: str | Path, *, working_depth: float | None = None,
                      spacing: float = 0.006, radius: float = DESIRED_RADIUS,
-                     height: float = DESIRED_HEIGHT, n_rays: int = 180) -> Path:
+                     height: float = DESIRED_HEIGHT, n_rays: int = 180,
+                     meets: bool = True) -> Path:
     """Fig. 3-like figure: horizontal sections and a vertical section of the workspace.
 
     Feasible points are coloured by the constraint family that binds there (the nearest
     boundary), infeasible points are grey, singular points are crosses, and the boundary found
     by the sections' ray method is drawn in black on the horizontal sections. The desired
-    cylinder is drawn at ``working_depth`` (when given).
+    cylinder is drawn at ``working_depth`` (dashed when the design does not meet it: then the
+    depth where it misses least), the wrist-singularity locus (θ5 = 0) as a red dashed line.
     """
     import matplotlib
 
@@ -101,11 +129,10 @@ def workspace_figure(robot, path: str | Path, *, working_depth: float | None = N
     prob = Problem.from_robot(robot)
     (lo, hi), (zlo, zhi) = candidate_box(d)
     zc = working_depth if working_depth is not None else d.mid_depth
-    depths = [zc - height / 2, zc, zc + height / 2, zc + height / 2 + 0.15]
+    depths, secs = section_depths(robot, zc, height, n_rays=n_rays)
     fig = plt.figure(figsize=(15, 8.5))
     grid = fig.add_gridspec(2, 4, height_ratios=[1, 1.15])
     xs = np.arange(lo, hi + 1e-12, spacing)
-    secs = sections(robot, depths, n_rays=n_rays, samples=240)
     for k, (z, sec) in enumerate(zip(depths, secs, strict=True)):
         ax = fig.add_subplot(grid[0, k])
         x, y = np.meshgrid(xs, xs, indexing="xy")
@@ -126,7 +153,14 @@ def workspace_figure(robot, path: str | Path, *, working_depth: float | None = N
     pts = np.column_stack([x.ravel(), np.zeros(x.size), z.ravel()])
     _plane(ax, prob, pts, xs, zs, x.shape, (0, 2))
     ax.add_patch(Rectangle((-radius * 1e3, (zc - height / 2) * 1e3), 2 * radius * 1e3,
-                           height * 1e3, fill=False, lw=1.8, color="k"))
+                           height * 1e3, fill=False, lw=1.8, color="k",
+                           ls="-" if meets else "--"))
+    z6 = prob.tool_rotation[:, 2]  # θ5 = 0 where the central axis is along the tool axis z6
+    if abs(z6[1]) < 1e-12 and z6[2] > 0:
+        ax.plot([0.0, zhi * z6[0] / z6[2] * 1e3], [0.0, zhi * 1e3], "--", color="#d62728",
+                lw=1.4)
+    ax.set_xlim(lo * 1e3, hi * 1e3)
+    ax.set_ylim(zlo * 1e3, zhi * 1e3)
     ax.invert_yaxis()
     ax.set_aspect("equal")
     ax.set_xlabel("x0 [mm]")
@@ -136,7 +170,11 @@ def workspace_figure(robot, path: str | Path, *, working_depth: float | None = N
     lax.axis("off")
     handles = [Patch(color=c, label=f"binds: {n}") for n, c in FAMILIES]
     handles.append(Patch(color="#eeeeee", label="unreachable"))
-    handles.append(plt.Line2D([], [], color="k", lw=1.8, label="desired cylinder ⌀600×400"))
+    where = "working depth" if meets else "depth where it misses least"
+    handles.append(plt.Line2D([], [], color="k", lw=1.8, ls="-" if meets else "--",
+                              label=f"desired cylinder ⌀600×400 at its {where}"))
+    handles.append(plt.Line2D([], [], color="#d62728", ls="--", lw=1.4,
+                              label="wrist singularity locus (θ5 = 0)"))
     handles.append(plt.Line2D([], [], color="k", marker=".", ls="", label="boundary by rays"))
     handles.append(plt.Line2D([], [], color="k", marker="x", ls="",
                              label="singular (joint ranges met)"))
@@ -145,6 +183,21 @@ def workspace_figure(robot, path: str | Path, *, working_depth: float | None = N
                  f"(tool at the working orientation)", fontsize=12)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def section_depths(robot, depth: float, height: float, *,
+                   n_rays: int = 180) -> tuple[list[float], list]:
+    """Up to four section depths [m] around the cylinder at ``depth``, with their sections.
+
+    Its faces and middle, then 150 mm beyond either face; sections with no area are left out
+    (no empty panel).
+    """
+    wanted = [depth, depth - height / 2, depth + height / 2, depth + height / 2 + 0.15,
+              depth - height / 2 - 0.15]
+    secs = sections(robot, wanted, n_rays=n_rays, samples=240)
+    kept = [(z, s) for z, s in zip(wanted, secs, strict=True) if s.area > 0][:4]
+    kept.sort(key=lambda zs: zs[0])
+    return [z for z, _ in kept], [s for _, s in kept]
 
 
 def _path_axis(motion) -> np.ndarray:
@@ -182,7 +235,41 @@ def efforts_figure(motions: dict, path: str | Path) -> Path:
                      ha="center", fontsize=9)
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, ncol=3)
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def motor_torque_figure(cases: dict, path: str | Path) -> Path:
+    """Fig. 4: the torques of the six motors along the screw motion, per case.
+
+    ``cases``: name -> (the :class:`~pmwm_pin.screw.ScrewDynamics` of the case, its
+    :class:`~pmwm_pin.design.Design`); the efforts are the dynamics' totals (gravity,
+    inertia and the push), turned into motor torques by :mod:`pmwm_pin.drives`.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .drives import motor_torques
+
+    fig, axes = plt.subplots(2, 1, figsize=(11, 7), sharex=True)
+    styles = ["-", "--", ":", "-."]
+    for (name, (dyn, design)), ls in zip(cases.items(), styles, strict=False):
+        tau = motor_torques(design, dyn.total)
+        for i in range(3):
+            axes[0].plot(dyn.t, tau[:, i], ls, color=f"C{i}", label=f"{name}: leg {i + 1}")
+        for i, joint in enumerate(("wrist_roll", "wrist_pitch", "tool_roll")):
+            axes[1].plot(dyn.t, tau[:, 3 + i], ls, color=f"C{3 + i}", label=f"{name}: {joint}")
+    axes[0].set_ylabel("leg motor torque [N·m]")
+    axes[0].set_title("motor torques along the screw motion (gravity, inertia and the 10 kN "
+                      "push; drive trains of the design)", fontsize=10)
+    axes[1].set_ylabel("wrist motor torque [N·m]")
+    axes[1].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -223,8 +310,8 @@ def joints_figure(motion, path: str | Path, *, name: str = "") -> Path:
     axes[2].set_xlabel("helix angle [turns]")
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, ncol=5, loc="upper right")
-    twin.legend(fontsize=8, loc="lower right")
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    twin.legend(fontsize=8, loc="lower left", bbox_to_anchor=(1.01, 0.0), frameon=False)
     fig.suptitle(f"joint motions along the screw motion{f', case {name}' if name else ''} "
                  "(ranges of Table II in black)")
     fig.tight_layout()
@@ -254,7 +341,7 @@ def dynamics_figure(dyn, path: str | Path, *, name: str = "") -> Path:
     axes[2].set_xlabel("time [s]")
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, ncol=3)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.suptitle(f"dynamics of the screw motion{f', case {name}' if name else ''} at "
                  f"{dyn.feed * 1e3:.0f} mm/s: gravity (tilted mount), inertia, payload, process")
     fig.tight_layout()
@@ -262,23 +349,43 @@ def dynamics_figure(dyn, path: str | Path, *, name: str = "") -> Path:
 
 
 def stiffness_figure(smap, path: str | Path, *, name: str = "") -> Path:
-    """Tool deflection under the working load and smallest stiffness over the cylinder."""
+    """Tool deflection under the working load and smallest stiffness over the cylinder.
+
+    Top: the cylinder's lateral surface unrolled (angle about z0 against depth); bottom: its
+    middle section (x0, y0). "Smallest stiffness" is the smallest eigenvalue of the 3×3
+    translational stiffness at the TCP, the inverse of the largest translational compliance:
+    the force per unit deflection in the softest direction.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     p = smap.points
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
-    for ax, values, label in ((axes[0], smap.displacement * 1e3, "TCP deflection [mm]"),
-                              (axes[1], smap.min_stiffness / 1e6, "smallest stiffness [N/µm]")):
-        sc = ax.scatter(np.hypot(p[:, 0], p[:, 1]) * np.sign(p[:, 0] + 1e-12) * 1e3,
-                        p[:, 2] * 1e3, c=values, s=14, cmap="viridis")
+    r = np.hypot(p[:, 0], p[:, 1])
+    rim = r >= r.max() * (1 - 1e-9)
+    mid_z = p[np.argmin(np.abs(p[:, 2] - 0.5 * (p[:, 2].min() + p[:, 2].max()))), 2]
+    disc = np.abs(p[:, 2] - mid_z) < 1e-9
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8.5))
+    for col, (values, label) in enumerate(((smap.displacement * 1e3, "TCP deflection [mm]"),
+                                           (smap.min_stiffness / 1e6,
+                                            "smallest stiffness [N/µm]"))):
+        ax = axes[0, col]
+        ang = np.degrees(np.arctan2(p[rim, 1], p[rim, 0]))
+        sc = ax.scatter(ang, p[rim, 2] * 1e3, c=values[rim], s=16, cmap="viridis")
         fig.colorbar(sc, ax=ax, label=label)
         ax.invert_yaxis()
-        ax.set_xlabel("signed radius (sign of x0) [mm]")
+        ax.set_xlabel("angle about z0 from x0 [°]")
         ax.set_ylabel("z0 (depth) [mm]")
-        ax.set_title(label)
+        ax.set_title(f"{label}: lateral surface, unrolled", fontsize=10)
+        ax = axes[1, col]
+        sc = ax.scatter(p[disc, 0] * 1e3, p[disc, 1] * 1e3, c=values[disc], s=22,
+                        cmap="viridis")
+        fig.colorbar(sc, ax=ax, label=label)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x0 [mm]")
+        ax.set_ylabel("y0 [mm]")
+        ax.set_title(f"{label}: section z0 = {mid_z * 1e3:.0f} mm", fontsize=10)
     fig.suptitle(f"stiffness over the desired cylinder{f', case {name}' if name else ''} "
                  "(10 kN push along the tool axis)")
     fig.tight_layout()

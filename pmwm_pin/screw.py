@@ -179,13 +179,16 @@ class ScrewDynamics:
     def requirements(self) -> dict:
         """What the actuators must deliver.
 
-        Per leg: peak and RMS force [N], peak power [W] and speed [m/s]; per wrist joint: peak
-        torque [N·m] and speed [rad/s].
+        Per leg: peak and RMS force [N], peak power [W] (largest |F l̇|), the signed power range
+        [W] (``min_power`` < 0: the load drives the actuator back) and peak speed [m/s]; per
+        wrist joint: peak torque [N·m] and speed [rad/s].
         """
         power = self.total[:, :3] * self.rates[:, :3]
         legs = {f"leg{i + 1}": {"peak_force": float(np.abs(self.total[:, i]).max()),
                                 "rms_force": float(np.sqrt(np.mean(self.total[:, i] ** 2))),
                                 "peak_power": float(np.abs(power[:, i]).max()),
+                                "min_power": float(power[:, i].min()),
+                                "max_power": float(power[:, i].max()),
                                 "peak_speed": float(np.abs(self.rates[:, i]).max())}
                 for i in range(3)}
         names = ("wrist_roll", "wrist_pitch", "tool_roll")

@@ -65,7 +65,8 @@ def test_files_and_figures_are_real(study):
     out, report, _ = study
     assert report == out / "report.md"
     for name in ("workspace_I", "workspace_II", "workspace_III", "joints_II", "joints_III",
-                 "efforts", "dynamics_II", "dynamics_III", "stiffness_II", "stiffness_III"):
+                 "efforts", "motors", "dynamics_II", "dynamics_III", "stiffness_II",
+                 "stiffness_III"):
         img = mpimg.imread(out / "figures" / f"{name}.png")
         colours = np.unique((img[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0)
         assert img.shape[0] > 400 and len(colours) > 50, name
@@ -75,7 +76,7 @@ def test_files_and_figures_are_real(study):
         model = pin.buildModelFromXML((out / "urdf" / f"pmwm_{case}.urdf").read_text())
         assert model.nq == 24
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 10 and 'src="figures/' not in html
+    assert html.count("data:image/png;base64,") == 11 and 'src="figures/' not in html
     assert oct((out / "summary.json").stat().st_mode & 0o777) in ("0o644", "0o664")
 
 
@@ -213,3 +214,97 @@ def test_the_study_folder_lists_what_it_made(study):
     manifest = json.loads((out / ".pmwm-manifest.json").read_text())
     made = {str(p.relative_to(out)) for p in out.rglob("*")} - {".pmwm-manifest.json"}
     assert made == set(manifest["entries"]) and "report.md" in made
+
+
+SINGULARITY_KEYS = {"threshold", "min_sigma_parallel_desired", "min_sigma_serial_desired",
+                    "singular_points_desired", "singular_points_workspace",
+                    "where_min_parallel", "where_min_serial"}
+
+
+def test_singularity_fields_agree_with_an_independent_sweep_and_evaluation(study, robots):
+    from pmwm_pin import workspace as ws
+
+    _, _, s = study
+    for name in ("I", "II", "III"):
+        sg = s["cases"][name]["singularity"]
+        assert SINGULARITY_KEYS <= set(sg)
+        sweep = ws.sweep(robots[name], spacing=QUICK["sweep_spacing"], collision=False)
+        ev = sweep.evaluation
+        assert sg["singular_points_workspace"] == int((ev.singular & ev.reachable).sum())
+        prob = ws.Problem.from_robot(robots[name])
+        got = ws.evaluate(prob, np.array([sg["where_min_parallel"], sg["where_min_serial"]]))
+        assert got.sigma_parallel[0] == pytest.approx(sg["min_sigma_parallel_desired"], abs=1e-9)
+        assert got.sigma_wrist[1] == pytest.approx(sg["min_sigma_serial_desired"], abs=1e-9)
+        # the smallest values lie in the cylinder, and no sample of it is below a random one
+        zc = sg["depth"]
+        for p in (sg["where_min_parallel"], sg["where_min_serial"]):
+            assert math.hypot(p[0], p[1]) <= 0.3 + 1e-9 and abs(p[2] - zc) <= 0.2 + 1e-9
+        rng = np.random.default_rng(1)
+        r, a = 0.3 * np.sqrt(rng.uniform(0, 1, 300)), rng.uniform(0, 2 * np.pi, 300)
+        pts = np.column_stack([r * np.cos(a), r * np.sin(a), zc + rng.uniform(-0.2, 0.2, 300)])
+        other = ws.evaluate(prob, pts)
+        assert other.sigma_parallel.min() >= sg["min_sigma_parallel_desired"] - 2e-3
+        assert other.sigma_wrist.min() >= sg["min_sigma_serial_desired"] - 2e-3
+        if sg["singular_points_desired"] == 0:
+            assert sg["min_sigma_parallel_desired"] >= sg["threshold"]
+            assert sg["min_sigma_serial_desired"] >= sg["threshold"]
+
+
+def test_motor_torques_are_the_dynamics_through_the_drives(study, robots):
+    from pmwm_pin import drives
+    from pmwm_pin.screw import screw_dynamics
+
+    _, _, s = study
+    for name in ("II", "III"):
+        c = s["cases"][name]
+        robot = robots[name]
+        dyn = screw_dynamics(robot, c["working_depth"], feed=0.1, samples=QUICK["samples"])
+        tau = drives.motor_torques(robot.design, dyn.total)
+        peak = c["screw_motion"]["peak_motor_torque"]
+        assert peak["legs"] == pytest.approx(np.abs(tau[:, :3]).max(), rel=1e-9)
+        assert peak["wrist"] == pytest.approx(np.abs(tau[:, 3:]).max(), abs=1e-9)
+        d = robot.design
+        factor = d.leg_screw_lead / (2 * math.pi * d.leg_gear_ratio * d.leg_efficiency)
+        legs = c["dynamics"]["requirements"]["legs"]
+        assert peak["legs"] == pytest.approx(max(r["peak_force"] for r in legs.values())
+                                             * factor, rel=1e-9)
+    t2 = max(s["cases"]["II"]["screw_motion"]["peak_motor_torque"].values())
+    t3 = max(s["cases"]["III"]["screw_motion"]["peak_motor_torque"].values())
+    assert s["comparison"]["II_vs_III_peak_motor_torque_percent_less"] == pytest.approx(
+        100 * (t3 - t2) / t3)
+
+
+def test_the_report_stands_beside_the_paper(study):
+    out, report, s = study
+    text = report.read_text()
+    assert "claim by claim" in text and "Fig. 4: II needs 24 % less motor torque" in text
+    assert "figures/motors.png" in text and (out / "figures" / "motors.png").stat().st_size
+    assert text.index("Meet the desired workspace") < text.index("## Results")
+    assert "Fragile fit for design II" in text or not s["cases"]["II"]["fragile"]
+    assert text.count("Singularities, over the desired cylinder") == 3  # one per design
+
+
+def test_figures_with_an_empty_panel_are_refused(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from pmwm_pin import figures
+    from pmwm_pin.exceptions import FigureError
+
+    fig, axes = plt.subplots(1, 2)
+    axes[0].plot([0, 1], [0, 1])
+    axes[1].set_title("nothing here")
+    assert figures.empty_axes(fig) == ["nothing here"]
+    with pytest.raises(FigureError, match="nothing here"):
+        figures._save(fig, tmp_path / "f.png")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_workspace_sections_have_area(robots):
+    from pmwm_pin import figures
+
+    for name, depth in (("II", 1.347), ("I", 1.106)):
+        depths, secs = figures.section_depths(robots[name], depth, 0.4, n_rays=60)
+        assert len(depths) >= 3 and all(sec.area > 0 for sec in secs)

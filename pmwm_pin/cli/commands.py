@@ -358,6 +358,10 @@ def study(args: argparse.Namespace) -> int:
         config = StudyConfig.from_mapping({k: v for k, v in settings.items() if v is not None})
     check_output_folder(config.output, "study", replace=True)
     path = run_study(config, progress=not args.quiet)
+    from ..study import first_screen
+
+    for line in first_screen(json.loads((path.parent / "summary.json").read_text())):
+        print(line)
     print(f"report: {path}")
     return 0
 

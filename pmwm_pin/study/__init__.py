@@ -20,6 +20,8 @@ from .content import (
     PAPER_RANGES_DEG,
     PAPER_TABLE_II,
     CaseResult,
+    claims,
+    first_screen,
     report_blocks,
     select,
     summary,
@@ -27,4 +29,5 @@ from .content import (
 from .run import STAGES, run_case, run_study
 
 __all__ = ["PAPER_PERCENT_LESS", "PAPER_RANGES_DEG", "PAPER_TABLE_II", "STAGES", "CaseResult",
-           "StudyConfig", "report_blocks", "run_case", "run_study", "select", "summary"]
+           "StudyConfig", "claims", "first_screen", "report_blocks", "run_case", "run_study",
+           "select", "summary"]

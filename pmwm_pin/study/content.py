@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design import Design
+from ..drives import motor_torques
 from . import report as rp
 from .config import StudyConfig
 
@@ -28,6 +29,7 @@ class CaseResult:
     cylinder_peaks: dict[str, float] | None
     dynamics: object | None = None
     stiffness: object | None = None
+    singularity: object | None = None
 
 
 def summary(results: list[CaseResult]) -> dict:
@@ -62,8 +64,14 @@ def summary(results: list[CaseResult]) -> dict:
                 "max_deflection": float(r.stiffness.displacement.max()),
                 "min_stiffness": float(r.stiffness.min_stiffness.min()),
             }
+        if r.singularity is not None:
+            entry["singularity"] = r.singularity.as_dict()
+        entry["fragile"] = _fragility(f)
         if r.dynamics is not None:
             dyn = r.dynamics
+            tau = motor_torques(r.design, dyn.total)
+            entry["screw_motion"]["peak_motor_torque"] = {
+                "legs": float(np.abs(tau[:, :3]).max()), "wrist": float(np.abs(tau[:, 3:]).max())}
             entry["dynamics"] = {
                 "feed": dyn.feed, "duration": float(dyn.t[-1]),
                 "peak_leg_force": {k: float(np.abs(v[:, :3]).max()) for k, v in
@@ -78,7 +86,32 @@ def summary(results: list[CaseResult]) -> dict:
             pa, pb = a.motion.peak_leg_force, b.motion.peak_leg_force
             comparison[f"{a.name}_vs_{b.name}_peak_leg_force_percent_less"] = \
                 100.0 * (pb - pa) / pb
+            ta = cases[a.name]["screw_motion"].get("peak_motor_torque")
+            tb = cases[b.name]["screw_motion"].get("peak_motor_torque")
+            if ta and tb:
+                top_a, top_b = max(ta.values()), max(tb.values())
+                comparison[f"{a.name}_vs_{b.name}_peak_motor_torque_percent_less"] = \
+                    100.0 * (top_b - top_a) / top_b
     return {"cases": cases, "comparison": comparison}
+
+
+#: A fit is fragile when its band is narrower, or its smallest margin at the working depth
+#: smaller, than these [m]: a small change of the design or of the task loses it.
+FRAGILE_BAND, FRAGILE_MARGIN = 0.05, 0.01
+
+
+def _fragility(fit) -> str | None:
+    """Why the fit is fragile, or None (no band: not a fit at all)."""
+    if not fit.meets:
+        return None
+    lo, hi = fit.depth_band
+    margin = min(fit.margins().values())
+    why = []
+    if hi - lo < FRAGILE_BAND:
+        why.append(f"a {(hi - lo) * 1e3:.0f} mm band")
+    if margin < FRAGILE_MARGIN:
+        why.append(f"a {margin * 1e3:.1f} mm margin")
+    return " and ".join(why) or None
 
 
 def select(summary_: dict) -> str | None:
@@ -112,13 +145,20 @@ def report_blocks(s: dict, config: StudyConfig) -> list[rp.Block]:
     chosen = select(s)
     blocks: list[rp.Block] = [
         rp.Heading("PMWM design study", 1),
+        rp.Bullets(tuple(first_screen(s))),
         rp.Paragraph(
             "Reproduction of the design study of section 4 of the paper with pmwm_pin, in the "
-            "frames and units of shared/design/conventions.md. Desired workspace: a cylinder "
-            f"of diameter {config.radius * 2e3:.0f} mm and height {config.height * 1e3:.0f} mm "
+            "frames and units of pmwm_pin's conventions (base frame {0}, SI units). Desired "
+            f"workspace: a cylinder of diameter {config.radius * 2e3:.0f} mm and height "
+            f"{config.height * 1e3:.0f} mm "
             "on z0 for the platform centre O3; a design meets it when some centre depth lets "
             "every point of the cylinder be reached within every joint range, away from "
-            "singularities (scaled σ_min ≥ 0.05) and free of self-collision. Screw motion: "
+            "singularities and free of self-collision. The singularity measures are "
+            "dimensionless smallest singular values, each required ≥ 0.05: for parallel "
+            "singularities, of the legs' positional Jacobian ∂l/∂O3 (the smallest leg-length "
+            "rate per unit speed of O3; 1/σ bounds the amplification of a platform force in "
+            "the legs); for serial ones, of the wrist's axes (√(1 − |cos θ5|), zero at "
+            "wrist_pitch = 0). Screw motion: "
             f"helix of {config.turns:g} turns, {config.samples} samples, on the cylinder at "
             f"its working depth; the tool pushes on the work with {config.force / 1e3:g} kN "
             "along its axis, held at the working orientation R06 = Ry(45°)."),
@@ -129,7 +169,9 @@ def report_blocks(s: dict, config: StudyConfig) -> list[rp.Block]:
                  tuple(_result_row(n, c) for n, c in cases.items())),
     ]
     agree = _agreement(s)
-    blocks += [rp.Heading("Agreement with the paper", 2), rp.Bullets(tuple(agree))]
+    blocks += [rp.Heading("Section 4 of the paper, claim by claim", 2),
+               rp.Table(("paper (section 4)", "this study", "agrees"), tuple(claims(s))),
+               rp.Heading("Agreement with the paper", 2), rp.Bullets(tuple(agree))]
     for name, c in cases.items():
         blocks.append(rp.Heading(f"Design {name}", 2))
         d = c["design"]
@@ -161,21 +203,151 @@ def report_blocks(s: dict, config: StudyConfig) -> list[rp.Block]:
             blocks.append(rp.Paragraph(
                 f"**Does not meet** the desired workspace: at its best centre depth "
                 f"({_mm(lim['depth'])} mm) the cylinder still violates {lim['binding']}."))
+        blocks += _singularity_blocks(c)
         blocks.append(rp.Figure(f"figures/workspace_{name}.png",
                                 f"Fig. 3, design {name}: workspace sections, binding "
-                                "constraints and the desired cylinder"))
+                                "constraints, singular points and loci, and the desired "
+                                "cylinder. Where two constraints are about equally near (the "
+                                "corners of the lobes), the binding colour changes from pixel "
+                                "to pixel: that speckle is the tie, not noise"))
         if c["meets_desired_workspace"]:
             blocks.append(rp.Figure(f"figures/joints_{name}.png",
                                     f"Fig. 5, design {name}: joint motions along the screw "
                                     "motion"))
     if any(c["meets_desired_workspace"] for c in cases.values()):
         blocks.append(rp.Heading("Actuator loads (Fig. 4)", 2))
-        blocks.append(rp.Figure("figures/efforts.png", "Fig. 4: leg forces and wrist torques "
-                                "along the screw motion"))
+        blocks += _motor_blocks(s)
+        blocks.append(rp.Figure("figures/efforts.png", "Leg forces and wrist torques along "
+                                "the screw motion (statics of the push alone)"))
     blocks += _dynamics_blocks(s)
     blocks += _stiffness_blocks(s)
     blocks += _table_two(s, chosen)
     return blocks
+
+
+def first_screen(s: dict) -> list[str]:
+    """The study's verdict in a few lines: what meets, what is chosen, what is fragile."""
+    cases = s["cases"]
+    meet = [n for n, c in cases.items() if c["meets_desired_workspace"]]
+    miss = [n for n in cases if n not in meet]
+    out = [f"Meet the desired workspace: {', '.join(meet) or 'none'}; do not: "
+           f"{', '.join(miss) or 'none'}."]
+    chosen = select(s)
+    if chosen:
+        out.append(f"Chosen: design {chosen} (meets it with the smallest peak leg force, "
+                   f"{cases[chosen]['screw_motion']['peak_leg_force'] / 1e3:.2f} kN).")
+    for n in meet:
+        if cases[n].get("fragile"):
+            out.append(f"Fragile fit for design {n}: {cases[n]['fragile']} (under "
+                       f"{FRAGILE_BAND * 1e3:.0f} mm of band or {FRAGILE_MARGIN * 1e3:.0f} mm "
+                       "of margin, a small change of the design or the task loses it).")
+    return out
+
+
+def _singularity_blocks(c: dict) -> list[rp.Block]:
+    sg = c.get("singularity")
+    if not sg:
+        return []
+    where = "working depth" if c["meets_desired_workspace"] else "depth where it misses least"
+    text = (f"Singularities, over the desired cylinder at its {where} "
+            f"({_mm(sg['depth'])} mm, {sg['samples_desired']} samples every 10 mm): smallest "
+            f"σ of ∂l/∂O3 {sg['min_sigma_parallel_desired']:.3f} at "
+            f"{_point(sg['where_min_parallel'])}, smallest wrist σ "
+            f"{sg['min_sigma_serial_desired']:.3f} at {_point(sg['where_min_serial'])} "
+            f"(threshold {sg['threshold']:g}); {sg['singular_points_desired']} samples below "
+            f"the threshold inside the cylinder, {sg['singular_points_workspace']} reachable "
+            "points of the swept workspace. ")
+    if sg["singular_points_desired"] == 0:
+        text += "No singular point falls inside the desired workspace. "
+    if sg["nearest_parallel"] is None:
+        text += (f"No parallel singularity anywhere in the swept box (reachable or not): its "
+                 f"smallest σ of ∂l/∂O3 is {sg['min_sigma_parallel_box']:.3f}, at "
+                 f"{_point(sg['where_min_parallel_box'])}.")
+    else:
+        text += (f"The nearest parallel singularity of the swept box (reachable or not) lies "
+                 f"{sg['nearest_parallel_distance'] * 1e3:.0f} mm from the cylinder, at "
+                 f"{_point(sg['nearest_parallel'])}.")
+    return [rp.Paragraph(text + " The wrist's locus (θ5 = 0: the central axis along the tool "
+                         "axis) is the red dashed line of Fig. 3.")]
+
+
+def _point(p) -> str:
+    return "(" + ", ".join(f"{x * 1e3:.0f}" for x in p) + ") mm"
+
+
+def _motor_blocks(s: dict) -> list[rp.Block]:
+    rows = []
+    for n, c in s["cases"].items():
+        t = c.get("screw_motion", {}).get("peak_motor_torque")
+        if t:
+            d = c["design"]
+            rows.append((n, _kn(c["screw_motion"]["peak_leg_force"]), f"{t['legs']:.2f}",
+                         f"{t['wrist']:.2g}", f"{d['leg_screw_lead'] * 1e3:g} mm × "
+                         f"{d['leg_gear_ratio']:g}:1, η {d['leg_efficiency']:g}",
+                         f"{d['wrist_gear_ratio']:g}:1, η {d['wrist_efficiency']:g}"))
+    if not rows:
+        return []
+    key = "II_vs_III_peak_motor_torque_percent_less"
+    note = ""
+    if key in s["comparison"]:
+        note = (f" Case II needs {s['comparison'][key]:.1f} % less peak motor torque than "
+                f"case III (the paper: {PAPER_PERCENT_LESS:.0f} %).")
+    return [rp.Paragraph("Fig. 4 of the paper shows motor torques. Here the efforts along the "
+                         "screw motion (gravity of every moving body, inertia at the study's "
+                         "feed, and the push) pass through each design's drive trains: a "
+                         "ball screw behind a gear stage for each leg, gears for each wrist "
+                         "joint, τ_motor = τ_joint / (reduction × efficiency)." + note
+                         + " The wrist motors carry almost nothing: at the working "
+                         "orientation the tool axis is vertical in the world (the 45° mount "
+                         "tilt equals the tool's 45° tilt), so the push and the weight of the "
+                         "spindle both pass through the wrist centre; what remains is inertia "
+                         "along the helix."),
+            rp.Table(("case", "peak leg force [kN]", "peak leg motor torque [N·m]",
+                      "peak wrist motor torque [N·m]", "leg drive", "wrist drive"),
+                     tuple(rows)),
+            rp.Figure("figures/motors.png", "Fig. 4: the six motors' torques along the screw "
+                      "motion")]
+
+
+def claims(s: dict) -> list[tuple[str, str, str]]:
+    """Each statement of the paper's section 4 beside what the study measured."""
+    cases = s["cases"]
+    rows = [("Table I: three designs (r_B, r_P, l_min, l_max)",
+             "the same three designs, from Table I", "yes")]
+    for name, expected in (("I", False), ("II", True), ("III", True)):
+        if name in cases:
+            got = cases[name]["meets_desired_workspace"]
+            rows.append((f"Fig. 3: design {name} {'meets' if expected else 'fails'} the desired "
+                         "workspace", "meets" if got else "fails", _yes(got == expected)))
+    sing = [c["singularity"]["singular_points_desired"] for c in cases.values()
+            if c["meets_desired_workspace"] and c.get("singularity")]
+    if sing:
+        rows.append(("Fig. 3: no singular point in the workspace",
+                     f"{sum(sing)} singular samples inside the desired cylinders of the "
+                     "designs that meet it", _yes(sum(sing) == 0)))
+    key = "II_vs_III_peak_motor_torque_percent_less"
+    if key in s["comparison"]:
+        x = s["comparison"][key]
+        rows.append(("Fig. 4: II needs 24 % less motor torque than III",
+                     f"{x:.1f} % less peak motor torque", "direction yes, size no: the paper "
+                     "gives neither its wrist, its drives nor its path in full" if x > 0
+                     else "no"))
+    for name, c in cases.items():
+        if c.get("screw_motion"):
+            a = c["screw_motion"]["peak_abs_angle"]
+            inside = all(math.degrees(a[k]) <= PAPER_RANGES_DEG[k] + 1e-9 for k in a)
+            rows.append((f"Fig. 5: passive joints within ±25° (design {name})",
+                         f"spherical {_deg(a['spherical'])}°, universal "
+                         f"{_deg(a['universal'])}°, central {_deg(a['central'])}°",
+                         _yes(inside)))
+    chosen = select(s)
+    rows.append(("Table II: design II chosen", f"design {chosen or 'none'} chosen",
+                 _yes(chosen == "II")))
+    return rows
+
+
+def _yes(ok: bool) -> str:
+    return "yes" if ok else "NO"
 
 
 def _stiffness_blocks(s: dict) -> list[rp.Block]:
@@ -209,16 +381,23 @@ def _dynamics_blocks(s: dict) -> list[rp.Block]:
         p = d["peak_leg_force"]
         legs = d["requirements"]["legs"]
         rows.append((name, _kn(p["total"]), f"{p['gravity']:.0f}", f"{p['inertial']:.1f}",
-                     _kn(p["process"]), f"{max(r['peak_power'] for r in legs.values()):.0f}",
+                     _kn(p["process"]),
+                     f"{min(r['min_power'] for r in legs.values()):.0f} to "
+                     f"{max(r['max_power'] for r in legs.values()):.0f}",
                      f"{max(r['peak_speed'] for r in legs.values()) * 1e3:.1f}"))
     blocks: list[rp.Block] = [
         rp.Heading("Dynamics (the paper's future work)", 2),
         rp.Paragraph(f"The screw motion run with O3 at {feed * 1e3:.0f} mm/s along the helix, "
                      "with gravity (base mounted at the tilt of the conventions), the inertia "
                      "of every body and the process push; inverse dynamics of the closed chain "
-                     "with Pinocchio (see pmwm_pin.dynamics)."),
+                     "with Pinocchio (see pmwm_pin.dynamics). Each column's peak is taken on "
+                     "its own, over the motion and the three legs, so the parts do not add "
+                     "up: where gravity pulls against the push, the total is below the "
+                     "process part. The process part is the statics of the results table "
+                     "(its peak leg force) sampled on the dynamics' time grid. Power is "
+                     "signed: negative where the load drives an actuator back."),
         rp.Table(("case", "peak leg force [kN]", "gravity part [N]", "inertial part [N]",
-                  "process part [kN]", "peak leg power [W]", "peak leg speed [mm/s]"),
+                  "process part [kN]", "leg power range [W]", "peak leg speed [mm/s]"),
                  tuple(rows)),
     ]
     for name in dyn_cases:

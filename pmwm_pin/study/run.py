@@ -57,10 +57,13 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
                          resolution=config.resolution, collision=config.collision)
     step("workspace sweep")
     sweep = ws.sweep(robot, spacing=config.sweep_spacing, collision=config.collision)
+    singular = ws.singularity_report(ws.Problem.from_robot(robot), sweep, fit.shown_depth,
+                                     radius=config.radius, height=config.height)
     step("Fig. 3")
     figures.workspace_figure(robot, folder / "figures" / f"workspace_{name}.png",
-                             working_depth=fit.working_depth, spacing=config.figure_spacing,
-                             radius=config.radius, height=config.height)
+                             working_depth=fit.shown_depth, spacing=config.figure_spacing,
+                             radius=config.radius, height=config.height,
+                             meets=fit.meets)
     motion = peaks = dynamics = smap = None
     if fit.meets:
         step("screw motion")
@@ -84,7 +87,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     if bar is not None:
         bar.total -= len(STAGES) - done[0]  # the steps a design without a band skips
         bar.update(1)
-    return CaseResult(name, design, fit, sweep, motion, peaks, dynamics, smap)
+    return CaseResult(name, design, fit, sweep, motion, peaks, dynamics, smap, singular)
 
 
 def run_study(config: StudyConfig | None = None, *, progress: bool = False) -> Path:
@@ -96,7 +99,7 @@ def run_study(config: StudyConfig | None = None, *, progress: bool = False) -> P
     """
     from tqdm import tqdm
 
-    from ..figures import efforts_figure
+    from ..figures import efforts_figure, motor_torque_figure
 
     config = config or StudyConfig()
     with built_folder(config.output, "study") as tmp:
@@ -108,6 +111,8 @@ def run_study(config: StudyConfig | None = None, *, progress: bool = False) -> P
         motions = {r.name: r.motion for r in results if r.motion is not None}
         if motions:
             efforts_figure(motions, tmp / "figures" / "efforts.png")
+            motor_torque_figure({r.name: (r.dynamics, r.design) for r in results
+                                 if r.dynamics is not None}, tmp / "figures" / "motors.png")
         s = summary(results)
         write_atomic(tmp / "summary.json", _json(s))
         blocks = report_blocks(s, config)

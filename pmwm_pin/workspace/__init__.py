@@ -11,6 +11,7 @@ a function of the point. The modules, each on the one below it:
 - :mod:`.cylinder`: whether the desired cylinder fits at one centre depth (certified cells);
 - :mod:`.band`: the search for the bands of centre depths, on checkers given to it;
 - :mod:`.desired`: the desired fit of a design, its working depth and placement;
+- :mod:`.singular`: the singularity measures over the desired cylinder and the sweep;
 - :mod:`.report`: the workspace figures of one design as a JSON-ready dict.
 """
 
@@ -31,6 +32,7 @@ from .measures import (
 )
 from .report import workspace_report
 from .sections import Section, sections, volume_from_sections
+from .singular import SingularityReport, singularity_report
 from .sweep import MAX_SWEEP_POINTS, Sweep, candidate_box, grid_points, sweep, sweep_axes
 
 __all__ = [
@@ -38,6 +40,6 @@ __all__ = [
     "SIGMA_THRESHOLD", "CylinderCheck", "DesiredFit", "Evaluation", "Problem", "Section",
     "Sweep", "candidate_box", "check_cylinder", "desired_fit", "evaluate", "feasibility",
     "grid_points", "point_measures", "prescreen", "raw_margins", "sections",
-    "sigma_min_3x3", "sweep", "sweep_axes", "volume_from_sections", "working_depth",
-    "working_placement", "workspace_report",
+    "SingularityReport", "sigma_min_3x3", "singularity_report", "sweep", "sweep_axes",
+    "volume_from_sections", "working_depth", "working_placement", "workspace_report",
 ]

@@ -49,6 +49,15 @@ class DesiredFit:
     radius: float = DESIRED_RADIUS
     height: float = DESIRED_HEIGHT
 
+    @property
+    def shown_depth(self) -> float:
+        """The centre depth to show the cylinder at [m].
+
+        The working depth, or, when the design has no band, the depth where it misses least
+        (the one the report cites).
+        """
+        return self.working_depth if self.meets else self.limits[0].depth
+
     def margins(self) -> dict[str, float]:
         """Smallest distance [m] to each constraint over the cylinder at the working depth."""
         return dict(sorted(self.working.distances.items(), key=lambda kv: kv[1])) \

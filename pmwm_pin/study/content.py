@@ -256,7 +256,9 @@ def _singularity_blocks(c: dict) -> list[rp.Block]:
             f"{sg['min_sigma_serial_desired']:.3f} at {_point(sg['where_min_serial'])} "
             f"(threshold {sg['threshold']:g}); {sg['singular_points_desired']} samples below "
             f"the threshold inside the cylinder, {sg['singular_points_workspace']} reachable "
-            "points of the swept workspace. ")
+            "points of the swept workspace. The whole Jacobian made dimensionless (wrist rows "
+            f"and angular columns scaled by L) has σ_min ≥ {sg['min_sigma_J_desired']:.3f} "
+            f"and condition number ≤ {sg['max_cond_J_desired']:.1f} over the cylinder. ")
     if sg["singular_points_desired"] == 0:
         text += "No singular point falls inside the desired workspace. "
     if sg["nearest_parallel"] is None:

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..jacobian import singularity
+from ..kinematics import ArrayMath, platform_joints
 from ..task import DESIRED_HEIGHT, DESIRED_RADIUS, cylinder_grid
 from .measures import PARALLEL, WRIST, Problem, point_measures_batch
 from .sweep import Sweep
@@ -34,6 +36,8 @@ class SingularityReport:
         min_sigma_parallel_box, where_min_parallel_box: the smallest parallel σ_min anywhere in
             the box (reachable or not) and its point.
         samples_desired: number of cylinder samples.
+        min_sigma_J_desired, max_cond_J_desired: of the whole 6×6 J made dimensionless
+            (:class:`pmwm_pin.jacobian.Singularity`), over the cylinder every 20 mm.
     """
 
     threshold: float
@@ -49,6 +53,8 @@ class SingularityReport:
     min_sigma_parallel_box: float
     where_min_parallel_box: list[float]
     samples_desired: int
+    min_sigma_J_desired: float
+    max_cond_J_desired: float
 
     def as_dict(self) -> dict:
         """The JSON-ready fields (``summary.json``'s ``singularity``)."""
@@ -82,8 +88,13 @@ def singularity_report(prob: Problem, sweep: Sweep, depth: float, *,
         k = int(np.argmin(d))
         nearest, dist = box[singular][k].tolist(), float(d[k])
     kb = int(np.argmin(sig))
+    coarse = cylinder_grid(depth, radius, height, 2 * spacing)
+    rot = tuple(float(x) for x in prob.tool_rotation.ravel())
+    with np.errstate(all="ignore"):
+        joints = np.stack(platform_joints(ArrayMath, prob.geometry, coarse.T.copy(), rot), axis=1)
+    whole = singularity(prob.geometry, joints)
     return SingularityReport(
         prob.sigma_threshold, float(depth), float(par[kp]), float(ser[ks]), pts[kp].tolist(),
         pts[ks].tolist(), int(below.sum()), int((ev.singular & ev.reachable).sum()), nearest,
         dist, float(sig[kb]) if math.isfinite(sig[kb]) else math.nan, box[kb].tolist(),
-        len(pts))
+        len(pts), float(np.nanmin(whole.sigma_min_J)), float(np.max(whole.cond_J)))

@@ -105,6 +105,10 @@ def _plane(ax, prob: Problem, pts: np.ndarray, u: np.ndarray, v: np.ndarray, sha
     sing = ev.singular & ev.reachable  # singular points the joint ranges would allow
     if sing.any():
         ax.plot(pts[sing, coords[0]] * 1e3, pts[sing, coords[1]] * 1e3, "kx", ms=3)
+    par = ev.sigma_parallel < prob.sigma_threshold  # parallel singularities, reachable or not
+    if par.any():
+        ax.plot(pts[par, coords[0]] * 1e3, pts[par, coords[1]] * 1e3, ".", color="#d62728",
+                ms=1.5)
 
 
 def workspace_figure(robot, path: str | Path, *, working_depth: float | None = None,
@@ -178,6 +182,8 @@ def workspace_figure(robot, path: str | Path, *, working_depth: float | None = N
     handles.append(plt.Line2D([], [], color="k", marker=".", ls="", label="boundary by rays"))
     handles.append(plt.Line2D([], [], color="k", marker="x", ls="",
                              label="singular (joint ranges met)"))
+    handles.append(plt.Line2D([], [], color="#d62728", marker=".", ls="",
+                              label="parallel singularity (σ of ∂l/∂O3 < 0.05, any point)"))
     lax.legend(handles=handles, loc="center left", fontsize=9, frameon=False)
     fig.suptitle(f"PMWM design {d.name}: positional workspace of the platform centre O3 "
                  f"(tool at the working orientation)", fontsize=12)

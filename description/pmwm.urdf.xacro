@@ -3,7 +3,7 @@
   PMWM machining robot: a Tricept-like parallel mechanism (three S-P-U actuated legs and a
   passive U-P central axis) carrying a roll-pitch-roll spherical wrist.
 
-  Frames, joint names, zero positions and signs follow shared/design/conventions.md.
+  Frames, joint names, zero positions and signs follow docs/conventions.md of pmwm_pin.
   SI units throughout: m, rad, kg, kg m^2.
 
   The root link is `base_link` = frame {0}: origin at the centre of the central axis' universal

@@ -13,7 +13,7 @@
 #
 # Regenerate a design case of the paper, look at it in meshcat, move the actuators and watch
 # the three loops stay closed, and compare the three cases of Table I side by side.
-# Units are SI (m, rad); frames follow `shared/design/conventions.md`.
+# Units are SI (m, rad); frames follow `docs/conventions.md`.
 
 # %%
 import html

@@ -6,7 +6,7 @@ Quick start::
     robot = pmwm_pin.load("II")          # design case II of the paper
     res = robot.inverse_kinematics(robot.tool_placement(robot.q0))
 
-Units are SI (m, rad, N, N·m, kg, s); frames follow ``shared/design/conventions.md``.
+Units are SI (m, rad, N, N·m, kg, s); frames follow ``docs/conventions.md``.
 """
 
 from .description import urdf, write_urdf

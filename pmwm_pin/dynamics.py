@@ -1,6 +1,6 @@
 """Dynamics of the closed chain: inverse and forward, gravity, inertia, payload, process load.
 
-The paper's future work, with Pinocchio's constraint models (``shared/design/toolchain-notes.md``).
+The paper's future work, with Pinocchio's constraint models.
 Units SI; gravity +9.81 m/s² along z_W, in {0} through the mount tilt (the model's gravity).
 
 Inverse dynamics (:func:`inverse_dynamics`). The loops give ``Jc q̇ = 0`` and

@@ -1,6 +1,6 @@
 """The 6×6 Jacobian of the PMWM, ȧ = J ξ, by the paper's motor vectors and by Pinocchio.
 
-Conventions (``shared/design/conventions.md``): ξ = [v; ω] is the twist of the TCP, v the
+Conventions (``docs/conventions.md``): ξ = [v; ω] is the twist of the TCP, v the
 velocity of O6 and ω the angular velocity, both in base axes {0} (Pinocchio's
 ``LOCAL_WORLD_ALIGNED`` at the ``tool`` frame); ȧ = (l̇1, l̇2, l̇3 [m/s], θ̇4, θ̇5, θ̇6 [rad/s]).
 

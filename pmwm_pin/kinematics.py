@@ -1,6 +1,6 @@
 """Closed-form inverse and Newton forward kinematics of the PMWM, one pose or millions.
 
-The paper's section 3.1 (eq. 1-2) in the conventions of ``shared/design/conventions.md``.
+The paper's section 3.1 (eq. 1-2) in the conventions of ``docs/conventions.md``.
 Everything is expressed in the base frame {0}; lengths in m, angles in rad.
 
 Inverse kinematics (closed form):

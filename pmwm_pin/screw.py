@@ -1,6 +1,6 @@
 """The "screw motion" of the paper's Fig. 4 and 5, with the working load.
 
-Conventions (``shared/design/conventions.md``): the platform centre O3 traces a helix on the
+Conventions (``docs/conventions.md``): the platform centre O3 traces a helix on the
 lateral surface of the desired cylinder at its working placement, radius 0.3 m, from
 z_c - 0.2 m to z_c + 0.2 m, 2 turns, 401 samples, starting at angle 0 on +x0. The tool is held
 at the working orientation R06 = Ry(45°). The tool pushes on the work with 10 kN along its own

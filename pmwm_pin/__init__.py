@@ -20,6 +20,7 @@ from .exceptions import (
     SingularConfiguration,
     Unreachable,
 )
+from .export import export, load_bundle
 from .registry import register_with_example_robot_data
 from .robot import Robot, load
 
@@ -34,7 +35,9 @@ __all__ = [
     "Robot",
     "SingularConfiguration",
     "Unreachable",
+    "export",
     "load",
+    "load_bundle",
     "register_with_example_robot_data",
     "urdf",
     "write_urdf",

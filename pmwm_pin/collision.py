@@ -18,10 +18,12 @@ import pinocchio as pin
 from .description import MESH_DIR
 
 
-def build_collision_model(model: pin.Model, urdf_xml: str, srdf_xml: str) -> pin.GeometryModel:
+def build_collision_model(model: pin.Model, urdf_xml: str, srdf_xml: str,
+                          mesh_dir: str | None = None) -> pin.GeometryModel:
     """Collision geometry of ``urdf_xml`` with every pair but the SRDF's disabled ones."""
     geom = pin.buildGeomFromUrdfString(model, urdf_xml, pin.GeometryType.COLLISION,
-                                       package_dirs=[str(MESH_DIR)])
+                                       package_dirs=[str(MESH_DIR if mesh_dir is None
+                                                         else mesh_dir)])
     geom.addAllCollisionPairs()
     pin.removeCollisionPairsFromXML(model, geom, srdf_xml)
     return geom

@@ -46,22 +46,29 @@ class LoopClosure:
     frame2: str
 
 
-def _render(path: Path, design: Design) -> str:
+def _render(path: Path, design: Design, mesh_dir: str | None = None) -> str:
     import xacro
 
     if not path.is_file():
         raise DescriptionError(f"description source not found: {path}")
+    mappings = dict(design.xacro_args())
+    if mesh_dir is not None:
+        mappings["mesh_dir"] = mesh_dir
     try:
-        doc = xacro.process_file(str(path), mappings=dict(design.xacro_args()))
+        doc = xacro.process_file(str(path), mappings=mappings)
     except Exception as exc:  # xacro raises bare Exceptions and XacroExceptions
         raise DescriptionError(f"xacro failed on {path.name}: {exc}") from exc
     return doc.toprettyxml(indent="  ")
 
 
 @functools.lru_cache(maxsize=32)
-def urdf(design: Design | None = None) -> str:
-    """URDF of ``design`` (default: case II) as a string; mesh paths are absolute."""
-    return _render(URDF_XACRO, design or Design.case("II"))
+def urdf(design: Design | None = None, mesh_dir: str | None = None) -> str:
+    """URDF of ``design`` (default: case II) as a string.
+
+    Mesh paths are absolute (the package's meshes) unless ``mesh_dir`` gives the prefix of
+    every mesh file name (``"meshes"`` for paths relative to the URDF's folder).
+    """
+    return _render(URDF_XACRO, design or Design.case("II"), mesh_dir)
 
 
 @functools.lru_cache(maxsize=32)

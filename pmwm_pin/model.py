@@ -44,13 +44,21 @@ class PmwmModel(RobotWrapper):
         reference_configurations: the SRDF's named states as closed configurations.
     """
 
-    def __init__(self, design: Design):
+    def __init__(self, design: Design, *, urdf_xml: str | None = None,
+                 srdf_xml: str | None = None, mesh_dir: str | None = None):
+        """Build ``design`` from its xacro, or from given XML (a bundle's) of that design.
+
+        ``mesh_dir``: the folder relative mesh paths of ``urdf_xml`` resolve against
+        (default the package's meshes).
+        """
         if not isinstance(design, Design):
             raise InvalidInput("design", f"expected a Design, got {type(design).__name__}")
-        urdf_xml = description.urdf(design)
-        srdf_xml = description.srdf(design)
+        urdf_xml = description.urdf(design) if urdf_xml is None else urdf_xml
+        srdf_xml = description.srdf(design) if srdf_xml is None else srdf_xml
+        self.mesh_dir = str(description.MESH_DIR if mesh_dir is None else mesh_dir)
         model = pin.buildModelFromXML(urdf_xml)
-        collision_model = collision.build_collision_model(model, urdf_xml, srdf_xml)
+        collision_model = collision.build_collision_model(model, urdf_xml, srdf_xml,
+                                                          self.mesh_dir)
         world = model.frames[model.getFrameId("world")]
         model.gravity = pin.Motion(world.placement.rotation @ GRAVITY_W, np.zeros(3))
         closures = closure.build_closures(model, description.loop_closures(urdf_xml))
@@ -94,7 +102,7 @@ class PmwmModel(RobotWrapper):
         if self.__dict__.get("_visual_model") is None:
             self._visual_model = pin.buildGeomFromUrdfString(
                 self.model, self.urdf, pin.GeometryType.VISUAL,
-                package_dirs=[str(description.MESH_DIR)])
+                package_dirs=[self.mesh_dir])
         return self._visual_model
 
     @visual_model.setter

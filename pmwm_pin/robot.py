@@ -38,11 +38,11 @@ class Robot(PmwmModel):
     ``q0_source`` says which, ``q0_depth`` gives the depth of O3 there [m].
     """
 
-    def __init__(self, design: Design, *, q0: str = "working"):
+    def __init__(self, design: Design, *, q0: str = "working", **xml):
         if q0 not in ("working", "reference"):
             raise InvalidInput("q0", f"{q0!r} is not 'working' or 'reference'")
         self._q0_pending = False
-        super().__init__(design)  # sets the SRDF's reference q0
+        super().__init__(design, **xml)  # sets the SRDF's reference q0
         self._q0_pending = q0 == "working"
         self._q0_source = _REFERENCE
 

@@ -46,7 +46,8 @@ def robot(robots, case):
 
 # System packages that pip cannot bring. Without one, its tests are skipped with the way to
 # install it; .ci/run installs them all and sets PMWM_REQUIRE_SYSTEM=1, so CI never skips.
-SYSTEM_TOOLS = {"chromium": ("chromium", "apt-get install chromium")}
+SYSTEM_TOOLS = {"chromium": ("chromium", "apt-get install chromium"),
+                "check_urdf": ("check_urdf", "apt-get install liburdfdom-tools")}
 
 
 def system_tool(name):
@@ -64,6 +65,11 @@ def system_tool(name):
 @pytest.fixture(scope="session")
 def chromium():
     return system_tool("chromium")
+
+
+@pytest.fixture(scope="session")
+def check_urdf():
+    return system_tool("check_urdf")
 
 
 def _random_configurations(robot, rng, n):

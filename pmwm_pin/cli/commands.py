@@ -184,6 +184,19 @@ def workspace(args: argparse.Namespace) -> int:
     return 0
 
 
+def export(args: argparse.Namespace) -> int:
+    """``pmwm export``: the relocatable description bundle of a design."""
+    from ..export import export as write_bundle
+    from ..files import check_output_folder
+
+    design = design_from(args)
+    check_output_folder(args.output, "export", replace=True)
+    folder = write_bundle(design, args.output, mjcf=not args.no_mjcf)
+    print(f"wrote {folder} (pmwm.urdf, pmwm.srdf, meshes/, closures.yaml"
+          f"{'' if args.no_mjcf else ', pmwm.xml'}, design.json, README.md)")
+    return 0
+
+
 def view(args: argparse.Namespace) -> int:
     """``pmwm view``: meshcat, live or as a page."""
     import contextlib

@@ -107,6 +107,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
     p.set_defaults(func=commands.optimize)
 
+    p = sub.add_parser("export", help="write a relocatable description bundle (URDF, SRDF, "
+                       "meshes, closures.yaml, MJCF)", parents=[design])
+    p.add_argument("--output", required=True, help="bundle folder (replaced only if pmwm "
+                   "made it) (required)")
+    p.add_argument("--no-mjcf", action="store_true", help="skip the MuJoCo model (default: "
+                   "written)")
+    p.set_defaults(func=commands.export)
+
     p = sub.add_parser("view", help="meshcat: the robot playing the screw motion",
                        parents=[design])
     p.add_argument("--html", help="write a self-contained page with the animation and exit; "

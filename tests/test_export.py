@@ -1,0 +1,197 @@
+"""The bundle outside Python: moved, then read by urdfdom, yourdfpy, Pinocchio, MuJoCo and us."""
+
+import shutil
+import subprocess
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+import pmwm_pin
+from pmwm_pin import closure, description, dynamics, mjcf
+from pmwm_pin.cli import main
+from pmwm_pin.exceptions import DescriptionError, OutputError
+from pmwm_pin.kinematics import ACTUATED_NAMES, JOINT_NAMES
+
+
+@pytest.fixture(scope="module")
+def bundle(tmp_path_factory):
+    """Case II exported, then moved to another folder (so no absolute path can survive)."""
+    first = tmp_path_factory.mktemp("made") / "pmwm_II"
+    pmwm_pin.export(pmwm_pin.Design.case("II"), first)
+    moved = tmp_path_factory.mktemp("moved") / "elsewhere"
+    shutil.move(str(first), moved)
+    assert not first.exists()
+    return moved
+
+
+def test_the_bundle_holds_its_files(bundle):
+    names = {p.name for p in bundle.iterdir()}
+    assert {"pmwm.urdf", "pmwm.srdf", "meshes", "closures.yaml", "pmwm.xml", "design.json",
+            "README.md", ".pmwm-manifest.json"} == names
+    assert {p.name for p in (bundle / "meshes").iterdir()} == {
+        p.name for p in description.MESH_DIR.glob("*.stl")}
+    assert "filename=\"meshes/" in (bundle / "pmwm.urdf").read_text()
+    assert "/" + str(description.MESH_DIR).strip("/") not in (bundle / "pmwm.urdf").read_text()
+
+
+def test_urdfdom_checks_the_moved_urdf(bundle, check_urdf):
+    res = subprocess.run([check_urdf, str(bundle / "pmwm.urdf")], capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "Successfully Parsed XML" in res.stdout and "root Link: base_link" in res.stdout
+
+
+def test_yourdfpy_finds_every_mesh(bundle):
+    import yourdfpy
+
+    urdf = yourdfpy.URDF.load(str(bundle / "pmwm.urdf"), load_meshes=True,
+                              build_scene_graph=True)
+    assert urdf.validate_filenames()
+    meshes = [v.geometry.mesh.filename for link in urdf.robot.links for v in link.visuals
+              if v.geometry.mesh is not None]
+    in_file = (bundle / "pmwm.urdf").read_text().count("<mesh ")
+    assert len(meshes) == in_file > 10 and all((bundle / m).is_file() for m in meshes)
+    assert set(urdf.actuated_joint_names) >= set(JOINT_NAMES)
+
+
+def test_pinocchio_builds_model_and_geometry_from_the_moved_bundle(bundle):
+    model = pin.buildModelFromUrdf(str(bundle / "pmwm.urdf"))
+    visual = pin.buildGeomFromUrdf(model, str(bundle / "pmwm.urdf"), pin.GeometryType.VISUAL,
+                                   package_dirs=[str(bundle)])
+    assert model.nq == 24 and visual.ngeoms == 26
+
+
+def test_load_bundle_gives_the_same_robot(bundle, robots):
+    ours, theirs = pmwm_pin.load_bundle(bundle), robots["II"]
+    assert ours.visual_model.ngeoms == 26  # meshes from the moved folder
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        a = theirs.inverse_kinematics(theirs.tool_placement(theirs.q0)).a + rng.normal(0, 0.01, 6)
+        f1, f2 = ours.forward_kinematics(a), theirs.forward_kinematics(a)
+        assert np.abs(f1.pose.homogeneous - f2.pose.homogeneous).max() < 1e-12
+        i1, i2 = ours.inverse_kinematics(f1.pose), theirs.inverse_kinematics(f2.pose)
+        assert np.abs(i1.q - i2.q).max() < 1e-12
+        assert np.abs(ours.jacobian(i1.q) - theirs.jacobian(i2.q)).max() < 1e-12
+        assert np.abs(ours.jacobian(i1.q, method="pinocchio")
+                      - theirs.jacobian(i2.q, method="pinocchio")).max() < 1e-12
+    assert np.abs(ours.q0 - theirs.q0).max() < 1e-12
+
+
+def test_a_hand_edited_bundle_is_refused(tmp_path):
+    folder = pmwm_pin.export(pmwm_pin.Design.case("I"), tmp_path / "b", mjcf=False)
+    urdf = folder / "pmwm.urdf"
+    urdf.write_text(urdf.read_text().replace('effort="20000"', 'effort="1"'))
+    with pytest.raises(DescriptionError, match="changed after export"):
+        pmwm_pin.load_bundle(folder)
+    with pytest.raises(DescriptionError, match="not a pmwm bundle"):
+        pmwm_pin.load_bundle(tmp_path)
+
+
+def test_closures_yaml_matches_the_loader(bundle, robots):
+    data = yaml.safe_load((bundle / "closures.yaml").read_text())
+    assert data["type"] == ["6d", "6d", "6d"] and data["name_mot"] == list(ACTUATED_NAMES)
+    model = robots["II"].model
+    loops = [description.LoopClosure(f"loop{k}", "6D", a, b)
+             for k, (a, b) in enumerate(data["closed_loop"])]
+    assert all(model.existFrame(f) for pair in data["closed_loop"] for f in pair)
+    built = closure.build_closures(model, loops)
+    for ours, theirs in zip(built.rigid_models, robots["II"].closures.rigid_models, strict=True):
+        assert (ours.joint1_id, ours.joint2_id) == (theirs.joint1_id, theirs.joint2_id)
+        assert ours.joint1_placement.isApprox(theirs.joint1_placement, 1e-15)
+        assert ours.joint2_placement.isApprox(theirs.joint2_placement, 1e-15)
+
+
+# ---------------------------------------------------------------------------- MuJoCo
+@pytest.fixture(scope="module")
+def mj(bundle):
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_path(str(bundle / "pmwm.xml"))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("q0").id)
+    mujoco.mj_forward(model, data)
+    return model, data, pmwm_pin.load_bundle(bundle)
+
+
+def test_mujoco_has_the_same_bodies_masses_and_mass_matrix(mj):
+    import mujoco
+
+    model, data, robot = mj
+    assert model.njnt == 24 and model.nu == 6 and model.neq == 3
+    assert model.body_mass.sum() == pytest.approx(sum(i.mass for i in robot.model.inertias),
+                                                  abs=1e-9)
+    q = mjcf.q_from_qpos(model, robot, data.qpos)
+    assert np.abs(q - robot.q0).max() < 1e-12
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    crba = pin.crba(robot.model, robot.data, robot.q0)
+    crba = np.triu(crba) + np.triu(crba, 1).T
+    dofs = [model.jnt_dofadr[model.joint(n).id] for n in JOINT_NAMES]
+    assert np.abs(full[np.ix_(dofs, dofs)] - crba[np.ix_(robot.v_index, robot.v_index)]).max() \
+        < 1e-9
+    assert np.abs(model.opt.gravity - robot.model.gravity.linear).max() < 1e-12
+    assert np.abs(data.body("tool").xpos - robot.tool_placement(robot.q0).translation).max() \
+        < 1e-12
+    for a, b in mjcf.LOOPS:  # the loops hold at the keyframe
+        assert np.abs(data.site(f"{a}_site").xpos - data.site(f"{b}_site").xpos).max() < 1e-9
+        assert np.abs(data.site(f"{a}_site").xmat - data.site(f"{b}_site").xmat).max() < 1e-9
+
+
+def test_mujoco_holds_still_under_the_projects_gravity_compensation(mj):
+    import mujoco
+
+    model, data, robot = mj
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("q0").id)
+    mujoco.mj_forward(model, data)
+    rest = dynamics.Motion(robot.q0, np.zeros(robot.model.nv), np.zeros(robot.model.nv))
+    data.ctrl[:] = dynamics.inverse_dynamics(robot, rest).efforts
+    start = data.body("tool").xpos.copy()
+    for _ in range(int(round(1.0 / model.opt.timestep))):
+        mujoco.mj_step(model, data)
+    assert np.linalg.norm(data.body("tool").xpos - start) < 1e-4  # 0.1 mm in 1 s
+
+
+def test_mujoco_follows_the_screw_motion_under_the_projects_efforts(mj):
+    """Feed-forward inverse dynamics along 0.2 s of the screw motion: MuJoCo's actuated
+    coordinates follow the planned ones."""
+    import mujoco
+
+    from pmwm_pin.screw import HelixTrajectory
+    from pmwm_pin.workspace import working_depth
+
+    model, _, robot = mj
+    depth = working_depth(robot)
+    traj = HelixTrajectory(robot, depth, 0.1)
+    t = np.arange(0.0, 0.2 + 1e-12, model.opt.timestep)
+    q = traj.configurations(t)
+    a, rates, accel = traj.actuated(t)
+    data = mujoco.MjData(model)
+    start = dynamics.complete_motion(robot, q[0], rates[0], accel[0])
+    data.qpos[:] = mjcf.qpos_from_q(model, robot, q[0])
+    for k, name in enumerate(JOINT_NAMES):
+        data.qvel[model.jnt_dofadr[model.joint(name).id]] = start.v[robot.v_index[k]]
+    mujoco.mj_forward(model, data)
+    worst = 0.0
+    for k in range(len(t) - 1):
+        motion = dynamics.complete_motion(robot, q[k], rates[k], accel[k])
+        data.ctrl[:] = dynamics.inverse_dynamics(robot, motion).efforts
+        mujoco.mj_step(model, data)
+        got = robot.joints_from_q(mjcf.q_from_qpos(model, robot, data.qpos))
+        worst = max(worst, float(np.abs(got[[JOINT_NAMES.index(n) for n in ACTUATED_NAMES[:3]]]
+                                        - a[k + 1, :3]).max()))
+    assert worst < 1e-4, worst  # 0.1 mm over 0.2 s, open loop
+
+
+def test_cli_export_follows_the_write_rule(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["export", "--case", "III", "--output", "b", "--no-mjcf"]) == 0
+    assert main(["export", "--case", "III", "--output", "b", "--no-mjcf"]) == 0  # ours: replaced
+    (tmp_path / "b" / "notes.txt").write_text("mine")
+    assert main(["export", "--output", "b"]) == 2
+    assert "notes.txt" in capsys.readouterr().err
+    with pytest.raises(OutputError):
+        pmwm_pin.export(pmwm_pin.Design.case("II"), tmp_path / "b")
+    assert (tmp_path / "b" / "notes.txt").read_text() == "mine"

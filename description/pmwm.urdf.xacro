@@ -57,6 +57,10 @@
   <xacro:arg name="leg_efficiency" default="0.9"/>
   <xacro:arg name="wrist_gear_ratio" default="100.0"/>
   <xacro:arg name="wrist_efficiency" default="0.85"/>
+  <!-- acceleration limits of the actuated joints [m/s^2, rad/s^2]: URDF has no element for
+       them; pmwm_pin's path timing (pmwm nc) uses them beside <limit velocity> -->
+  <xacro:arg name="leg_accel_limit" default="5.0"/>
+  <xacro:arg name="wrist_accel_limit" default="20.0"/>
   <!-- where the meshes are; by default the absolute path of meshes/ beside this file -->
   <xacro:arg name="mesh_dir" default="${xacro.abs_filename('meshes')}"/>
 

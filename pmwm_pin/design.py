@@ -64,6 +64,8 @@ class Design:
         leg_efficiency: of the screw and its stage together (0.9, a ground ball screw).
         wrist_gear_ratio: motor turns per wrist-joint turn (100:1, a strain-wave gear).
         wrist_efficiency: of the wrist gears (0.85).
+        leg_accel_limit: largest leg acceleration [m/s²] (5, a ball-screw axis of this size).
+        wrist_accel_limit: largest wrist-joint acceleration [rad/s²] (20).
     """
 
     r_B: float = 0.5
@@ -95,6 +97,8 @@ class Design:
     leg_efficiency: float = 0.9
     wrist_gear_ratio: float = 100.0
     wrist_efficiency: float = 0.85
+    leg_accel_limit: float = 5.0
+    wrist_accel_limit: float = 20.0
     name: str = field(default="custom", compare=False)
 
     # ----------------------------------------------------------------- construction
@@ -207,7 +211,8 @@ MASS_LIMIT = 10_000.0
 #: Bounds of the drive-train parameters: (lower, excluded), (upper, included).
 _DRIVE_LIMITS = {"leg_screw_lead": (0.0, 0.1), "leg_gear_ratio": (0.0, 1000.0),
                  "leg_efficiency": (0.0, 1.0), "wrist_gear_ratio": (0.0, 10_000.0),
-                 "wrist_efficiency": (0.0, 1.0)}
+                 "wrist_efficiency": (0.0, 1.0), "leg_accel_limit": (0.0, 1000.0),
+                 "wrist_accel_limit": (0.0, 10_000.0)}
 
 
 def _check_positive(name: str, value: object) -> float:

@@ -47,13 +47,21 @@ def robot(robots, case):
 # System packages that pip cannot bring. Without one, its tests are skipped with the way to
 # install it; .ci/run installs them all and sets PMWM_REQUIRE_SYSTEM=1, so CI never skips.
 SYSTEM_TOOLS = {"chromium": ("chromium", "apt-get install chromium"),
-                "check_urdf": ("check_urdf", "apt-get install liburdfdom-tools")}
+                "check_urdf": ("check_urdf", "apt-get install liburdfdom-tools"),
+                "rs274": ("rs274", "sudo tools/install_rs274.sh (LinuxCNC's rs274)")}
 
 
 def system_tool(name):
     """The path of a system tool, or a skip (a failure under PMWM_REQUIRE_SYSTEM=1)."""
     command, install = SYSTEM_TOOLS[name]
     path = shutil.which(command)
+    if name == "rs274":
+        from pmwm_pin.nc import InterpreterMissing, find_rs274
+
+        try:
+            path = find_rs274()[0]
+        except InterpreterMissing:
+            path = None
     if path:
         return path
     reason = f"needs Debian's {name}: {install} (.ci/run installs it)"
@@ -70,6 +78,11 @@ def chromium():
 @pytest.fixture(scope="session")
 def check_urdf():
     return system_tool("check_urdf")
+
+
+@pytest.fixture(scope="session")
+def rs274():
+    return system_tool("rs274")
 
 
 def _random_configurations(robot, rng, n):

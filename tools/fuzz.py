@@ -32,7 +32,7 @@ NUMBERS = ["0", "-0", "1", "-1", "0.5", "1.3", "2.5", "1e-9", "1e308", "-1e308",
 ALWAYS_BAD = ["nan", "inf", "-inf", "abc", "1+2j"]
 PATHS = ["out.file", "mine", "mine.txt", "pipe", "/nonexistent/x", ".", "..", "/dev/null",
          "/dev/full", "link", "x.png", "x.pdf", "x.jpg", "cfg.toml", "cfg.yaml"]
-SLOW = {"workspace", "dynamics", "optimize", "study", "view"}
+SLOW = {"workspace", "dynamics", "optimize", "study", "view", "export", "nc"}
 
 
 def _commands():

@@ -29,9 +29,10 @@ def _on_sigterm(signum, frame) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``pmwm``; returns the exit code.
 
-    0 on success; 2 on bad input or failure (one line on stderr, nothing written); 130 on
-    Ctrl-C and 143 on SIGTERM (one line; temporary files removed, servers stopped); 141,
-    silently, when the reader of the output went away (``pmwm ... | head -1``).
+    0 on success (``pmwm nc``: 1 when the robot cannot run the program); 2 on bad input or
+    failure (one line on stderr, nothing written); 130 on Ctrl-C and 143 on SIGTERM (one
+    line; temporary files removed, servers stopped); 141, silently, when the reader of the
+    output went away (``pmwm ... | head -1``).
     """
     import signal
     import threading

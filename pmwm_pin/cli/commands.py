@@ -197,6 +197,38 @@ def export(args: argparse.Namespace) -> int:
     return 0
 
 
+def nc(args: argparse.Namespace) -> int:
+    """``pmwm nc``: an NC program or CAM points through the robot (0 runs, 1 cannot, 2 bad)."""
+    from pathlib import Path
+
+    from .. import nc as machining
+    from ..files import check_output_folder
+    from ..robot import load
+
+    tol = bounded("--tolerance", args.tolerance, 0.0, 10.0, lo_open=True) * 1e-3
+    rapid = bounded("--rapid", args.rapid, 0.0, MAX_FEED, lo_open=True)
+    origin = np.array([bounded("--origin", v, -1e4, 1e4) for v in args.origin]) * 1e-3
+    rotate = math.radians(bounded("--rotate", args.rotate, -360.0, 360.0))
+    check_output_folder(args.output, "nc", replace=True)
+    program = Path(args.program)
+    if program.suffix.lower() == ".csv":
+        path = machining.from_csv(program)
+    else:
+        path = machining.from_calls(machining.canonical(program), tolerance=tol,
+                                    source=str(program))
+    res = machining.analyse(load(design_from(args)), path, origin=origin, rotate=rotate,
+                            rapid_speed=rapid, collision=not args.no_collision)
+    folder = machining.write_results(res, args.output)
+    for line in machining.analysis.failure_lines(res):
+        print(line)
+    if res.reachable:
+        print(f"runs: {res.path.moves} moves, cycle time {res.cycle_time:.2f} s (programmed "
+              f"{res.programmed_time:.2f} s); results in {folder}")
+        return 0
+    print(f"cannot run: {len(res.failures)} failing lines; results in {folder}")
+    return 1
+
+
 def view(args: argparse.Namespace) -> int:
     """``pmwm view``: meshcat, live or as a page."""
     import contextlib

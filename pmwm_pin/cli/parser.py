@@ -115,6 +115,24 @@ def build_parser() -> argparse.ArgumentParser:
                    "written)")
     p.set_defaults(func=commands.export)
 
+    p = sub.add_parser("nc", help="run an RS274NGC program (LinuxCNC's rs274) or a CSV of CAM "
+                       "points through the robot", parents=[design])
+    p.add_argument("program", help="the program (.ngc, .nc, …) or CAM points (.csv: x, y, z "
+                   "[mm], optional i, j, k, feed [mm/min])")
+    p.add_argument("--output", default="nc", help="results folder; default nc/")
+    p.add_argument("--origin", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                   metavar=("X", "Y", "Z"), help="program zero from the working TCP [mm, along "
+                   "{P}]; default 0 0 0")
+    p.add_argument("--rotate", type=float, default=0.0, help="part rotation about z_P [deg]; "
+                   "default 0")
+    p.add_argument("--tolerance", type=float, default=0.01, help="chordal tolerance of arcs "
+                   "[mm]; default 0.01")
+    p.add_argument("--rapid", type=float, default=0.5, help="rapid speed of the TCP [m/s]; "
+                   "default 0.5")
+    p.add_argument("--no-collision", action="store_true", help="skip the coal checks "
+                   "(default: checked)")
+    p.set_defaults(func=commands.nc)
+
     p = sub.add_parser("view", help="meshcat: the robot playing the screw motion",
                        parents=[design])
     p.add_argument("--html", help="write a self-contained page with the animation and exit; "

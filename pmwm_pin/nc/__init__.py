@@ -1,0 +1,14 @@
+"""Machining programs on the robot: RS274NGC (through LinuxCNC's ``rs274``) or CAM points.
+
+:mod:`.interpreter` runs LinuxCNC's interpreter into canonical calls tied to their lines;
+:mod:`.toolpath` discretises them (or a CSV of CAM points) in the workpiece frame {P};
+:mod:`.analysis` places the part, solves every point and checks it, times the path and
+writes the results.
+"""
+
+from .analysis import NcResult, analyse, write_results
+from .interpreter import InterpreterMissing, canonical, find_rs274
+from .toolpath import ToolPath, from_calls, from_csv
+
+__all__ = ["InterpreterMissing", "NcResult", "ToolPath", "analyse", "canonical", "find_rs274",
+           "from_calls", "from_csv", "write_results"]

@@ -1,0 +1,264 @@
+"""A tool path on a design: placement, every point solved and checked, timing, the results.
+
+Placement (docs/conventions.md, workpiece frame {P}): x_P = x_W, y_P = -y_W, z_P = -z_W, so
+R_0P = Ry(mount_tilt) · diag(1, -1, -1) in {0}. Program zero sits at the TCP of the working
+placement, moved by ``origin`` [m, along {P}]; ``rotate`` [rad] turns the part about z_P. The
+tool axis z6 is -z_P for a 3-axis program (the working orientation); a CAM axis tilts the
+working orientation by the smallest rotation onto it, so the tool roll keeps its working
+value; the wrist branch nearest to the working solution is taken.
+
+Every point is solved by the batched closed-form inverse kinematics and checked against
+every joint range, both singularity thresholds (σ_min of ∂l/∂O3, and of the wrist) and
+self-collision (coal). A failure names the program line, its N word, the constraint that
+binds and by how much.
+
+Timing: the programmed time runs the feeds at F and the rapids at ``rapid_speed``; the
+achievable time comes from TOPP-RA (``toppra``) along the path's arc length, under each
+actuated joint's velocity limit (the description's ``<limit velocity>``) and acceleration
+limit (``leg_accel_limit``, ``wrist_accel_limit``), the TCP speed kept at most F on feed
+moves and ``rapid_speed`` on rapids.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from ..kinematics import ACTUATED_COLUMNS, COLUMN, JOINT_NAMES
+from ..task import working_rotation
+from .toolpath import ToolPath
+
+RAPID_SPEED = 0.5  #: default rapid speed of the TCP [m/s]
+
+
+def workpiece_rotation(design, rotate: float = 0.0) -> np.ndarray:
+    """R_0P (3, 3) of the workpiece frame {P} in {0}, the part turned by ``rotate`` about z_P."""
+    c, s = math.cos(design.mount_tilt), math.sin(design.mount_tilt)
+    ry = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    cz, sz = math.cos(rotate), math.sin(rotate)
+    rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
+    return ry @ np.diag([1.0, -1.0, -1.0]) @ rz
+
+
+def _onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Smallest rotations (N, 3, 3) taking unit vectors a (3,) onto b (N, 3) (Rodrigues)."""
+    v = np.cross(a, b)
+    c = b @ a
+    vx = np.zeros((len(b), 3, 3))
+    vx[:, 0, 1], vx[:, 0, 2], vx[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+    vx[:, 1, 0], vx[:, 2, 0], vx[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(c > -1 + 1e-12, 1.0 / (1.0 + c), 0.0)
+    return np.eye(3)[None] + vx + vx @ vx * k[:, None, None]
+
+
+@dataclass
+class NcResult:
+    """The analysis of a tool path on a design (SI units, base frame {0})."""
+
+    path: ToolPath
+    positions: np.ndarray  # (N, 3) TCP in {0}
+    rotations: np.ndarray  # (N, 3, 3) R06
+    joints: np.ndarray  # (N, 24)
+    q: np.ndarray  # (N, nq)
+    clearance: np.ndarray  # (N,) smallest margin (m or rad, or σ below threshold)
+    failures: list[dict] = field(default_factory=list)
+    collisions: int = 0
+    min_sigma: float = math.nan
+    programmed_time: float = math.nan
+    cycle_time: float | None = None
+    times: np.ndarray | None = None  # (N,) the timed path [s]
+    feed_limited: float = 0.0  # share of the path where F, not the actuators, sets the speed
+
+    @property
+    def reachable(self) -> bool:
+        """Whether the robot can run the whole path."""
+        return not self.failures
+
+    def summary(self) -> dict:
+        """``summary.json``'s content."""
+        return {"program": self.path.source, "moves": self.path.moves,
+                "points": len(self.positions), "reachable": self.reachable,
+                "failures": self.failures, "cycle_time_s": self.cycle_time,
+                "programmed_time_s": self.programmed_time, "min_sigma": self.min_sigma,
+                "collisions": self.collisions, "feed_limited_share": self.feed_limited,
+                "peak_leg_force_N": None, "max_deflection_m": None}
+
+
+def _place(robot, path: ToolPath, origin: np.ndarray, rotate: float):
+    r0p = workpiece_rotation(robot.design, rotate)
+    home = robot.tool_placement(robot.q0)
+    positions = home.translation + (path.points + origin) @ r0p.T
+    base = working_rotation()
+    rotations = _onto(base[:, 2], path.axes @ r0p.T) @ base
+    return positions, rotations, robot.inverse_kinematics(home).a
+
+
+def _failures(robot, path: ToolPath, joints, violated, par, wrist, hit, threshold) -> list[dict]:
+    """The first failing constraint of each failing line, with the worst excess on it."""
+    out, seen = [], {}
+    lo, hi = robot.lower, robot.upper
+    for k in np.flatnonzero(violated.any(axis=1) | (par < threshold) | (wrist < threshold)
+                            | hit):
+        if violated[k].any():
+            j = int(np.argmax(violated[k] * np.maximum(joints[k] - hi, lo - joints[k])
+                              + np.where(np.isnan(joints[k]), np.inf, 0.0)))
+            v = joints[k, j]
+            side = "upper" if v > hi[j] else "lower"
+            excess = float(v - hi[j] if side == "upper" else lo[j] - v)
+            name = f"{JOINT_NAMES[j]} {side}"
+            unit = "m" if JOINT_NAMES[j].endswith("_slide") else "rad"
+        elif hit[k]:
+            name, excess, unit = "self-collision", 0.0, ""
+        else:
+            which = "parallel" if par[k] < threshold else "wrist"
+            name = f"{which} singularity"
+            excess, unit = float(threshold - min(par[k], wrist[k])), "σ"
+        line = int(path.line[k])
+        if line in seen and seen[line]["excess"] >= excess:
+            continue
+        entry = {"line": line, "n": str(path.n[k]) or None, "joint": name,
+                 "excess": excess if math.isfinite(excess) else None, "unit": unit}
+        if line in seen:
+            out[seen[line]["index"]] = entry
+        else:
+            out.append(entry)
+        seen[line] = {"excess": excess, "index": len(out) - 1}
+    return out
+
+
+def analyse(robot, path: ToolPath, *, origin=(0.0, 0.0, 0.0), rotate: float = 0.0,
+            rapid_speed: float = RAPID_SPEED, collision: bool = True) -> NcResult:
+    """Place ``path`` on ``robot``, solve and check every point, time the path."""
+    from ..collision import in_collision_batch
+    from ..workspace import SIGMA_THRESHOLD, Problem, point_measures
+    from ..workspace.measures import PARALLEL
+
+    origin = np.asarray(origin, float)
+    positions, rotations, start = _place(robot, path, origin, rotate)
+    ik = robot.inverse_kinematics_batch(positions, rotations,
+                                        previous=np.tile(start, (len(positions), 1)))
+    joints = ik.joints
+    t1, t2, t3 = (joints[:, COLUMN[n]] for n in ("central_ux", "central_uy", "central_slide"))
+    o3 = t3[:, None] * np.column_stack([np.sin(t2), -np.sin(t1) * np.cos(t2),
+                                        np.cos(t1) * np.cos(t2)])
+    prob = Problem.from_robot(robot)
+    with np.errstate(all="ignore"):
+        par = np.nan_to_num(point_measures(prob, o3.T.copy())[PARALLEL], nan=0.0)
+        wrist = np.sqrt(np.maximum(1.0 - np.abs(np.cos(joints[:, COLUMN["wrist_pitch"]])), 0))
+    q = robot.q_from_joints(np.nan_to_num(joints))
+    hit = np.zeros(len(q), bool)
+    if collision and ik.reachable.any():
+        hit[ik.reachable] = in_collision_batch(robot, q[ik.reachable])
+    failures = _failures(robot, path, joints, ik.violated, par, wrist, hit, SIGMA_THRESHOLD)
+    margin = np.minimum(joints - robot.lower, robot.upper - joints).min(axis=1)
+    res = NcResult(path, positions, rotations, joints, q, np.nan_to_num(margin, nan=-np.inf),
+                   failures, int(hit.sum()), float(np.min(np.minimum(par, wrist))),
+                   path.programmed_time(rapid_speed))
+    if res.reachable:
+        _time(robot, res, rapid_speed)
+    return res
+
+
+def _time(robot, res: NcResult, rapid_speed: float) -> None:
+    """TOPP-RA along the arc length: actuator velocity and acceleration limits, speed ≤ F."""
+    import toppra as ta
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    path = res.path
+    s = np.cumsum(path.lengths)
+    keep = np.concatenate([[True], np.diff(s) > 1e-9])  # strictly increasing knots
+    s, a = s[keep], res.joints[keep][:, ACTUATED_COLUMNS]
+    if len(s) < 2:
+        res.cycle_time, res.times = 0.0, np.zeros(len(res.positions))
+        return
+    cap = np.where(path.rapid, rapid_speed, path.speed)[keep]
+    way = np.column_stack([a, s])  # s itself is a coordinate: its speed is the TCP speed
+    spline = ta.SplineInterpolator(s, way)
+    vel = np.abs(robot.model.velocityLimit[robot.v_index[ACTUATED_COLUMNS]])
+    d = robot.design
+    acc = np.array([d.leg_accel_limit] * 3 + [d.wrist_accel_limit] * 3)
+
+    def vlim(x):  # the cap of the moves at arc length x (the smaller one at a junction)
+        lo = min(max(int(np.searchsorted(s, x, "left")), 1), len(s) - 1)
+        hi = min(max(int(np.searchsorted(s, x, "right")), 1), len(s) - 1)
+        c = float(min(cap[lo], cap[hi]))
+        return np.column_stack([-np.append(vel, c), np.append(vel, c)])
+
+    cons = [constraint.JointVelocityConstraintVarying(vlim),
+            constraint.JointAccelerationConstraint(np.column_stack(
+                [-np.append(acc, 1e6), np.append(acc, 1e6)]))]
+    grid = s if len(s) <= 20_000 else np.linspace(s[0], s[-1], 20_000)
+    solver = algo.TOPPRA(cons, spline, gridpoints=grid, parametrizer="ParametrizeConstAccel")
+    traj = solver.compute_trajectory()
+    if traj is None:
+        raise InvalidInput("path", "TOPP-RA found no time parameterisation")
+    tt = np.linspace(0, traj.duration, max(2, len(grid)))
+    s_t = traj(tt)[:, -1]
+    res.cycle_time = float(traj.duration)
+    res.times = np.interp(np.cumsum(path.lengths), s_t, tt)
+    speed = traj(tt, 1)[:, -1]
+    on = np.clip(np.searchsorted(s, s_t, "left"), 1, len(s) - 1)
+    res.feed_limited = float(np.mean(speed >= 0.99 * cap[on]))
+
+
+def write_results(res: NcResult, folder: str | os.PathLike) -> Path:
+    """The output folder (owned, swapped in): summary.json, trajectory.csv, report.md."""
+    from ..files import built_folder, write_atomic
+
+    with built_folder(folder, "nc") as tmp:
+        write_atomic(tmp / "summary.json", json.dumps(res.summary(), indent=2,
+                                                      allow_nan=False) + "\n")
+        if res.times is not None:
+            cols = [res.times[:, None], res.joints[:, ACTUATED_COLUMNS], res.positions]
+            rows = np.column_stack(cols)
+            header = "t,l1,l2,l3,theta4,theta5,theta6,x,y,z,line\n"
+            body = "\n".join(",".join(f"{v:.12g}" for v in r) + f",{ln}"
+                             for r, ln in zip(rows, res.path.line, strict=True))
+            write_atomic(tmp / "trajectory.csv", header + body + "\n")
+        write_atomic(tmp / "report.md", _report(res))
+    return Path(folder)
+
+
+def _report(res: NcResult) -> str:
+    s = res.summary()
+    out = [f"# {Path(s['program']).name} on the PMWM", "",
+           f"{s['moves']} moves, {s['points']} points. "
+           f"{'The robot can run it.' if s['reachable'] else 'The robot cannot run it.'}", ""]
+    if s["reachable"]:
+        out += [f"Cycle time {s['cycle_time_s']:.2f} s achievable against "
+                f"{s['programmed_time_s']:.2f} s programmed; F sets the speed on "
+                f"{100 * s['feed_limited_share']:.0f} % of the path, the actuators' limits on "
+                "the rest.", ""]
+    else:
+        out += ["| line | N | constraint | excess |", "|---|---|---|---|"]
+        for f in s["failures"]:
+            ex = "–" if f["excess"] is None else (
+                f"{f['excess'] * 1e3:.2f} mm" if f["unit"] == "m" else
+                f"{math.degrees(f['excess']):.2f}°" if f["unit"] == "rad" else f"{f['excess']:.3g}")
+            out.append(f"| {f['line']} | {f['n'] or ''} | {f['joint']} | {ex} |")
+    out += ["", f"Smallest singularity measure along the path: {s['min_sigma']:.3f}; "
+            f"self-collisions: {s['collisions']}.", ""]
+    return "\n".join(out)
+
+
+def failure_lines(res: NcResult) -> list[str]:
+    """One line a failure, as the CLI prints them (``line 21 (N120): leg2_slide upper …``)."""
+    out = []
+    for f in res.failures:
+        where = f"line {f['line']}" + (f" ({'N' + f['n'] if f['n'] else ''})" if f["n"] else "")
+        if f["unit"] == "m":
+            what = f"exceeded by {f['excess'] * 1e3:.1f} mm"
+        elif f["unit"] == "rad" and f["excess"] is not None:
+            what = f"exceeded by {math.degrees(f['excess']):.2f}°"
+        else:
+            what = "" if f["excess"] is None else f"by {f['excess']:.3g}"
+        out.append(f"{where}: {f['joint']} {what}".rstrip())
+    return out

@@ -1,0 +1,192 @@
+"""Tool paths: canonical calls or CAM points, discretised, in the workpiece frame {P} [m].
+
+Lines are sampled every ``step`` (their interior matters: the joints move nonlinearly along a
+straight TCP line); arcs and helices to a chordal ``tolerance`` as well. Every point keeps
+the program line and N word it comes from, whether it is a rapid or a feed move, and the
+programmed speed of the move that reaches it [m/s].
+
+Canonical ``ARC_FEED(first_end, second_end, first_axis, second_axis, rotation, axis_end, …)``
+is in the plane's own axis order: XY (G17) first X, second Y, axis Z; XZ (G18) first Z,
+second X, axis Y; YZ (G19) first Y, second Z, axis X. ``rotation`` -1 is clockwise (G2), +1
+counter-clockwise (G3); a magnitude k > 1 adds k - 1 full turns.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..exceptions import InvalidInput
+from .interpreter import Call
+
+UNITS = {"CANON_UNITS_MM": 1e-3, "CANON_UNITS_INCHES": 0.0254, "CANON_UNITS_CM": 1e-2}
+#: plane -> indices (in x, y, z) of its first, second and normal axes
+PLANES = {"CANON_PLANE_XY": (0, 1, 2), "CANON_PLANE_XZ": (2, 0, 1), "CANON_PLANE_YZ": (1, 2, 0),
+          "CANON_PLANE_YX": (1, 0, 2), "CANON_PLANE_ZX": (0, 2, 1), "CANON_PLANE_ZY": (2, 1, 0)}
+
+
+@dataclass
+class ToolPath:
+    """N points of a tool path in {P} (SI).
+
+    Attributes:
+        points: (N, 3) TCP positions in {P} [m].
+        axes: (N, 3) tool axes z6 in {P} (unit; -z_P for a 3-axis program).
+        line, n: (N,) the program line of each point, and its N word ('' if none).
+        rapid: (N,) reached by a rapid move.
+        speed: (N,) programmed speed of the move reaching the point [m/s] (nan: rapid).
+        moves: number of moves (blocks that move).
+        source: the program's path.
+    """
+
+    points: np.ndarray
+    axes: np.ndarray
+    line: np.ndarray
+    n: np.ndarray
+    rapid: np.ndarray
+    speed: np.ndarray
+    moves: int
+    source: str = ""
+    lengths: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        seg = np.linalg.norm(np.diff(self.points, axis=0), axis=1)
+        self.lengths = np.concatenate([[0.0], seg])  # length of the segment ending at each point
+
+    def programmed_time(self, rapid_speed: float) -> float:
+        """Time [s] at the programmed speeds (rapids at ``rapid_speed`` [m/s])."""
+        speed = np.where(self.rapid, rapid_speed, self.speed)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dt = np.where(self.lengths > 0, self.lengths / speed, 0.0)
+        return float(dt.sum())
+
+
+class _Builder:
+    def __init__(self, tolerance: float, step: float):
+        self.tolerance, self.step = tolerance, step
+        self.pos = np.zeros(3)
+        self.scale = 1e-3
+        self.feed = math.nan
+        self.plane = PLANES["CANON_PLANE_XY"]
+        self.out: list[tuple] = []
+        self.moves = 0
+
+    def _emit(self, pts: np.ndarray, call: Call, rapid: bool) -> None:
+        speed = math.nan if rapid else self.feed
+        for p in pts:
+            self.out.append((p, call.line, call.n or "", rapid, speed))
+        self.pos = pts[-1].copy()
+        self.moves += 1
+
+    def line(self, end: np.ndarray, call: Call, rapid: bool) -> None:
+        n = max(1, math.ceil(np.linalg.norm(end - self.pos) / self.step))
+        s = np.arange(1, n + 1)[:, None] / n
+        self._emit(self.pos + s * (end - self.pos), call, rapid)
+
+    def arc(self, call: Call) -> None:
+        a = [float(x) for x in call.args[:6]]
+        i1, i2, i3 = self.plane
+        e1, e2, c1, c2, rot, axis_end = a[0], a[1], a[2], a[3], int(a[4]), a[5]
+        s1, s2, s3 = self.pos[i1], self.pos[i2], self.pos[i3]
+        c1, c2, e1, e2, axis_end = (x * self.scale for x in (c1, c2, e1, e2, axis_end))
+        r0 = math.hypot(s1 - c1, s2 - c2)
+        r1 = math.hypot(e1 - c1, e2 - c2)
+        t0, t1 = math.atan2(s2 - c2, s1 - c1), math.atan2(e2 - c2, e1 - c1)
+        sweep = t1 - t0
+        if rot < 0:  # clockwise
+            sweep = sweep - 2 * math.pi if sweep >= 0 else sweep
+            sweep -= 2 * math.pi * (abs(rot) - 1)
+        else:
+            sweep = sweep + 2 * math.pi if sweep <= 0 else sweep
+            sweep += 2 * math.pi * (abs(rot) - 1)
+        r = max(r0, r1, 1e-12)
+        dtheta = 2 * math.acos(max(-1.0, 1 - self.tolerance / r)) if self.tolerance < r else math.pi
+        n = max(1, math.ceil(abs(sweep) / dtheta), math.ceil(abs(sweep) * r / self.step))
+        s = np.arange(1, n + 1) / n
+        theta = t0 + sweep * s
+        radius = r0 + (r1 - r0) * s  # rs274 gives a true arc; this absorbs its rounding
+        pts = np.empty((n, 3))
+        pts[:, i1] = c1 + radius * np.cos(theta)
+        pts[:, i2] = c2 + radius * np.sin(theta)
+        pts[:, i3] = s3 + (axis_end - s3) * s
+        self._emit(pts, call, rapid=False)
+
+    def run(self, calls: list[Call]) -> None:
+        for call in calls:
+            if call.name == "USE_LENGTH_UNITS":
+                self.scale = UNITS.get(call.args[0], self.scale)
+            elif call.name == "SET_FEED_RATE":
+                self.feed = float(call.args[0]) * self.scale / 60.0
+            elif call.name == "SELECT_PLANE":
+                self.plane = PLANES.get(call.args[0], self.plane)
+            elif call.name in ("STRAIGHT_TRAVERSE", "STRAIGHT_FEED"):
+                end = np.array([float(x) for x in call.args[:3]]) * self.scale
+                rapid = call.name == "STRAIGHT_TRAVERSE"
+                if not rapid and not self.feed > 0:
+                    raise InvalidInput(f"line {call.line}", "a feed move without a feed rate F")
+                self.line(end, call, rapid)
+            elif call.name == "ARC_FEED":
+                if not self.feed > 0:
+                    raise InvalidInput(f"line {call.line}", "an arc without a feed rate F")
+                self.arc(call)
+
+
+def from_calls(calls: list[Call], *, tolerance: float = 1e-5, step: float = 0.002,
+               source: str = "") -> ToolPath:
+    """The tool path of canonical calls (3-axis: the tool along -z_P), starting at zero."""
+    b = _Builder(tolerance, step)
+    b.run(calls)
+    if not b.out:
+        raise InvalidInput(source or "program", "no motion: nothing to analyse")
+    pts = np.array([o[0] for o in b.out])
+    axes = np.tile([0.0, 0.0, -1.0], (len(pts), 1))
+    return ToolPath(pts, axes, np.array([o[1] for o in b.out]), np.array([o[2] for o in b.out]),
+                    np.array([o[3] for o in b.out]), np.array([o[4] for o in b.out], float),
+                    b.moves, source)
+
+
+def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:
+    """CAM tool points from a CSV: columns x, y, z [mm] (in {P}).
+
+    Optional i, j, k (the tool axis, from the tip into the holder, in {P}) and feed
+    [mm/min] (default 3000). Rows are joined by lines sampled every ``step`` [m]; the tool
+    axis is interpolated between rows.
+    """
+    p = Path(path)
+    try:
+        rows = list(csv.DictReader(p.read_text().splitlines()))
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise InvalidInput(str(p), f"cannot read the CSV: {exc}") from None
+    if not rows or not {"x", "y", "z"} <= set(rows[0]):
+        raise InvalidInput(str(p), "expected a header with x, y, z [mm] (optional i, j, k, feed)")
+    try:
+        xyz = np.array([[float(r[c]) for c in "xyz"] for r in rows]) * 1e-3
+        ijk = np.array([[float(r[c]) for c in "ijk"] for r in rows]) if "i" in rows[0] \
+            else np.tile([0.0, 0.0, 1.0], (len(rows), 1))
+        feed = np.array([float(r["feed"]) for r in rows]) * 1e-3 / 60 if "feed" in rows[0] \
+            else np.full(len(rows), 0.05)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput(str(p), f"a value is not a number: {exc}") from None
+    if not (np.isfinite(xyz).all() and np.isfinite(ijk).all() and (feed > 0).all()):
+        raise InvalidInput(str(p), "values must be finite and feeds positive")
+    norm = np.linalg.norm(ijk, axis=1)
+    if (norm < 1e-9).any():
+        raise InvalidInput(str(p), f"row {int(np.argmin(norm)) + 2}: the tool axis is zero")
+    axes = -ijk / norm[:, None]
+    pts, ax, line, speed = [xyz[0]], [axes[0]], [2], [feed[0]]
+    for k in range(1, len(xyz)):
+        n = max(1, math.ceil(np.linalg.norm(xyz[k] - xyz[k - 1]) / step))
+        for s in np.arange(1, n + 1) / n:
+            pts.append(xyz[k - 1] + s * (xyz[k] - xyz[k - 1]))
+            a = axes[k - 1] + s * (axes[k] - axes[k - 1])
+            ax.append(a / np.linalg.norm(a))
+            line.append(k + 2)
+            speed.append(feed[k])
+    count = len(pts)
+    return ToolPath(np.array(pts), np.array(ax), np.array(line), np.full(count, ""),
+                    np.zeros(count, bool), np.array(speed), len(xyz), str(p))

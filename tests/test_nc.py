@@ -1,0 +1,145 @@
+"""Machining programs through LinuxCNC's interpreter and the robot."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import pmwm_pin
+from pmwm_pin import nc
+from pmwm_pin.cli import main
+from pmwm_pin.kinematics import ACTUATED_NAMES
+
+
+def program(tmp_path, text, name="p.ngc"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def toolpath(tmp_path, text, tolerance=1e-5):
+    calls = nc.canonical(program(tmp_path, text))
+    return nc.from_calls(calls, tolerance=tolerance, source="p.ngc")
+
+
+@pytest.mark.parametrize(("plane", "arc", "axes", "centre"), [
+    ("G18", "G2 X20 Z0 I10 K0", (0, 2), (10.0, 0.0)),    # XZ plane: (x, z), centre (10, 0)
+    ("G19", "G3 Y20 Z0 J10 K0", (1, 2), (10.0, 0.0)),    # YZ plane: (y, z)
+    ("G17", "G2 X20 Y0 I10 J0", (0, 1), (10.0, 0.0)),    # XY plane
+])
+def test_arcs_in_every_plane_follow_the_exact_circle(tmp_path, rs274, plane, arc, axes,
+                                                      centre):
+    path = toolpath(tmp_path, f"G21 G90\nG0 X0 Y0 Z0\n{plane} G1 F300\n{arc}\nM2\n")
+    on_arc = path.line == 4
+    pts = path.points[on_arc] * 1e3  # mm
+    u, v = pts[:, axes[0]] - centre[0], pts[:, axes[1]] - centre[1]
+    assert np.abs(np.hypot(u, v) - 10.0).max() < 1e-3  # on the circle (rs274 rounds to 1e-4)
+    assert np.abs(pts[-1, axes[0]] - 20.0) < 1e-9 and on_arc.sum() >= 35  # π / 2acos(1 - 1e-3)
+    chords = np.hypot(np.diff(u), np.diff(v))  # the chordal error of each chord
+    assert (10.0 - np.sqrt(100.0 - (chords / 2) ** 2)).max() <= 0.01 + 1e-9
+
+
+def test_a_helix_descends_linearly_with_its_angle(tmp_path, rs274):
+    path = toolpath(tmp_path, "G21 G90\nG0 X10 Y0 Z0\nG3 X10 Y0 Z-4 I-10 J0 P2 F500\nM2\n")
+    first = int(np.argmax(path.line == 3))
+    pts = path.points[first - 1:][path.line[first - 1:] >= 2] * 1e3  # from the helix's start
+    angle = np.unwrap(np.arctan2(pts[:, 1], pts[:, 0]))
+    assert angle[-1] - angle[0] == pytest.approx(4 * math.pi, abs=1e-3)  # P2: two turns
+    assert np.polyfit(angle, pts[:, 2], 1)[0] == pytest.approx(-4 / (4 * math.pi), rel=1e-3)
+
+
+def test_subroutines_parameters_cycles_and_inches(tmp_path, rs274):
+    text = ("G20 G90\no100 sub\nG1 X#1 Y[#1*2] F10\no100 endsub\nG0 Z0.1\no100 call [0.5]\n"
+            "G81 X1 Y0 Z-0.2 R0.1 F5\nG80\nM2\n")
+    path = toolpath(tmp_path, text)
+    sub = path.points[path.line == 3]
+    assert sub[-1] == pytest.approx([0.5 * 0.0254, 1.0 * 0.0254, 0.1 * 0.0254], abs=1e-9)
+    drill = path.points[path.line == 7]
+    assert drill[:, 2].min() == pytest.approx(-0.2 * 0.0254, abs=1e-9)  # the G81 depth
+    assert path.speed[path.line == 3][-1] == pytest.approx(10 * 0.0254 / 60)
+
+
+def test_every_point_is_solved_and_fk_reproduces_it(tmp_path, rs274, robots):
+    robot = robots["II"]
+    path = toolpath(tmp_path, "G21 G90\nG0 X0 Y0 Z2\nG1 Z-1 F600\nG1 X40\n"
+                              "G3 X40 Y40 I0 J20\nG1 X0\nM2\n")
+    res = nc.analyse(robot, path)
+    assert res.reachable and res.collisions == 0 and res.min_sigma > 0.05
+    fk = robot.forward_kinematics_batch(res.joints[:, [list(pmwm_pin.kinematics.JOINT_NAMES)
+                                                       .index(n) for n in ACTUATED_NAMES]])
+    assert np.abs(fk.positions - res.positions).max() < 1e-9
+    # the programmed path, placed: program zero at the working TCP, z_P = -z_W
+    home = robot.tool_placement(robot.q0).translation
+    r0p = nc.analysis.workpiece_rotation(robot.design)
+    assert np.abs(res.positions - home - path.points @ r0p.T).max() < 1e-12
+    assert np.allclose(r0p[:, 2], -robot.tool_placement(robot.q0).rotation[:, 2], atol=1e-12)
+
+
+def test_the_timed_path_respects_f_and_every_limit(tmp_path, rs274, robots):
+    robot = robots["II"]
+    path = toolpath(tmp_path, "G21 G90\nG1 X60 F3000\nG1 Y60\nG1 X0 F12000\nM2\n")
+    res = nc.analyse(robot, path)
+    feed_time = sum(np.where(path.lengths > 0, path.lengths / path.speed, 0.0))
+    assert res.cycle_time >= feed_time * (1 - 1e-3)
+    t = res.times
+    a = res.joints[:, [pmwm_pin.kinematics.COLUMN[n] for n in ACTUATED_NAMES]]
+    keep = np.concatenate([[True], np.diff(t) > 1e-6])
+    rates = np.abs(np.diff(a[keep], axis=0) / np.diff(t[keep])[:, None])
+    vmax = np.abs(robot.model.velocityLimit[robot.v_index[
+        [pmwm_pin.kinematics.COLUMN[n] for n in ACTUATED_NAMES]]])
+    assert (rates <= vmax * 1.02).all()
+    tcp = np.linalg.norm(np.diff(res.positions[keep], axis=0), axis=1) / np.diff(t[keep])
+    assert (tcp <= 12000e-3 / 60 * 1.02).all()
+
+
+def test_an_unreachable_program_names_its_line(tmp_path, rs274, robots, capsys, monkeypatch):
+    text = "G21 G90\nG0 X0 Y0 Z5\nN120 G1 X0 Y0 Z-900 F600\nM2\n"
+    res = nc.analyse(robots["II"], toolpath(tmp_path, text))
+    assert not res.reachable and res.failures[0]["line"] == 3
+    assert res.failures[0]["n"] == "120" and res.failures[0]["joint"].endswith("upper")
+    monkeypatch.chdir(tmp_path)
+    program(tmp_path, text, "far.ngc")
+    assert main(["nc", "far.ngc", "--output", "out"]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("line 3 (N120): leg") and "exceeded by" in out
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["reachable"] is False and summary["failures"][0]["line"] == 3
+
+
+def test_cli_runs_a_program_and_writes_its_results(tmp_path, rs274, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    program(tmp_path, "G21 G90\nG0 X0 Y0 Z2\nG1 Z-1 F600\nG2 X20 Y0 I10 J0\nM2\n")
+    assert main(["nc", "p.ngc", "--output", "out", "--origin", "10", "0", "0"]) == 0
+    assert "runs:" in capsys.readouterr().out
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    for key in ("program", "moves", "points", "reachable", "failures", "cycle_time_s",
+                "programmed_time_s", "min_sigma", "collisions"):
+        assert key in s
+    header = (tmp_path / "out" / "trajectory.csv").read_text().splitlines()[0]
+    assert header.startswith("t,l1,l2,l3,theta4,theta5,theta6,x,y,z")
+    program(tmp_path, "G21\nG1 X1 Y\n", "bad.ngc")
+    assert main(["nc", "bad.ngc", "--output", "out2"]) == 2
+    err = capsys.readouterr().err
+    assert "line 2: bad number format" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "out2").exists()
+
+
+def test_cam_points_with_tool_axes_use_the_wrist(tmp_path, robots):
+    csv = tmp_path / "cam.csv"
+    csv.write_text("x,y,z,i,j,k,feed\n0,0,0,0,0,1,600\n20,0,0,0.2,0,1,600\n"
+                   "20,20,-1,0,0.2,1,600\n")
+    path = nc.from_csv(csv)
+    res = nc.analyse(robots["II"], path)
+    assert res.reachable
+    r0p = nc.analysis.workpiece_rotation(robots["II"].design)
+    want = -(r0p @ np.array([0.0, 0.2, 1.0]))
+    assert np.allclose(res.rotations[-1][:, 2], want / np.linalg.norm(want), atol=1e-12)
+
+
+def test_a_missing_interpreter_says_how_to_get_it(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("PMWM_RS274", str(tmp_path / "none"))
+    program(tmp_path, "G21\nG0 X1\nM2\n")
+    assert main(["nc", str(tmp_path / "p.ngc"), "--output", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "install_rs274.sh" in err and len(err.splitlines()) == 1

@@ -143,3 +143,21 @@ def test_a_missing_interpreter_says_how_to_get_it(tmp_path, capsys, monkeypatch)
     assert main(["nc", str(tmp_path / "p.ngc"), "--output", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "install_rs274.sh" in err and len(err.splitlines()) == 1
+
+
+def test_loads_along_the_path_match_the_statics_of_the_push(tmp_path, rs274, robots):
+    robot = robots["II"]
+    path = toolpath(tmp_path, "G21 G90\nG1 X40 F600\nG1 Y40\nM2\n")
+    res = nc.analyse(robot, path)
+    ld = res.summary()["loads"]
+    push = np.concatenate([res.rotations[:, :, 2] * 10_000.0, np.zeros((len(res.q), 3))],
+                          axis=1)
+    statics = np.abs(robot.actuator_efforts(res.q, push)[:, :3]).max()
+    # gravity (a few hundred newtons) and inertia at 10 mm/s add little to the push
+    assert abs(ld["peak_leg_force_N"] - statics) < 0.1 * statics
+    assert 1e-5 < ld["max_deflection_m"] < 0.01 and ld["max_contour_error_m"] <= \
+        ld["max_deflection_m"] + 1e-15
+    assert ld["peak_leg_motor_torque_Nm"] == pytest.approx(
+        ld["peak_leg_force_N"] * robot.design.leg_screw_lead
+        / (2 * math.pi * robot.design.leg_gear_ratio * robot.design.leg_efficiency), rel=1e-9)
+    assert ld["max_deflection_line"] in (2, 3) and ld["peak_leg_force_line"] in (2, 3)

@@ -216,8 +216,10 @@ def nc(args: argparse.Namespace) -> int:
     else:
         path = machining.from_calls(machining.canonical(program), tolerance=tol,
                                     source=str(program))
+    wrench = [bounded("--wrench", v, -MAX_FORCE, MAX_FORCE) for v in args.wrench]
     res = machining.analyse(load(design_from(args)), path, origin=origin, rotate=rotate,
-                            rapid_speed=rapid, collision=not args.no_collision)
+                            rapid_speed=rapid, collision=not args.no_collision,
+                            wrench=wrench)
     folder = machining.write_results(res, args.output)
     for line in machining.analysis.failure_lines(res):
         print(line)

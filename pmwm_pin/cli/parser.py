@@ -129,6 +129,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "[mm]; default 0.01")
     p.add_argument("--rapid", type=float, default=0.5, help="rapid speed of the TCP [m/s]; "
                    "default 0.5")
+    p.add_argument("--wrench", type=float, nargs=6, default=(0.0, 0.0, 10_000.0, 0.0, 0.0, 0.0),
+                   metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), help="process wrench on feed "
+                   "moves, tool frame [N, N·m]; default 0 0 10000 0 0 0")
     p.add_argument("--no-collision", action="store_true", help="skip the coal checks "
                    "(default: checked)")
     p.set_defaults(func=commands.nc)

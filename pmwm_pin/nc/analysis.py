@@ -31,7 +31,7 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..kinematics import ACTUATED_COLUMNS, COLUMN, JOINT_NAMES
-from ..task import working_rotation
+from ..task import WORKING_FORCE, working_rotation
 from .toolpath import ToolPath
 
 RAPID_SPEED = 0.5  #: default rapid speed of the TCP [m/s]
@@ -75,6 +75,8 @@ class NcResult:
     cycle_time: float | None = None
     times: np.ndarray | None = None  # (N,) the timed path [s]
     feed_limited: float = 0.0  # share of the path where F, not the actuators, sets the speed
+    loads: dict = field(default_factory=dict)  # peaks of efforts and deflection, with lines
+    deflection: np.ndarray | None = None  # (N,) |TCP deflection| under the process wrench [m]
 
     @property
     def reachable(self) -> bool:
@@ -88,7 +90,9 @@ class NcResult:
                 "failures": self.failures, "cycle_time_s": self.cycle_time,
                 "programmed_time_s": self.programmed_time, "min_sigma": self.min_sigma,
                 "collisions": self.collisions, "feed_limited_share": self.feed_limited,
-                "peak_leg_force_N": None, "max_deflection_m": None}
+                "peak_leg_force_N": self.loads.get("peak_leg_force_N"),
+                "max_deflection_m": self.loads.get("max_deflection_m"),
+                "loads": self.loads}
 
 
 def _place(robot, path: ToolPath, origin: np.ndarray, rotate: float):
@@ -134,8 +138,13 @@ def _failures(robot, path: ToolPath, joints, violated, par, wrist, hit, threshol
 
 
 def analyse(robot, path: ToolPath, *, origin=(0.0, 0.0, 0.0), rotate: float = 0.0,
-            rapid_speed: float = RAPID_SPEED, collision: bool = True) -> NcResult:
-    """Place ``path`` on ``robot``, solve and check every point, time the path."""
+            rapid_speed: float = RAPID_SPEED, collision: bool = True,
+            wrench=(0.0, 0.0, WORKING_FORCE, 0.0, 0.0, 0.0)) -> NcResult:
+    """Place ``path`` on ``robot``, solve and check every point, time the path, load it.
+
+    ``wrench``: the process wrench [F; M] the tool applies to the work on feed moves, in the
+    tool frame (default the 10 kN push along the tool axis).
+    """
     from ..collision import in_collision_batch
     from ..workspace import SIGMA_THRESHOLD, Problem, point_measures
     from ..workspace.measures import PARALLEL
@@ -163,7 +172,57 @@ def analyse(robot, path: ToolPath, *, origin=(0.0, 0.0, 0.0), rotate: float = 0.
                    path.programmed_time(rapid_speed))
     if res.reachable:
         _time(robot, res, rapid_speed)
+        _loads(robot, res, np.asarray(wrench, float))
     return res
+
+
+def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) -> None:
+    """Efforts (process, gravity, inertia) and the TCP deflection along the timed path.
+
+    The deflection and the contour error (its part across the path) come from the elastic
+    model at every point; the efforts from the closed chain's inverse dynamics at up to
+    ``samples`` points evenly spread over the path, with the rates and accelerations of the
+    timed path.
+    """
+    from ..drives import motor_torques
+    from ..dynamics import complete_motion, inverse_dynamics
+    from ..stiffness import Materials, compliance
+
+    path = res.path
+    feed = ~path.rapid
+    w = np.zeros((len(res.positions), 6))
+    w[feed, :3] = np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[:3])
+    w[feed, 3:] = np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[3:])
+    comp = compliance(robot.geometry, res.joints, Materials.for_design(robot.design))
+    defl = np.einsum("nij,nj->ni", comp.C, w)[:, :3]
+    tangent = np.gradient(res.positions, axis=0)
+    norm = np.linalg.norm(tangent, axis=1)
+    tangent = np.divide(tangent, norm[:, None], out=np.zeros_like(tangent),
+                        where=norm[:, None] > 0)
+    across = defl - np.sum(defl * tangent, axis=1)[:, None] * tangent
+    res.deflection = np.linalg.norm(defl, axis=1)
+    contour = np.linalg.norm(across, axis=1)
+    a = res.joints[:, ACTUATED_COLUMNS]
+    t = res.times
+    keep = np.concatenate([[True], np.diff(t) > 1e-9])
+    rates = np.gradient(a[keep], t[keep], axis=0) if keep.sum() > 1 else np.zeros_like(a[keep])
+    accel = np.gradient(rates, t[keep], axis=0) if keep.sum() > 1 else rates
+    kept = np.flatnonzero(keep)
+    picks = np.unique(np.linspace(0, len(kept) - 1, min(samples, len(kept))).astype(int))
+    efforts = np.array([inverse_dynamics(robot, complete_motion(robot, res.q[kept[i]],
+                                                                rates[i], accel[i]),
+                                         wrench=w[kept[i]]).efforts for i in picks])
+    at = kept[picks]
+    legs = np.abs(efforts[:, :3]).max(axis=1)
+    motors = np.abs(motor_torques(robot.design, efforts))
+    kd, kc, kf = int(np.argmax(res.deflection)), int(np.argmax(contour)), int(np.argmax(legs))
+    res.loads = {"peak_leg_force_N": float(legs[kf]), "peak_leg_force_line": int(path.line[at[kf]]),
+                 "peak_leg_motor_torque_Nm": float(motors[:, :3].max()),
+                 "peak_wrist_motor_torque_Nm": float(motors[:, 3:].max()),
+                 "max_deflection_m": float(res.deflection[kd]),
+                 "max_deflection_line": int(path.line[kd]),
+                 "max_contour_error_m": float(contour[kc]),
+                 "max_contour_error_line": int(path.line[kc]), "effort_samples": len(picks)}
 
 
 def _time(robot, res: NcResult, rapid_speed: float) -> None:
@@ -246,6 +305,15 @@ def _report(res: NcResult) -> str:
             out.append(f"| {f['line']} | {f['n'] or ''} | {f['joint']} | {ex} |")
     out += ["", f"Smallest singularity measure along the path: {s['min_sigma']:.3f}; "
             f"self-collisions: {s['collisions']}.", ""]
+    ld = s["loads"]
+    if ld:
+        out += [f"Under the process wrench, gravity and inertia: peak leg force "
+                f"{ld['peak_leg_force_N'] / 1e3:.2f} kN (line {ld['peak_leg_force_line']}), "
+                f"peak motor torques {ld['peak_leg_motor_torque_Nm']:.2f} N·m (legs) and "
+                f"{ld['peak_wrist_motor_torque_Nm']:.3g} N·m (wrist); largest TCP deflection "
+                f"{ld['max_deflection_m'] * 1e3:.3f} mm (line {ld['max_deflection_line']}), "
+                f"largest contour error {ld['max_contour_error_m'] * 1e3:.3f} mm (line "
+                f"{ld['max_contour_error_line']}).", ""]
     return "\n".join(out)
 
 

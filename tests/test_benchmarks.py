@@ -33,3 +33,11 @@ def test_design_search_benchmark_runs_and_reports_rates():
     ours, base = (tuple(float(x) for x in part.split("]")[0].split(", "))
                   for part in fit.split("band [")[1:2] + fit.split("baseline [")[1:2])
     assert all(abs(a - b) <= 2.0 for a, b in zip(ours, base, strict=True))  # mm, two routes
+
+
+def test_nc_benchmark_runs_and_reports(rs274):
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_nc.py"),
+                          "--blocks", "200", "--baseline-n", "50"], capture_output=True,
+                         text=True, check=True, timeout=600).stdout
+    assert "points/s" in out and "baseline: single-pose IK" in out
+    assert "target ≤ 30 s: met" in out

@@ -118,6 +118,9 @@ def test_cli_runs_a_program_and_writes_its_results(tmp_path, rs274, capsys, monk
         assert key in s
     header = (tmp_path / "out" / "trajectory.csv").read_text().splitlines()[0]
     assert header.startswith("t,l1,l2,l3,theta4,theta5,theta6,x,y,z")
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == 2  # the path and the actuators
+    assert "cycle time" in (tmp_path / "out" / "report.md").read_text().lower()
     program(tmp_path, "G21\nG1 X1 Y\n", "bad.ngc")
     assert main(["nc", "bad.ngc", "--output", "out2"]) == 2
     err = capsys.readouterr().err
@@ -161,3 +164,14 @@ def test_loads_along_the_path_match_the_statics_of_the_push(tmp_path, rs274, rob
         ld["peak_leg_force_N"] * robot.design.leg_screw_lead
         / (2 * math.pi * robot.design.leg_gear_ratio * robot.design.leg_efficiency), rel=1e-9)
     assert ld["max_deflection_line"] in (2, 3) and ld["peak_leg_force_line"] in (2, 3)
+
+
+def test_view_animates_a_program(tmp_path, rs274, capsys):
+    prog = program(tmp_path, "G21 G90\nG0 X0 Y0 Z2\nG1 Z-1 F600\nG2 X20 Y0 I10 J0\nM2\n")
+    page = tmp_path / "nc.html"
+    assert main(["view", "--nc", str(prog), "--samples", "11", "--html", str(page)]) == 0
+    assert page.stat().st_size > 500_000  # meshes, the path and the animation inside
+    far = program(tmp_path, "G21\nG1 Z-900 F600\nM2\n", "far.ngc")
+    assert main(["view", "--nc", str(far), "--html", str(tmp_path / "x.html")]) == 2
+    assert "cannot run it (line 2" in capsys.readouterr().err
+    assert not (tmp_path / "x.html").exists()

@@ -250,11 +250,16 @@ def view(args: argparse.Namespace) -> int:
         from ..workspace import sweep
 
         workspace = sweep(robot, spacing=0.04, collision=False)
+    program = _program_motion(robot, args.nc, args.samples) if args.nc else None
     quiet = contextlib.redirect_stdout(io.StringIO()) if args.html else contextlib.nullcontext()
     with quiet:  # meshcat prints its server's address; a page written to a file has none
         viewer, qs = screw_motion_scene(robot, samples=args.samples, frames=args.frames,
                                         cylinder=not args.no_cylinder, workspace=workspace,
                                         colour_by=args.colour_by, collisions=args.collisions)
+        if program is not None:  # the program instead of the screw motion
+            qs, points = program
+            viewer.show_path(points)
+            viewer.animate(qs)
     try:
         if args.html:
             path = viewer.save_html(args.html)
@@ -266,6 +271,24 @@ def view(args: argparse.Namespace) -> int:
         return 0
     finally:
         viewer.close()
+
+
+def _program_motion(robot, program: str, frames: int):
+    """Closed configurations (≤ ``frames``, evenly in time) and the TCP path of a program."""
+    from pathlib import Path
+
+    from .. import nc as machining
+
+    source = Path(program)
+    path = (machining.from_csv(source) if source.suffix.lower() == ".csv" else
+            machining.from_calls(machining.canonical(source), source=str(source)))
+    res = machining.analyse(robot, path, collision=False)
+    if not res.reachable:
+        first = machining.analysis.failure_lines(res)[0]
+        raise InvalidInput(program, f"the robot cannot run it ({first}); see pmwm nc")
+    t = np.linspace(0.0, res.times[-1], frames)
+    pick = np.minimum(np.searchsorted(res.times, t), len(res.times) - 1)
+    return res.q[pick], res.positions
 
 
 def dynamics(args: argparse.Namespace) -> int:

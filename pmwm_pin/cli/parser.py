@@ -152,6 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="highlight the bodies that collide at the first frame (default: off)")
     p.add_argument("--no-cylinder", action="store_true", help="hide the desired cylinder "
                    "(default: shown)")
+    p.add_argument("--nc", metavar="PROGRAM", help="animate an NC program (or CAM points, "
+                   ".csv) instead of the screw motion; default: the screw motion")
     p.set_defaults(func=commands.view)
 
     p = sub.add_parser("study", help="the design study of the paper (main job): report, "

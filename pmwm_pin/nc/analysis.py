@@ -77,6 +77,8 @@ class NcResult:
     feed_limited: float = 0.0  # share of the path where F, not the actuators, sets the speed
     loads: dict = field(default_factory=dict)  # peaks of efforts and deflection, with lines
     deflection: np.ndarray | None = None  # (N,) |TCP deflection| under the process wrench [m]
+    effort_points: np.ndarray | None = None  # (M,) indices of the points the efforts are at
+    efforts: np.ndarray | None = None  # (M, 6) leg forces [N] and wrist torques [N·m] there
 
     @property
     def reachable(self) -> bool:
@@ -213,6 +215,7 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
                                                                 rates[i], accel[i]),
                                          wrench=w[kept[i]]).efforts for i in picks])
     at = kept[picks]
+    res.effort_points, res.efforts = at, efforts
     legs = np.abs(efforts[:, :3]).max(axis=1)
     motors = np.abs(motor_torques(robot.design, efforts))
     kd, kc, kf = int(np.argmax(res.deflection)), int(np.argmax(contour)), int(np.argmax(legs))
@@ -282,8 +285,36 @@ def write_results(res: NcResult, folder: str | os.PathLike) -> Path:
             body = "\n".join(",".join(f"{v:.12g}" for v in r) + f",{ln}"
                              for r, ln in zip(rows, res.path.line, strict=True))
             write_atomic(tmp / "trajectory.csv", header + body + "\n")
-        write_atomic(tmp / "report.md", _report(res))
+        (tmp / "figures").mkdir()
+        blocks = _blocks(res, tmp / "figures")
+        from ..study import report as rp
+
+        write_atomic(tmp / "report.md", rp.to_markdown(blocks))
+        write_atomic(tmp / "report.html", rp.to_html(blocks, tmp, Path(res.path.source).name))
     return Path(folder)
+
+
+def _blocks(res: NcResult, figures: Path) -> list:
+    """The report: the verdict, the failures or the timing and loads, and the figures."""
+    from ..study import report as rp
+    from .figures import actuators_figure, path_figure
+
+    text = _report(res).split("\n")
+    out = [rp.Heading(text[0].lstrip("# "), 1)]
+    table = [ln for ln in text if ln.startswith("| ") and not ln.startswith("| line")]
+    paras = [ln for ln in text[1:] if ln and not ln.startswith("|")]
+    out += [rp.Paragraph(p) for p in paras]
+    if table:
+        rows = tuple(tuple(c.strip() for c in ln.strip("|").split("|")) for ln in table)
+        out.append(rp.Table(("line", "N", "constraint", "excess"), rows))
+    path_figure(res, figures / "path.png")
+    out.append(rp.Figure("figures/path.png", "The tool path in the workpiece frame, coloured "
+                         "by the TCP deflection and by the smallest joint-range margin"))
+    if res.times is not None:
+        actuators_figure(res, figures / "actuators.png")
+        out.append(rp.Figure("figures/actuators.png", "Actuator positions, speeds and efforts "
+                             "against time"))
+    return out
 
 
 def _report(res: NcResult) -> str:

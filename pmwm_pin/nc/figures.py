@@ -1,0 +1,68 @@
+"""The figures of a machining program's analysis (matplotlib, written atomically)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES
+
+
+def path_figure(res, path: str | Path) -> Path:
+    """The tool path in {P} [mm], coloured by the TCP deflection and by the joint margin."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..figures import _save as save
+
+    p = res.path.points * 1e3
+    fig = plt.figure(figsize=(13, 5.5))
+    panels = [("smallest joint-range margin [mm or mrad]", np.clip(res.clearance, -1, 1) * 1e3)]
+    if res.deflection is not None:
+        panels.insert(0, ("TCP deflection under the process wrench [mm]", res.deflection * 1e3))
+    for k, (label, values) in enumerate(panels):
+        ax = fig.add_subplot(1, len(panels), k + 1, projection="3d")
+        sc = ax.scatter(p[:, 0], p[:, 1], p[:, 2], c=values, s=2, cmap="viridis")
+        fig.colorbar(sc, ax=ax, label=label, shrink=0.7)
+        ax.set_xlabel("x_P [mm]")
+        ax.set_ylabel("y_P [mm]")
+        ax.set_zlabel("z_P [mm]")
+        ax.set_title(label, fontsize=10)
+    fig.tight_layout()
+    return save(fig, path)
+
+
+def actuators_figure(res, path: str | Path) -> Path:
+    """Actuator positions and speeds along the timed path, and the efforts at their samples."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..figures import _save as save
+
+    t = res.times
+    a = res.joints[:, ACTUATED_COLUMNS]
+    keep = np.concatenate([[True], np.diff(t) > 1e-9])
+    rates = np.gradient(a[keep], t[keep], axis=0) if keep.sum() > 1 else np.zeros_like(a[keep])
+    fig, axes = plt.subplots(3, 2, figsize=(13, 9), sharex=True)
+    units = ("m", "m/s", "N")
+    for col, (lo, hi, kind) in enumerate(((0, 3, "legs"), (3, 6, "wrist"))):
+        series = [(t, a[:, lo:hi]), (t[keep], rates[:, lo:hi])]
+        if res.efforts is not None:
+            series.append((t[res.effort_points], res.efforts[:, lo:hi]))
+        for row, (x, y) in enumerate(series):
+            ax = axes[row, col]
+            for j in range(hi - lo):
+                ax.plot(x, y[:, j], label=ACTUATED_NAMES[lo + j], lw=1)
+            unit = units[row] if kind == "legs" else ("rad", "rad/s", "N·m")[row]
+            ax.set_ylabel(f"{('position', 'speed', 'effort')[row]} [{unit}]")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.tight_layout()
+    return save(fig, path)

@@ -175,3 +175,16 @@ def test_view_animates_a_program(tmp_path, rs274, capsys):
     assert main(["view", "--nc", str(far), "--html", str(tmp_path / "x.html")]) == 2
     assert "cannot run it (line 2" in capsys.readouterr().err
     assert not (tmp_path / "x.html").exists()
+
+
+def test_the_timing_keeps_every_effort_within_its_limit(tmp_path, rs274, robots):
+    robot = robots["II"]
+    text = "G21 G90\nG1 X40 F6000\nG1 Y40\nM2\n"
+    res = nc.analyse(robot, toolpath(tmp_path, text), wrench=(0, 0, 15_000.0, 0, 0, 0))
+    assert res.reachable
+    limit = np.abs(robot.model.effortLimit[robot.v_index[
+        [pmwm_pin.kinematics.COLUMN[n] for n in ACTUATED_NAMES]]])
+    assert (np.abs(res.efforts) <= limit * 1.02).all()
+    heavy = nc.analyse(robot, toolpath(tmp_path, text), wrench=(0, 0, 25_000.0, 0, 0, 0))
+    assert not heavy.reachable and heavy.failures[0]["joint"].endswith("effort")
+    assert heavy.failures[0]["line"] in (2, 3) and heavy.failures[0]["excess"] > 0

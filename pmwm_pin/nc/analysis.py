@@ -14,9 +14,10 @@ binds and by how much.
 
 Timing: the programmed time runs the feeds at F and the rapids at ``rapid_speed``; the
 achievable time comes from TOPP-RA (``toppra``) along the path's arc length, under each
-actuated joint's velocity limit (the description's ``<limit velocity>``) and acceleration
-limit (``leg_accel_limit``, ``wrist_accel_limit``), the TCP speed kept at most F on feed
-moves and ``rapid_speed`` on rapids.
+actuated joint's velocity limit (the description's ``<limit velocity>``), acceleration limit
+(``leg_accel_limit``, ``wrist_accel_limit``) and force limit (``<limit effort>``, with the
+closed chain's inverse dynamics and the process wrench), the TCP speed kept at most F on
+feed moves and ``rapid_speed`` on rapids; on :data:`FORCE_GRID` gridpoints at most.
 """
 
 from __future__ import annotations
@@ -29,8 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import InvalidInput
-from ..kinematics import ACTUATED_COLUMNS, COLUMN, JOINT_NAMES
+from ..kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES, COLUMN, JOINT_NAMES
 from ..task import WORKING_FORCE, working_rotation
 from .toolpath import ToolPath
 
@@ -173,9 +173,39 @@ def analyse(robot, path: ToolPath, *, origin=(0.0, 0.0, 0.0), rotate: float = 0.
                    failures, int(hit.sum()), float(np.min(np.minimum(par, wrist))),
                    path.programmed_time(rapid_speed))
     if res.reachable:
-        _time(robot, res, rapid_speed)
-        _loads(robot, res, np.asarray(wrench, float))
+        w = np.asarray(wrench, float)
+        if _time(robot, res, rapid_speed, w):
+            _loads(robot, res, w)
+        else:
+            res.failures = _effort_failures(robot, res, w)
     return res
+
+
+def _effort_failures(robot, res: NcResult, wrench_tool: np.ndarray) -> list[dict]:
+    """Why no timing exists: the lines whose push exceeds an actuator's effort limit.
+
+    The push alone, at rest; the largest excess on each line, or one entry naming the timing.
+    """
+    path = res.path
+    feed = ~path.rapid
+    w = np.zeros((len(res.q), 6))
+    w[feed] = np.concatenate([np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[:3]),
+                              np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[3:])],
+                             axis=1)
+    tau = robot.actuator_efforts(res.q, w)
+    limit = np.abs(robot.model.effortLimit[robot.v_index[ACTUATED_COLUMNS]])
+    excess = np.abs(tau) - limit
+    out: dict[int, dict] = {}
+    for k in np.flatnonzero((excess > 0).any(axis=1)):
+        j = int(np.argmax(excess[k]))
+        line = int(path.line[k])
+        if line not in out or out[line]["excess"] < excess[k, j]:
+            out[line] = {"line": line, "n": str(path.n[k]) or None,
+                         "joint": f"{ACTUATED_NAMES[j]} effort", "excess": float(excess[k, j]),
+                         "unit": "N" if j < 3 else "N·m"}
+    return list(out.values()) or [{"line": int(path.line[0]), "n": None,
+                                   "joint": "time parameterisation (no feasible timing)",
+                                   "excess": None, "unit": ""}]
 
 
 def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) -> None:
@@ -228,8 +258,39 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
                  "max_contour_error_line": int(path.line[kc]), "effort_samples": len(picks)}
 
 
-def _time(robot, res: NcResult, rapid_speed: float) -> None:
-    """TOPP-RA along the arc length: actuator velocity and acceleration limits, speed ≤ F."""
+FORCE_GRID = 1500  #: gridpoints of the time parameterisation when it bounds the efforts
+
+
+def _efforts_along(robot, res: NcResult, s: np.ndarray, wrench_tool: np.ndarray):
+    """``inv_dyn(q, q̇, q̈)`` of the path coordinates (a, s) for TOPP-RA.
+
+    The actuated efforts of the closed chain (gravity, inertia, the process wrench on feed
+    moves), and 0 for s.
+    """
+    from ..dynamics import complete_motion, inverse_dynamics
+
+    rapid = res.path.rapid[np.concatenate([[True], np.diff(np.cumsum(res.path.lengths))
+                                           > 1e-9])]
+
+    def inv_dyn(q, qd, qdd):
+        fk = robot.forward_kinematics(q[:6], check_limits=False)
+        k = min(max(int(np.searchsorted(s, q[6], "left")), 1), len(s) - 1)
+        w = np.zeros(6)
+        if not rapid[k]:
+            rot = fk.pose.rotation
+            w = np.concatenate([rot @ wrench_tool[:3], rot @ wrench_tool[3:]])
+        motion = complete_motion(robot, fk.q, qd[:6], qdd[:6])
+        return np.append(inverse_dynamics(robot, motion, wrench=w).efforts, 0.0)
+
+    return inv_dyn
+
+
+def _time(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray) -> bool:
+    """TOPP-RA along the arc length under the actuators' limits, the TCP speed at most F.
+
+    Velocity, acceleration and force limits (the description's ``effort``). False when no
+    timing exists (an effort beyond its limit even at rest).
+    """
     import toppra as ta
     import toppra.algorithm as algo
     import toppra.constraint as constraint
@@ -240,7 +301,7 @@ def _time(robot, res: NcResult, rapid_speed: float) -> None:
     s, a = s[keep], res.joints[keep][:, ACTUATED_COLUMNS]
     if len(s) < 2:
         res.cycle_time, res.times = 0.0, np.zeros(len(res.positions))
-        return
+        return True
     cap = np.where(path.rapid, rapid_speed, path.speed)[keep]
     way = np.column_stack([a, s])  # s itself is a coordinate: its speed is the TCP speed
     spline = ta.SplineInterpolator(s, way)
@@ -254,14 +315,18 @@ def _time(robot, res: NcResult, rapid_speed: float) -> None:
         c = float(min(cap[lo], cap[hi]))
         return np.column_stack([-np.append(vel, c), np.append(vel, c)])
 
+    effort = np.abs(robot.model.effortLimit[robot.v_index[ACTUATED_COLUMNS]])
+    taulim = np.column_stack([-np.append(effort, 1e12), np.append(effort, 1e12)])
     cons = [constraint.JointVelocityConstraintVarying(vlim),
             constraint.JointAccelerationConstraint(np.column_stack(
-                [-np.append(acc, 1e6), np.append(acc, 1e6)]))]
-    grid = s if len(s) <= 20_000 else np.linspace(s[0], s[-1], 20_000)
+                [-np.append(acc, 1e6), np.append(acc, 1e6)])),
+            constraint.SecondOrderConstraint.joint_torque_constraint(
+                _efforts_along(robot, res, s, wrench_tool), taulim, np.zeros(7))]
+    grid = s if len(s) <= FORCE_GRID else np.linspace(s[0], s[-1], FORCE_GRID)
     solver = algo.TOPPRA(cons, spline, gridpoints=grid, parametrizer="ParametrizeConstAccel")
     traj = solver.compute_trajectory()
     if traj is None:
-        raise InvalidInput("path", "TOPP-RA found no time parameterisation")
+        return False
     tt = np.linspace(0, traj.duration, max(2, len(grid)))
     s_t = traj(tt)[:, -1]
     res.cycle_time = float(traj.duration)
@@ -269,6 +334,7 @@ def _time(robot, res: NcResult, rapid_speed: float) -> None:
     speed = traj(tt, 1)[:, -1]
     on = np.clip(np.searchsorted(s, s_t, "left"), 1, len(s) - 1)
     res.feed_limited = float(np.mean(speed >= 0.99 * cap[on]))
+    return True
 
 
 def write_results(res: NcResult, folder: str | os.PathLike) -> Path:
@@ -355,6 +421,8 @@ def failure_lines(res: NcResult) -> list[str]:
         where = f"line {f['line']}" + (f" ({'N' + f['n'] if f['n'] else ''})" if f["n"] else "")
         if f["unit"] == "m":
             what = f"exceeded by {f['excess'] * 1e3:.1f} mm"
+        elif f["unit"] in ("N", "N·m"):
+            what = f"exceeded by {f['excess']:.0f} {f['unit']}"
         elif f["unit"] == "rad" and f["excess"] is not None:
             what = f"exceeded by {math.degrees(f['excess']):.2f}°"
         else:

@@ -188,3 +188,11 @@ def test_the_timing_keeps_every_effort_within_its_limit(tmp_path, rs274, robots)
     heavy = nc.analyse(robot, toolpath(tmp_path, text), wrench=(0, 0, 25_000.0, 0, 0, 0))
     assert not heavy.reachable and heavy.failures[0]["joint"].endswith("effort")
     assert heavy.failures[0]["line"] in (2, 3) and heavy.failures[0]["excess"] > 0
+
+
+def test_the_lines_where_the_actuators_not_f_limit_the_speed(tmp_path, rs274, robots):
+    """A fast feed on a long line is limited by the legs' acceleration and speed, not by F."""
+    text = "G21 G90\nG1 X5 F600\nG1 X200 F60000\nG1 X205 F600\nM2\n"
+    res = nc.analyse(robots["II"], toolpath(tmp_path, text))
+    assert res.reachable and 3 in res.actuator_limited_lines
+    assert res.cycle_time > res.programmed_time

@@ -75,6 +75,7 @@ class NcResult:
     cycle_time: float | None = None
     times: np.ndarray | None = None  # (N,) the timed path [s]
     feed_limited: float = 0.0  # share of the path where F, not the actuators, sets the speed
+    actuator_limited_lines: list[int] = field(default_factory=list)  # lines slower than F
     loads: dict = field(default_factory=dict)  # peaks of efforts and deflection, with lines
     deflection: np.ndarray | None = None  # (N,) |TCP deflection| under the process wrench [m]
     effort_points: np.ndarray | None = None  # (M,) indices of the points the efforts are at
@@ -92,6 +93,7 @@ class NcResult:
                 "failures": self.failures, "cycle_time_s": self.cycle_time,
                 "programmed_time_s": self.programmed_time, "min_sigma": self.min_sigma,
                 "collisions": self.collisions, "feed_limited_share": self.feed_limited,
+                "actuator_limited_lines": self.actuator_limited_lines,
                 "peak_leg_force_N": self.loads.get("peak_leg_force_N"),
                 "max_deflection_m": self.loads.get("max_deflection_m"),
                 "loads": self.loads}
@@ -333,7 +335,11 @@ def _time(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray) -> 
     res.times = np.interp(np.cumsum(path.lengths), s_t, tt)
     speed = traj(tt, 1)[:, -1]
     on = np.clip(np.searchsorted(s, s_t, "left"), 1, len(s) - 1)
-    res.feed_limited = float(np.mean(speed >= 0.99 * cap[on]))
+    limited = speed < 0.99 * cap[on]
+    res.feed_limited = float(np.mean(~limited))
+    at_points = np.interp(np.cumsum(path.lengths), s_t, limited.astype(float)) > 0.5
+    moving = path.lengths > 0
+    res.actuator_limited_lines = sorted({int(x) for x in path.line[at_points & moving]})
     return True
 
 
@@ -392,7 +398,8 @@ def _report(res: NcResult) -> str:
         out += [f"Cycle time {s['cycle_time_s']:.2f} s achievable against "
                 f"{s['programmed_time_s']:.2f} s programmed; F sets the speed on "
                 f"{100 * s['feed_limited_share']:.0f} % of the path, the actuators' limits on "
-                "the rest.", ""]
+                "the rest" + (f" (lines {_lines(s['actuator_limited_lines'])})"
+                              if s["actuator_limited_lines"] else "") + ".", ""]
     else:
         out += ["| line | N | constraint | excess |", "|---|---|---|---|"]
         for f in s["failures"]:
@@ -412,6 +419,11 @@ def _report(res: NcResult) -> str:
                 f"largest contour error {ld['max_contour_error_m'] * 1e3:.3f} mm (line "
                 f"{ld['max_contour_error_line']}).", ""]
     return "\n".join(out)
+
+
+def _lines(lines: list[int], most: int = 20) -> str:
+    shown = ", ".join(str(x) for x in lines[:most])
+    return shown + (f" and {len(lines) - most} more" if len(lines) > most else "")
 
 
 def failure_lines(res: NcResult) -> list[str]:

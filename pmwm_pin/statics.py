@@ -170,10 +170,6 @@ def central_axis_wrench(g: Geometry, joints: np.ndarray, wrench: np.ndarray) -> 
 
 
 # ---------------------------------------------------------------------------- on a model
-def _one_or_many(name: str, value) -> np.ndarray:
-    return real_array(name, value, (6,) if np.ndim(value) == 1 else (None, 6))
-
-
 def actuator_efforts_at(model, q: np.ndarray, wrench: np.ndarray) -> np.ndarray:
     """Efforts τ (leg forces N, wrist torques N·m) balancing the tool wrench at ``q``, eq. (12).
 
@@ -184,8 +180,8 @@ def actuator_efforts_at(model, q: np.ndarray, wrench: np.ndarray) -> np.ndarray:
         SingularConfiguration: at a parallel singularity.
         NonFiniteResult: the efforts overflow.
     """
-    w = _one_or_many("wrench", wrench)
-    tau = finite_result("actuator efforts", efforts(model.geometry, model.closed_joints(q), w))
+    tau = finite_result("actuator efforts", efforts(model.geometry, model.closed_joints(q),
+                                                    wrench))
     return tau[0] if np.ndim(q) == 1 else tau
 
 
@@ -195,8 +191,8 @@ def tool_wrench_at(model, q: np.ndarray, efforts_: np.ndarray) -> np.ndarray:
     Raises:
         SingularConfiguration: at a serial singularity (the wrench is not unique).
     """
-    tau = _one_or_many("efforts", efforts_)
-    w = finite_result("tool wrench", tool_wrench(model.geometry, model.closed_joints(q), tau))
+    w = finite_result("tool wrench", tool_wrench(model.geometry, model.closed_joints(q),
+                                                 efforts_))
     return w[0] if np.ndim(q) == 1 else w
 
 
@@ -205,5 +201,4 @@ def central_axis_wrench_at(model, q: np.ndarray, wrench: np.ndarray) -> CentralA
 
     At O3 in axes {3}: shear, bending and torsion, to size the central axis.
     """
-    w = _one_or_many("wrench", wrench)
-    return central_axis_wrench(model.geometry, model.closed_joints(q), w)
+    return central_axis_wrench(model.geometry, model.closed_joints(q), wrench)

@@ -199,8 +199,6 @@ def export(args: argparse.Namespace) -> int:
 
 def nc(args: argparse.Namespace) -> int:
     """``pmwm nc``: an NC program or CAM points through the robot (0 runs, 1 cannot, 2 bad)."""
-    from pathlib import Path
-
     from .. import nc as machining
     from ..files import check_output_folder
     from ..robot import load
@@ -210,12 +208,7 @@ def nc(args: argparse.Namespace) -> int:
     origin = np.array([bounded("--origin", v, -1e4, 1e4) for v in args.origin]) * 1e-3
     rotate = math.radians(bounded("--rotate", args.rotate, -360.0, 360.0))
     check_output_folder(args.output, "nc", replace=True)
-    program = Path(args.program)
-    if program.suffix.lower() == ".csv":
-        path = machining.from_csv(program)
-    else:
-        path = machining.from_calls(machining.canonical(program), tolerance=tol,
-                                    source=str(program))
+    path = machining.load_path(args.program, tolerance=tol)
     wrench = [bounded("--wrench", v, -MAX_FORCE, MAX_FORCE) for v in args.wrench]
     res = machining.analyse(load(design_from(args)), path, origin=origin, rotate=rotate,
                             rapid_speed=rapid, collision=not args.no_collision,
@@ -275,14 +268,9 @@ def view(args: argparse.Namespace) -> int:
 
 def _program_motion(robot, program: str, frames: int):
     """Closed configurations (≤ ``frames``, evenly in time) and the TCP path of a program."""
-    from pathlib import Path
-
     from .. import nc as machining
 
-    source = Path(program)
-    path = (machining.from_csv(source) if source.suffix.lower() == ".csv" else
-            machining.from_calls(machining.canonical(source), source=str(source)))
-    res = machining.analyse(robot, path, collision=False)
+    res = machining.analyse(robot, machining.load_path(program), collision=False)
     if not res.reachable:
         first = machining.analysis.failure_lines(res)[0]
         raise InvalidInput(program, f"the robot cannot run it ({first}); see pmwm nc")

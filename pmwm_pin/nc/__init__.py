@@ -8,7 +8,7 @@ writes the results.
 
 from .analysis import NcResult, analyse, write_results
 from .interpreter import InterpreterMissing, canonical, find_rs274
-from .toolpath import ToolPath, from_calls, from_csv
+from .toolpath import ToolPath, from_calls, from_csv, load_path
 
 __all__ = ["InterpreterMissing", "NcResult", "ToolPath", "analyse", "canonical", "find_rs274",
-           "from_calls", "from_csv", "write_results"]
+           "from_calls", "from_csv", "load_path", "write_results"]

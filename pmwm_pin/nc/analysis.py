@@ -183,18 +183,39 @@ def analyse(robot, path: ToolPath, *, origin=(0.0, 0.0, 0.0), rotate: float = 0.
     return res
 
 
+def process_wrenches(res: NcResult, wrench_tool: np.ndarray) -> np.ndarray:
+    """(N, 6) the process wrench [F; M] at every point, in base axes.
+
+    ``wrench_tool`` (tool frame) turned by R06 on feed moves; zero on rapids.
+    """
+    feed = ~res.path.rapid
+    w = np.zeros((len(res.q), 6))
+    w[feed, :3] = np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[:3])
+    w[feed, 3:] = np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[3:])
+    return w
+
+
+def timed_rates(res: NcResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The actuated rates and accelerations of the timed path at its distinct times.
+
+    Returns the indices of those points (M,), their rates (M, 6) and accelerations (M, 6).
+    """
+    a, t = res.joints[:, ACTUATED_COLUMNS], res.times
+    kept = np.flatnonzero(np.concatenate([[True], np.diff(t) > 1e-9]))
+    if len(kept) < 2:
+        zero = np.zeros((len(kept), 6))
+        return kept, zero, zero
+    rates = np.gradient(a[kept], t[kept], axis=0)
+    return kept, rates, np.gradient(rates, t[kept], axis=0)
+
+
 def _effort_failures(robot, res: NcResult, wrench_tool: np.ndarray) -> list[dict]:
     """Why no timing exists: the lines whose push exceeds an actuator's effort limit.
 
     The push alone, at rest; the largest excess on each line, or one entry naming the timing.
     """
     path = res.path
-    feed = ~path.rapid
-    w = np.zeros((len(res.q), 6))
-    w[feed] = np.concatenate([np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[:3]),
-                              np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[3:])],
-                             axis=1)
-    tau = robot.actuator_efforts(res.q, w)
+    tau = robot.actuator_efforts(res.q, process_wrenches(res, wrench_tool))
     limit = np.abs(robot.model.effortLimit[robot.v_index[ACTUATED_COLUMNS]])
     excess = np.abs(tau) - limit
     out: dict[int, dict] = {}
@@ -223,10 +244,7 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
     from ..stiffness import Materials, compliance
 
     path = res.path
-    feed = ~path.rapid
-    w = np.zeros((len(res.positions), 6))
-    w[feed, :3] = np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[:3])
-    w[feed, 3:] = np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[3:])
+    w = process_wrenches(res, wrench_tool)
     comp = compliance(robot.geometry, res.joints, Materials.for_design(robot.design))
     defl = np.einsum("nij,nj->ni", comp.C, w)[:, :3]
     tangent = np.gradient(res.positions, axis=0)
@@ -236,12 +254,7 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
     across = defl - np.sum(defl * tangent, axis=1)[:, None] * tangent
     res.deflection = np.linalg.norm(defl, axis=1)
     contour = np.linalg.norm(across, axis=1)
-    a = res.joints[:, ACTUATED_COLUMNS]
-    t = res.times
-    keep = np.concatenate([[True], np.diff(t) > 1e-9])
-    rates = np.gradient(a[keep], t[keep], axis=0) if keep.sum() > 1 else np.zeros_like(a[keep])
-    accel = np.gradient(rates, t[keep], axis=0) if keep.sum() > 1 else rates
-    kept = np.flatnonzero(keep)
+    kept, rates, accel = timed_rates(res)
     picks = np.unique(np.linspace(0, len(kept) - 1, min(samples, len(kept))).astype(int))
     efforts = np.array([inverse_dynamics(robot, complete_motion(robot, res.q[kept[i]],
                                                                 rates[i], accel[i]),
@@ -263,16 +276,14 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
 FORCE_GRID = 1500  #: gridpoints of the time parameterisation when it bounds the efforts
 
 
-def _efforts_along(robot, res: NcResult, s: np.ndarray, wrench_tool: np.ndarray):
+def _efforts_along(robot, s: np.ndarray, rapid: np.ndarray, wrench_tool: np.ndarray):
     """``inv_dyn(q, q̇, q̈)`` of the path coordinates (a, s) for TOPP-RA.
 
     The actuated efforts of the closed chain (gravity, inertia, the process wrench on feed
-    moves), and 0 for s.
+    moves), and 0 for s. ``s``: the knots' arc lengths; ``rapid``: whether each knot ends a
+    rapid move.
     """
     from ..dynamics import complete_motion, inverse_dynamics
-
-    rapid = res.path.rapid[np.concatenate([[True], np.diff(np.cumsum(res.path.lengths))
-                                           > 1e-9])]
 
     def inv_dyn(q, qd, qdd):
         fk = robot.forward_kinematics(q[:6], check_limits=False)
@@ -323,7 +334,7 @@ def _time(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray) -> 
             constraint.JointAccelerationConstraint(np.column_stack(
                 [-np.append(acc, 1e6), np.append(acc, 1e6)])),
             constraint.SecondOrderConstraint.joint_torque_constraint(
-                _efforts_along(robot, res, s, wrench_tool), taulim, np.zeros(7))]
+                _efforts_along(robot, s, path.rapid[keep], wrench_tool), taulim, np.zeros(7))]
     grid = s if len(s) <= FORCE_GRID else np.linspace(s[0], s[-1], FORCE_GRID)
     solver = algo.TOPPRA(cons, spline, gridpoints=grid, parametrizer="ParametrizeConstAccel")
     traj = solver.compute_trajectory()
@@ -371,14 +382,33 @@ def _blocks(res: NcResult, figures: Path) -> list:
     from ..study import report as rp
     from .figures import actuators_figure, path_figure
 
-    text = _report(res).split("\n")
-    out = [rp.Heading(text[0].lstrip("# "), 1)]
-    table = [ln for ln in text if ln.startswith("| ") and not ln.startswith("| line")]
-    paras = [ln for ln in text[1:] if ln and not ln.startswith("|")]
-    out += [rp.Paragraph(p) for p in paras]
-    if table:
-        rows = tuple(tuple(c.strip() for c in ln.strip("|").split("|")) for ln in table)
-        out.append(rp.Table(("line", "N", "constraint", "excess"), rows))
+    s = res.summary()
+    verdict = "The robot can run it." if s["reachable"] else "The robot cannot run it."
+    out = [rp.Heading(f"{Path(s['program']).name} on the PMWM", 1),
+           rp.Paragraph(f"{s['moves']} moves, {s['points']} points. {verdict}")]
+    if s["reachable"]:
+        limited = s["actuator_limited_lines"]
+        out.append(rp.Paragraph(
+            f"Cycle time {s['cycle_time_s']:.2f} s achievable against "
+            f"{s['programmed_time_s']:.2f} s programmed; F sets the speed on "
+            f"{100 * s['feed_limited_share']:.0f} % of the path, the actuators' limits on the "
+            f"rest{f' (lines {_lines(limited)})' if limited else ''}."))
+    else:
+        out.append(rp.Table(("line", "N", "constraint", "excess"), tuple(
+            (str(f["line"]), f["n"] or "", f["joint"], _excess(f) or "–")
+            for f in s["failures"])))
+    out.append(rp.Paragraph(f"Smallest singularity measure along the path: "
+                            f"{s['min_sigma']:.3f}; self-collisions: {s['collisions']}."))
+    ld = s["loads"]
+    if ld:
+        out.append(rp.Paragraph(
+            f"Under the process wrench, gravity and inertia: peak leg force "
+            f"{ld['peak_leg_force_N'] / 1e3:.2f} kN (line {ld['peak_leg_force_line']}), "
+            f"peak motor torques {ld['peak_leg_motor_torque_Nm']:.2f} N·m (legs) and "
+            f"{ld['peak_wrist_motor_torque_Nm']:.3g} N·m (wrist); largest TCP deflection "
+            f"{ld['max_deflection_m'] * 1e3:.3f} mm (line {ld['max_deflection_line']}), "
+            f"largest contour error {ld['max_contour_error_m'] * 1e3:.3f} mm (line "
+            f"{ld['max_contour_error_line']})."))
     path_figure(res, figures / "path.png")
     out.append(rp.Figure("figures/path.png", "The tool path in the workpiece frame, coloured "
                          "by the TCP deflection and by the smallest joint-range margin"))
@@ -389,36 +419,17 @@ def _blocks(res: NcResult, figures: Path) -> list:
     return out
 
 
-def _report(res: NcResult) -> str:
-    s = res.summary()
-    out = [f"# {Path(s['program']).name} on the PMWM", "",
-           f"{s['moves']} moves, {s['points']} points. "
-           f"{'The robot can run it.' if s['reachable'] else 'The robot cannot run it.'}", ""]
-    if s["reachable"]:
-        out += [f"Cycle time {s['cycle_time_s']:.2f} s achievable against "
-                f"{s['programmed_time_s']:.2f} s programmed; F sets the speed on "
-                f"{100 * s['feed_limited_share']:.0f} % of the path, the actuators' limits on "
-                "the rest" + (f" (lines {_lines(s['actuator_limited_lines'])})"
-                              if s["actuator_limited_lines"] else "") + ".", ""]
-    else:
-        out += ["| line | N | constraint | excess |", "|---|---|---|---|"]
-        for f in s["failures"]:
-            ex = "–" if f["excess"] is None else (
-                f"{f['excess'] * 1e3:.2f} mm" if f["unit"] == "m" else
-                f"{math.degrees(f['excess']):.2f}°" if f["unit"] == "rad" else f"{f['excess']:.3g}")
-            out.append(f"| {f['line']} | {f['n'] or ''} | {f['joint']} | {ex} |")
-    out += ["", f"Smallest singularity measure along the path: {s['min_sigma']:.3f}; "
-            f"self-collisions: {s['collisions']}.", ""]
-    ld = s["loads"]
-    if ld:
-        out += [f"Under the process wrench, gravity and inertia: peak leg force "
-                f"{ld['peak_leg_force_N'] / 1e3:.2f} kN (line {ld['peak_leg_force_line']}), "
-                f"peak motor torques {ld['peak_leg_motor_torque_Nm']:.2f} N·m (legs) and "
-                f"{ld['peak_wrist_motor_torque_Nm']:.3g} N·m (wrist); largest TCP deflection "
-                f"{ld['max_deflection_m'] * 1e3:.3f} mm (line {ld['max_deflection_line']}), "
-                f"largest contour error {ld['max_contour_error_m'] * 1e3:.3f} mm (line "
-                f"{ld['max_contour_error_line']}).", ""]
-    return "\n".join(out)
+def _excess(f: dict) -> str:
+    """A failure's excess in its unit (mm, °, N, N·m, σ), or '' when it has none."""
+    if f["excess"] is None:
+        return ""
+    if f["unit"] == "m":
+        return f"{f['excess'] * 1e3:.1f} mm"
+    if f["unit"] == "rad":
+        return f"{math.degrees(f['excess']):.2f}°"
+    if f["unit"] in ("N", "N·m"):
+        return f"{f['excess']:.0f} {f['unit']}"
+    return f"{f['excess']:.3g} {f['unit']}".rstrip()
 
 
 def _lines(lines: list[int], most: int = 20) -> str:
@@ -430,14 +441,8 @@ def failure_lines(res: NcResult) -> list[str]:
     """One line a failure, as the CLI prints them (``line 21 (N120): leg2_slide upper …``)."""
     out = []
     for f in res.failures:
-        where = f"line {f['line']}" + (f" ({'N' + f['n'] if f['n'] else ''})" if f["n"] else "")
-        if f["unit"] == "m":
-            what = f"exceeded by {f['excess'] * 1e3:.1f} mm"
-        elif f["unit"] in ("N", "N·m"):
-            what = f"exceeded by {f['excess']:.0f} {f['unit']}"
-        elif f["unit"] == "rad" and f["excess"] is not None:
-            what = f"exceeded by {math.degrees(f['excess']):.2f}°"
-        else:
-            what = "" if f["excess"] is None else f"by {f['excess']:.3g}"
-        out.append(f"{where}: {f['joint']} {what}".rstrip())
+        where = f"line {f['line']}" + (f" (N{f['n']})" if f["n"] else "")
+        excess = _excess(f)
+        verb = "by" if f["unit"] == "σ" else "exceeded by"
+        out.append(f"{where}: {f['joint']}" + (f" {verb} {excess}" if excess else ""))
     return out

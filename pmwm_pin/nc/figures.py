@@ -43,15 +43,15 @@ def actuators_figure(res, path: str | Path) -> Path:
     import matplotlib.pyplot as plt
 
     from ..figures import _save as save
+    from .analysis import timed_rates
 
     t = res.times
     a = res.joints[:, ACTUATED_COLUMNS]
-    keep = np.concatenate([[True], np.diff(t) > 1e-9])
-    rates = np.gradient(a[keep], t[keep], axis=0) if keep.sum() > 1 else np.zeros_like(a[keep])
+    kept, rates, _ = timed_rates(res)
     fig, axes = plt.subplots(3, 2, figsize=(13, 9), sharex=True)
     units = ("m", "m/s", "N")
     for col, (lo, hi, kind) in enumerate(((0, 3, "legs"), (3, 6, "wrist"))):
-        series = [(t, a[:, lo:hi]), (t[keep], rates[:, lo:hi])]
+        series = [(t, a[:, lo:hi]), (t[kept], rates[:, lo:hi])]
         if res.efforts is not None:
             series.append((t[res.effort_points], res.efforts[:, lo:hi]))
         for row, (x, y) in enumerate(series):

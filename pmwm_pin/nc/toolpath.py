@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import InvalidInput
-from .interpreter import Call
+from .interpreter import Call, canonical
 
 UNITS = {"CANON_UNITS_MM": 1e-3, "CANON_UNITS_INCHES": 0.0254, "CANON_UNITS_CM": 1e-2}
 #: plane -> indices (in x, y, z) of its first, second and normal axes
@@ -148,6 +148,17 @@ def from_calls(calls: list[Call], *, tolerance: float = 1e-5, step: float = 0.00
     return ToolPath(pts, axes, np.array([o[1] for o in b.out]), np.array([o[2] for o in b.out]),
                     np.array([o[3] for o in b.out]), np.array([o[4] for o in b.out], float),
                     b.moves, source)
+
+
+def load_path(program: str | os.PathLike, *, tolerance: float = 1e-5) -> ToolPath:
+    """The tool path of a file: CAM points (``.csv``) or an RS274NGC program.
+
+    A program goes through LinuxCNC's interpreter (:func:`canonical`).
+    """
+    source = Path(program)
+    if source.suffix.lower() == ".csv":
+        return from_csv(source)
+    return from_calls(canonical(source), tolerance=tolerance, source=str(source))
 
 
 def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:

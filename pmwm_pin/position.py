@@ -21,7 +21,7 @@ from . import closure
 from . import kinematics as kin
 from .exceptions import InvalidInput, NoConvergence, Unreachable, Violation
 from .poses import check_pose, check_poses
-from .validation import real_array, wrap_previous
+from .validation import real_array
 
 
 @dataclass
@@ -240,4 +240,6 @@ def check_previous(previous, n: int | None) -> np.ndarray:
     inverse kinematics.
     """
     shape = (6,) if n is None else (n, 6)
-    return wrap_previous(real_array("previous", previous, shape))
+    out = real_array("previous", previous, shape).copy()
+    out[..., 3:6] = kin.wrap(out[..., 3:6])
+    return out

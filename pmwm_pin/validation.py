@@ -118,13 +118,6 @@ def finite_result(quantity: str, value: np.ndarray) -> np.ndarray:
     return value
 
 
-def wrap_previous(previous: np.ndarray) -> np.ndarray:
-    """Actuated coordinates (..., 6) with the wrist angles wrapped to (-π, π]."""
-    out = np.array(previous, dtype=float)
-    out[..., 3:6] = math.pi - (math.pi - out[..., 3:6]) % (2.0 * math.pi)
-    return out
-
-
 # ---------------------------------------------------------------------------- physical bounds
 #: The largest values accepted for a machining robot of a few metres (SI). Beyond them an
 #: input is a typing error, and the results would overflow or mean nothing.

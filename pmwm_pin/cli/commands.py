@@ -187,10 +187,8 @@ def workspace(args: argparse.Namespace) -> int:
 def export(args: argparse.Namespace) -> int:
     """``pmwm export``: the relocatable description bundle of a design."""
     from ..export import export as write_bundle
-    from ..files import check_output_folder
 
-    design = design_from(args)
-    check_output_folder(args.output, "export", replace=True)
+    design = design_from(args)  # the bundle's folder is checked before anything is written
     folder = write_bundle(design, args.output, mjcf=not args.no_mjcf)
     print(f"wrote {folder} (pmwm.urdf, pmwm.srdf, meshes/, closures.yaml"
           f"{'' if args.no_mjcf else ', pmwm.xml'}, design.json, README.md)")
@@ -402,8 +400,7 @@ def optimize(args: argparse.Namespace) -> int:
 
 def study(args: argparse.Namespace) -> int:
     """``pmwm study``: the design study (the main job)."""
-    from ..files import check_output_folder
-    from ..study import StudyConfig, run_study
+    from ..study import StudyConfig, first_screen, run_study
 
     settings = {"cases": args.cases, "force": args.force, "turns": args.turns,
                 "feed": args.feed,
@@ -414,10 +411,7 @@ def study(args: argparse.Namespace) -> int:
         config = StudyConfig.from_file(args.config, **settings)
     else:
         config = StudyConfig.from_mapping({k: v for k, v in settings.items() if v is not None})
-    check_output_folder(config.output, "study", replace=True)
-    path = run_study(config, progress=not args.quiet)
-    from ..study import first_screen
-
+    path = run_study(config, progress=not args.quiet)  # checks its folder before the work
     for line in first_screen(json.loads((path.parent / "summary.json").read_text())):
         print(line)
     print(f"report: {path}")

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import os
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 
@@ -49,7 +50,7 @@ def build_spec(design: Design, urdf_path: str | os.PathLike, srdf_xml: str):
     spec.compiler.discardvisual = True
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     spec.compiler.balanceinertia = False
-    robot = Robot(design, urdf_xml=open(urdf_path).read(), srdf_xml=srdf_xml,
+    robot = Robot(design, urdf_xml=Path(urdf_path).read_text(), srdf_xml=srdf_xml,
                   mesh_dir=os.path.dirname(os.path.abspath(urdf_path)))
     spec.option.gravity = robot.model.gravity.linear.copy()
     for a, b in LOOPS:

@@ -164,6 +164,9 @@ class Design:
             raise InvalidDesign("r_P", self.r_P, f"must be smaller than r_B={self.r_B}")
         if not 0.0 <= self.mount_tilt < math.pi / 2:
             raise InvalidDesign("mount_tilt", self.mount_tilt, "must be in [0, pi/2) rad")
+        from .template import check_sizes  # the description's bodies must all have a size
+
+        check_sizes(self)
 
     # ----------------------------------------------------------------- derived
     @property

@@ -68,7 +68,7 @@ def empty_axes(fig) -> list[str]:
     return out
 
 
-def _save(fig, path: str | Path) -> Path:
+def save_figure(fig, path: str | Path) -> Path:
     """Write ``fig`` atomically in the type of ``path``'s extension (png, pdf, svg).
 
     Raises:
@@ -188,7 +188,7 @@ def workspace_figure(robot, path: str | Path, *, working_depth: float | None = N
     fig.suptitle(f"PMWM design {d.name}: positional workspace of the platform centre O3 "
                  f"(tool at the working orientation)", fontsize=12)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def section_depths(robot, depth: float, height: float, *,
@@ -243,7 +243,7 @@ def efforts_figure(motions: dict, path: str | Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def motor_torque_figure(cases: dict, path: str | Path) -> Path:
@@ -277,7 +277,7 @@ def motor_torque_figure(cases: dict, path: str | Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def joints_figure(motion, path: str | Path, *, name: str = "") -> Path:
@@ -321,7 +321,7 @@ def joints_figure(motion, path: str | Path, *, name: str = "") -> Path:
     fig.suptitle(f"joint motions along the screw motion{f', case {name}' if name else ''} "
                  "(ranges of Table II in black)")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def dynamics_figure(dyn, path: str | Path, *, name: str = "") -> Path:
@@ -351,7 +351,7 @@ def dynamics_figure(dyn, path: str | Path, *, name: str = "") -> Path:
     fig.suptitle(f"dynamics of the screw motion{f', case {name}' if name else ''} at "
                  f"{dyn.feed * 1e3:.0f} mm/s: gravity (tilted mount), inertia, payload, process")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def stiffness_figure(smap, path: str | Path, *, name: str = "") -> Path:
@@ -395,4 +395,4 @@ def stiffness_figure(smap, path: str | Path, *, name: str = "") -> Path:
     fig.suptitle(f"stiffness over the desired cylinder{f', case {name}' if name else ''} "
                  "(10 kN push along the tool axis)")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -24,6 +24,7 @@ from . import closure, collision, description
 from . import kinematics as kin
 from .design import Design
 from .exceptions import DescriptionError, InvalidInput, Violation
+from .template import redimension
 from .validation import real_array
 
 GRAVITY_W = np.array([0.0, 0.0, 9.81])  #: gravity in the world frame [m/s²], along z_W
@@ -34,7 +35,7 @@ class PmwmModel(RobotWrapper):
 
     Attributes (beyond ``RobotWrapper``'s):
         design: the :class:`Design`.
-        urdf, srdf: the rendered XML.
+        urdf, srdf: the XML (rendered on first use when re-dimensioned from a template).
         geometry: closed-form kinematics constants (:class:`pmwm_pin.kinematics.Geometry`).
         closures: both constraint APIs (:class:`pmwm_pin.closure.Closures`).
         constraint_datas, anchor_constraint_models: as Pinocchio names them.
@@ -45,28 +46,43 @@ class PmwmModel(RobotWrapper):
     """
 
     def __init__(self, design: Design, *, urdf_xml: str | None = None,
-                 srdf_xml: str | None = None, mesh_dir: str | None = None):
-        """Build ``design`` from its xacro, or from given XML (a bundle's) of that design.
+                 srdf_xml: str | None = None, mesh_dir: str | None = None,
+                 template: PmwmModel | None = None):
+        """Build ``design`` from its xacro, from given XML, or from a ``template``.
 
-        ``mesh_dir``: the folder relative mesh paths of ``urdf_xml`` resolve against
-        (default the package's meshes).
+        Given XML is a bundle's of that design; a ``template`` model is re-dimensioned
+        (:mod:`pmwm_pin.template`, no xacro). ``mesh_dir``: the folder relative mesh paths
+        of ``urdf_xml`` resolve against (default the package's meshes). A re-dimensioned
+        model renders its URDF and SRDF, and closes its reference configurations, only when
+        they are first asked for.
         """
         if not isinstance(design, Design):
             raise InvalidInput("design", f"expected a Design, got {type(design).__name__}")
-        urdf_xml = description.urdf(design) if urdf_xml is None else urdf_xml
-        srdf_xml = description.srdf(design) if srdf_xml is None else srdf_xml
+        if template is not None:
+            if not isinstance(template, PmwmModel):
+                raise InvalidInput("template", f"expected a PmwmModel, got "
+                                   f"{type(template).__name__}")
+            if urdf_xml is not None or srdf_xml is not None or mesh_dir is not None:
+                raise InvalidInput("template", "give a template or XML, not both")
+            model, collision_model = pin.Model(template.model), template.collision_model.copy()
+            redimension(model, collision_model, design)
+            loops = template.closures.loops
+        else:
+            urdf_xml = description.urdf(design) if urdf_xml is None else urdf_xml
+            srdf_xml = description.srdf(design) if srdf_xml is None else srdf_xml
+            model = pin.buildModelFromXML(urdf_xml)
+            collision_model = collision.build_collision_model(
+                model, urdf_xml, srdf_xml, str(description.MESH_DIR if mesh_dir is None
+                                               else mesh_dir))
+            loops = description.loop_closures(urdf_xml)
         self.mesh_dir = str(description.MESH_DIR if mesh_dir is None else mesh_dir)
-        model = pin.buildModelFromXML(urdf_xml)
-        collision_model = collision.build_collision_model(model, urdf_xml, srdf_xml,
-                                                          self.mesh_dir)
         world = model.frames[model.getFrameId("world")]
         model.gravity = pin.Motion(world.placement.rotation @ GRAVITY_W, np.zeros(3))
-        closures = closure.build_closures(model, description.loop_closures(urdf_xml))
-        self.urdf = urdf_xml
+        closures = closure.build_closures(model, loops)
+        self._urdf, self._srdf = urdf_xml, srdf_xml
         super().__init__(model, collision_model, None, closures.rigid_models)
         collision.independent(self.collision_data)
         self.design = design
-        self.srdf = srdf_xml
         self.closures = closures
         self.constraint_datas = closures.rigid_datas
         self.anchor_constraint_models = closures.anchor_models
@@ -83,10 +99,47 @@ class PmwmModel(RobotWrapper):
         self.lower = model.lowerPositionLimit[self.q_index].copy()
         self.upper = model.upperPositionLimit[self.q_index].copy()
         self._lower, self._upper = self.lower.tolist(), self.upper.tolist()
-        self.reference_configurations = {
-            name: self._assemble([state[n] for n in kin.ACTUATED_NAMES], name)
-            for name, state in description.reference_states(srdf_xml).items()}
-        self.q0 = self.reference_configurations["q0"].copy()
+        self._references: dict[str, np.ndarray] | None = None
+        self._q0 = None  # RobotWrapper set the neutral configuration
+
+    @property
+    def urdf(self) -> str:
+        """The URDF of the design (rendered on first use for a re-dimensioned model)."""
+        if self._urdf is None:
+            self._urdf = description.urdf(self.design)
+        return self._urdf
+
+    @property
+    def srdf(self) -> str:
+        """The SRDF of the design (rendered on first use for a re-dimensioned model)."""
+        if self._srdf is None:
+            self._srdf = description.srdf(self.design)
+        return self._srdf
+
+    @property
+    def reference_configurations(self) -> dict[str, np.ndarray]:
+        """The SRDF's named states as closed configurations (closed on first use).
+
+        Raises:
+            DescriptionError: a state does not assemble (legs at mid-stroke cannot reach a
+                platform parallel to the base in a design of very unequal radii).
+        """
+        if self._references is None:
+            self._references = {
+                name: self._assemble([state[n] for n in kin.ACTUATED_NAMES], name)
+                for name, state in description.reference_states(self.srdf).items()}
+        return self._references
+
+    @property
+    def q0(self) -> np.ndarray:
+        """The SRDF's reference ``q0`` (legs at mid-stroke), unless set."""
+        if self._q0 is None:
+            self._q0 = self.reference_configurations["q0"].copy()
+        return self._q0
+
+    @q0.setter
+    def q0(self, value: np.ndarray) -> None:
+        self._q0 = np.asarray(value, dtype=float)
 
     def _assemble(self, a: list[float], name: str) -> np.ndarray:
         joints, _, _, residual, it = kin.forward_one(self.geometry, a)

@@ -42,7 +42,7 @@ class Robot(PmwmModel):
         if q0 not in ("working", "reference"):
             raise InvalidInput("q0", f"{q0!r} is not 'working' or 'reference'")
         self._q0_pending = False
-        super().__init__(design, **xml)  # sets the SRDF's reference q0
+        super().__init__(design, **xml)  # q0 is the SRDF's reference until set
         self._q0_pending = q0 == "working"
         self._q0_source = _REFERENCE
 
@@ -58,7 +58,7 @@ class Robot(PmwmModel):
                 self._q0_source = f"{_REFERENCE}; the design does not meet the desired workspace"
             else:
                 self._q0, self._q0_source = q, "working depth of the desired fit"
-        return self._q0
+        return PmwmModel.q0.fget(self)  # the reference q0 when none is set
 
     @q0.setter
     def q0(self, value: np.ndarray) -> None:

@@ -86,12 +86,12 @@ def test_figures_are_written_in_the_type_of_their_extension(tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from pmwm_pin.figures import _save
+    from pmwm_pin.figures import save_figure
 
     heads = {"png": b"\x89PNG", "pdf": b"%PDF", "svg": b"<?xml"}
     for ext, head in heads.items():
         fig = plt.figure()
-        _save(fig, tmp_path / f"f.{ext}")
+        save_figure(fig, tmp_path / f"f.{ext}")
         assert (tmp_path / f"f.{ext}").read_bytes().startswith(head)
 
 

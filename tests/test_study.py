@@ -298,7 +298,7 @@ def test_figures_with_an_empty_panel_are_refused(tmp_path):
     axes[1].set_title("nothing here")
     assert figures.empty_axes(fig) == ["nothing here"]
     with pytest.raises(FigureError, match="nothing here"):
-        figures._save(fig, tmp_path / "f.png")
+        figures.save_figure(fig, tmp_path / "f.png")
     assert list(tmp_path.iterdir()) == []
 
 

@@ -330,45 +330,82 @@ def dynamics(args: argparse.Namespace) -> int:
     return 0
 
 
-def optimize(args: argparse.Namespace) -> int:
-    """``pmwm optimize``: the design search."""
-    from pathlib import Path
-
+def _search_config(args: argparse.Namespace):
+    """The search the ``optimize`` flags ask for (every value checked, named by its flag)."""
     from .. import optimize as opt
-    from ..files import check_output_folder
+    from ..optimize.space import bound_pair
 
     bounds = opt.read_bounds(args.bounds) if args.bounds else {}
     for key in opt.PARAMETERS:
         value = getattr(args, f"bound_{key}")
         if value is not None:
-            bounds[key] = tuple(value)
+            bounds[key] = bound_pair(f"--bound-{key.replace('_', '-')}", key, value)
+    if args.parameters is None:
+        names = list(opt.DEFAULT_PARAMETERS)
+    elif args.parameters.strip() == "all":
+        names = list(opt.PARAMETERS)
+    else:
+        names = [n.strip() for n in args.parameters.split(",")]
+        bad = [n for n in names if n not in opt.PARAMETERS]
+        if bad or len(set(names)) != len(names):
+            raise InvalidInput("--parameters", f"{args.parameters!r}: give names of "
+                               f"{', '.join(opt.PARAMETERS)} once each, or 'all'")
+    names += [k for k in opt.PARAMETERS if k in bounds and k not in names]
+    reference = dict(opt.REFERENCE_POINT)
+    for item in args.reference or ():
+        key, sep, value = item.partition("=")
+        if not sep or key not in opt.OBJECTIVES:
+            raise InvalidInput("--reference", f"{item!r}: expected OBJECTIVE=VALUE with an "
+                               f"objective of {', '.join(opt.OBJECTIVES)}")
+        try:
+            number = float(value)
+        except ValueError:
+            raise InvalidInput("--reference", f"{item!r}: {value!r} is not a number") from None
+        reference[key] = bounded(f"--reference {key}", number, -MAX_FORCE, MAX_FORCE)
+    return opt.SearchConfig(
+        method=args.method, parameters=tuple(names), bounds=bounds, base=design_from(args),
+        objective=args.objective, reference=reference, seed=integer("--seed", args.seed, 0,
+                                                                    2**32 - 1),
+        evaluations=integer("--evaluations", args.evaluations, 1, 10_000_000),
+        population=None if args.population is None else integer(
+            "--population", args.population, 4, 100_000))
+
+
+def _runner(args: argparse.Namespace, config):
+    """The runner of ``optimize`` and the Dask client it uses (None when serial)."""
+    from .. import optimize as opt
+
+    if args.serial:
+        return opt.serial_runner(config), None
     workers = integer("--workers", args.workers, 1, 256)
-    config = opt.SearchConfig(bounds={**opt.DEFAULT_BOUNDS, **bounds},
-                              base=design_from(args), objective=args.objective,
-                              samples=args.samples, rounds=args.rounds,
-                              per_round=args.per_round, seed=args.seed)
+    if args.scheduler:
+        from distributed import Client
+
+        try:
+            client = Client(args.scheduler, timeout=10)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InvalidInput("--scheduler", f"cannot reach {args.scheduler}: {exc}") from None
+    else:
+        client = opt.local_client(workers)
+    return opt.dask_runner(config, client), client
+
+
+def optimize(args: argparse.Namespace) -> int:
+    """``pmwm optimize``: the design search."""
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from .. import optimize as opt
+    from ..files import check_output_folder
+
+    config = _search_config(args)
     out = Path(args.output)
     check_output_folder(out, "optimize", replace=False)
     opt.ResultsFile.check(out / "results.jsonl", config.fingerprint())
-    client = None
-    if args.serial:
-        runner = opt.serial_runner(config)
-    else:
-        if args.scheduler:
-            from distributed import Client
-
-            try:
-                client = Client(args.scheduler, timeout=10)
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise InvalidInput("--scheduler", f"cannot reach {args.scheduler}: "
-                                   f"{exc}") from None
-        else:
-            client = opt.local_client(workers)
-        runner = opt.dask_runner(config, client)
-    from tqdm import tqdm
-
-    bar = tqdm(total=config.samples + config.rounds * config.per_round, desc="candidates",
-               unit="design", disable=args.quiet)
+    runner, client = _runner(args, config)
+    bar = tqdm(total=config.evaluations, desc=f"{config.method} candidates", unit="design",
+               disable=args.quiet)
     try:
         result = opt.search(config, out / "results.jsonl", runner,
                             progress=lambda rec: bar.update(1))
@@ -381,20 +418,22 @@ def optimize(args: argparse.Namespace) -> int:
                 cluster.close()
     path = opt.write_outputs(config, result, out, study=not args.no_study,
                              progress=not args.quiet)
+    summary = json.loads(path.read_text())
     ok = len(result.records) - len(result.failures)
-    print(f"{len(result.records)} candidates, {ok} meet the desired workspace, "
-          f"{len(result.failures)} failed (reasons in {path})")
+    print(f"{config.method}: {len(result.records)} candidates over "
+          f"{', '.join(config.parameters)}; {ok} meet the desired workspace, "
+          f"{len(result.failures)} failed (reasons in {path}); "
+          f"{result.seconds_per_candidate:.3f} s a candidate on one core")
+    print(f"hypervolume {summary['hypervolume']['final']:.4f}; Pareto set: "
+          f"{len(result.front)} designs")
     if result.best is None:
         print("no candidate meets the desired workspace")
         return 0
-    b = result.best
-    p = b["params"]
-    o = b["objectives"]
-    print(f"best by {config.objective}: r_B {p['r_B']:.3f} m, r_P {p['r_P']:.3f} m, l_min "
-          f"{p['l_min']:.3f} m, stroke {p['stroke']:.3f} m -> margin {o['margin'] * 1e3:.1f} "
-          f"mm, peak leg force {o['force'] / 1e3:.2f} kN, deflection "
-          f"{o['deflection'] * 1e3:.3f} mm")
-    print(f"Pareto set: {len(result.front)} designs; results: {out / 'results.jsonl'}")
+    params = ", ".join(f"{k} {v:.4g} {opt.UNITS[k]}" for k, v in result.best["params"].items())
+    o = result.best["objectives"]
+    print(f"best by {config.objective}: {params} -> margin {o['margin'] * 1e3:.1f} mm, peak "
+          f"leg force {o['force'] / 1e3:.2f} kN, deflection {o['deflection'] * 1e3:.3f} mm, "
+          f"peak motor torque {o['torque']:.2f} N·m")
     return 0
 
 

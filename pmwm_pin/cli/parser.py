@@ -5,7 +5,15 @@ from __future__ import annotations
 import argparse
 
 from ..design import CASES
-from ..optimize import DEFAULT_BOUNDS
+from ..optimize.space import (
+    DEFAULT_BOUNDS,
+    DEFAULT_PARAMETERS,
+    METHODS,
+    OBJECTIVES,
+    PARAMETERS,
+    REFERENCE_POINT,
+    UNITS,
+)
 from ..validation import MAX_FEED, MAX_FORCE
 from . import commands
 from .flags import design_parent, json_parent
@@ -79,22 +87,31 @@ def build_parser() -> argparse.ArgumentParser:
                    "default: none")
     p.set_defaults(func=commands.dynamics)
 
-    p = sub.add_parser("optimize", help="search r_B, r_P, l_min, stroke for the best design",
-                       parents=[design])
-    p.add_argument("--objective", choices=("margin", "force", "deflection"), default="force",
-                   help="what ranks the candidates; default force")
-    p.add_argument("--samples", type=int, default=16, help="Latin-hypercube candidates; "
-                   "default 16")
-    p.add_argument("--rounds", type=int, default=1, help="refinement rounds; default 1")
-    p.add_argument("--per-round", type=int, default=8, help="candidates per round; default 8")
+    p = sub.add_parser("optimize", help="multi-objective design search (NSGA-II or a Latin "
+                       "hypercube) over up to eight parameters", parents=[design])
+    p.add_argument("--method", choices=METHODS, default="nsga2",
+                   help="nsga2 (pymoo's NSGA-II) or lhs (a Latin hypercube, the baseline); "
+                   "default nsga2")
+    p.add_argument("--evaluations", type=int, default=400, help="candidates to evaluate; "
+                   "default 400")
+    p.add_argument("--population", type=int, help="NSGA-II population; default evaluations/10 "
+                   "within 20 … 100")
+    p.add_argument("--parameters", help="comma-separated parameters to vary, or 'all' "
+                   f"({', '.join(PARAMETERS)}); a parameter given bounds is varied too; "
+                   f"default {','.join(DEFAULT_PARAMETERS)}")
+    p.add_argument("--objective", choices=tuple(OBJECTIVES), default="force",
+                   help="what picks the winner among the Pareto designs; default force")
     p.add_argument("--seed", type=int, default=0, help="random seed (≥ 0); default 0")
     p.add_argument("--bounds", help="TOML or YAML file with a [bounds] table: r_B = [lo, hi] "
                    "...; default: the built-in bounds")
-    for key in ("r_B", "r_P", "l_min", "stroke"):
+    for key in PARAMETERS:
         lo, hi = DEFAULT_BOUNDS[key]
         p.add_argument(f"--bound-{key.replace('_', '-')}", dest=f"bound_{key}", type=float,
                        nargs=2, metavar=("LO", "HI"),
-                       help=f"search range of {key} [m]; default {lo:g} {hi:g}")
+                       help=f"search range of {key} [{UNITS[key]}]; default {lo:.6g} {hi:.6g}")
+    p.add_argument("--reference", nargs="+", metavar="OBJECTIVE=VALUE",
+                   help="the hypervolume's reference point (SI); default " + " ".join(
+                       f"{k}={v:g}" for k, v in REFERENCE_POINT.items()))
     p.add_argument("--scheduler", help="address of a Dask scheduler (tcp://host:port); "
                    "default: a local cluster")
     p.add_argument("--workers", type=int, default=2, help="local cluster workers; default 2")

@@ -16,7 +16,7 @@ def path_figure(res, path: str | Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..figures import _save as save
+    from ..figures import save_figure as save
 
     p = res.path.points * 1e3
     fig = plt.figure(figsize=(13, 5.5))
@@ -42,7 +42,7 @@ def actuators_figure(res, path: str | Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..figures import _save as save
+    from ..figures import save_figure as save
     from .analysis import timed_rates
 
     t = res.times

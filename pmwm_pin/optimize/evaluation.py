@@ -1,0 +1,118 @@
+"""The evaluation of one candidate design: the study's own analyses, as one record.
+
+A candidate is its parameters applied to the base design (:func:`design_of`). It is evaluated
+by the study's code: the desired fit (joint ranges, singularities, self-collision, to the
+study's resolution), the screw motion with the working load at the working depth, the motor
+torques through the drive trains, and the stiffness map. The record holds the four
+objectives (see :mod:`pmwm_pin.optimize.space`), or, for a design that fails, the reason and
+a *violation* [m]: how far the desired cylinder misses at the depth where it misses least
+(1 when there is no such distance: an invalid design, an unreachable screw motion), which
+lets the optimiser tell near misses from far ones.
+
+The model of each candidate is the process's template model re-dimensioned
+(:mod:`pmwm_pin.template`; no xacro rendering); ``reference=True`` builds it from the xacro
+instead, as version 0.1 did. Both give the same record (``tests/test_optimize.py``).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from ..design import Design
+from ..exceptions import PmwmError
+from ..task import WORKING_FORCE
+
+#: The violation of a failure that has no distance (invalid design, unreachable path) [m].
+NO_DISTANCE = 1.0
+
+
+@dataclass(frozen=True)
+class EvaluationSettings:
+    """How one candidate is evaluated (the study's defaults).
+
+    Attributes:
+        resolution, scan_step: the desired fit's depth resolution and scan [m].
+        collision: check self-collision.
+        force: the working push [N]; samples: screw-motion samples.
+        stiffness_spacing: grid of the stiffness map [m].
+    """
+
+    resolution: float = 0.001
+    scan_step: float = 0.01
+    collision: bool = True
+    force: float = WORKING_FORCE
+    samples: int = 401
+    stiffness_spacing: float = 0.05
+
+
+def design_of(base: Design, params: Mapping[str, float]) -> Design:
+    """The design of a candidate: ``base`` with the searched parameters replaced.
+
+    ``spherical_limit`` [rad] sets ``spherical_range`` to ±spherical_limit.
+    """
+    changes = {k: v for k, v in params.items() if k != "spherical_limit"}
+    if "spherical_limit" in params:
+        s = params["spherical_limit"]
+        changes["spherical_range"] = (-s, s)
+    return base.replace(**changes)
+
+
+@functools.lru_cache(maxsize=1)
+def _template():
+    """The template model of this process (case II), built once (one per Dask worker)."""
+    from ..model import PmwmModel
+
+    return PmwmModel(Design.case("II"))
+
+
+def evaluate_candidate(cid: str, params: Mapping[str, float], base: Design,
+                       settings: EvaluationSettings, *, reference: bool = False) -> dict:
+    """Evaluate one candidate; never raises: a failure is a record with its reason.
+
+    ``seconds`` in the record is the evaluation's time on its core [s].
+    """
+    start = time.perf_counter()
+    record = {"id": cid, "params": {k: float(v) for k, v in params.items()}}
+    try:
+        out = _evaluate(design_of(base, params), settings, reference)
+    except PmwmError as exc:
+        out = {"status": "failed", "reason": str(exc), "violation": NO_DISTANCE}
+    except Exception as exc:  # a bug must not stop the search; it is recorded
+        out = {"status": "failed", "reason": f"{type(exc).__name__}: {exc}",
+               "violation": NO_DISTANCE}
+    return {**record, **out, "seconds": time.perf_counter() - start}
+
+
+def _evaluate(design: Design, settings: EvaluationSettings, reference: bool) -> dict:
+    from ..drives import motor_torques
+    from ..robot import Robot
+    from ..screw import screw_motion
+    from ..stiffness import stiffness_map
+    from ..task import working_wrench
+    from ..workspace import desired_fit
+
+    robot = Robot(design, q0="reference") if reference else \
+        Robot(design, q0="reference", template=_template())
+    fit = desired_fit(robot, resolution=settings.resolution, scan_step=settings.scan_step,
+                      collision=settings.collision, explain=False)
+    if not fit.meets:
+        best = fit.limits[0]
+        miss = -best.clearance if math.isfinite(best.clearance) else NO_DISTANCE
+        return {"status": "failed", "violation": max(miss, 1e-9),
+                "reason": f"does not meet the desired workspace (least violated at centre "
+                          f"depth {best.depth:.3f} m: {best.binding})"}
+    motion = screw_motion(robot, fit.working_depth, force=settings.force,
+                          samples=settings.samples)
+    smap = stiffness_map(robot, fit.working_depth, spacing=settings.stiffness_spacing,
+                         wrench=working_wrench(force=settings.force))
+    margins = fit.margins()
+    binding = min(margins, key=margins.get)
+    torque = float(abs(motor_torques(design, motion.efforts)).max())
+    return {"status": "ok", "reason": "", "depth_band": list(fit.depth_band),
+            "working_depth": fit.working_depth, "binding": binding,
+            "objectives": {"margin": float(margins[binding]), "force": motion.peak_leg_force,
+                           "deflection": float(smap.displacement.max()), "torque": torque}}

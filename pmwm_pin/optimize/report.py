@@ -1,0 +1,166 @@
+"""What a search writes: ``summary.json``, the figures, the winner's URDF and study."""
+
+from __future__ import annotations
+
+import json
+from itertools import combinations
+from pathlib import Path
+
+import numpy as np
+
+from ..files import add_to_manifest, write_atomic
+from .evaluation import design_of
+from .front import history, hypervolume
+from .results import order
+from .run import SearchResult
+from .space import OBJECTIVE_UNITS, OBJECTIVES, UNITS, SearchConfig
+
+#: How each objective is shown: (label, factor from SI).
+_SHOWN = {"margin": ("margin [mm]", 1e3), "force": ("peak leg force [kN]", 1e-3),
+          "deflection": ("deflection [mm]", 1e3), "torque": ("peak motor torque [N·m]", 1.0)}
+FIGURES = ("pareto.png", "hypervolume.png", "parallel.png")
+
+
+def per_generation(config: SearchConfig, records: list[dict]) -> list[dict]:
+    """The hypervolume after each generation (records in evaluation order)."""
+    out, last = [], None
+    for n, rec in enumerate(records, start=1):
+        gen = order(rec)[0]
+        if n == len(records) or order(records[n])[0] != gen:
+            last = hypervolume(records[:n], config.ideal, config.reference)
+            out.append({"generation": gen, "evaluations": n, "hypervolume": last})
+    return out
+
+
+def summary(config: SearchConfig, result: SearchResult) -> dict:
+    """The content of ``summary.json``."""
+    recs = result.records
+    return {"method": config.method, "parameters": list(config.parameters),
+            "units": {k: UNITS[k] for k in config.parameters} | {
+                f"objective {k}": u for k, u in OBJECTIVE_UNITS.items()},
+            "bounds": {k: list(config.range_of(k)) for k in config.parameters},
+            "seed": config.seed, "evaluations": len(recs), "failed": len(result.failures),
+            "seconds_per_candidate": result.seconds_per_candidate,
+            "objectives": dict(OBJECTIVES), "ideal_point": dict(config.ideal),
+            "reference_point": dict(config.reference),
+            "hypervolume": {"final": hypervolume(recs, config.ideal, config.reference),
+                            "per_100_evaluations": history(recs, config.ideal,
+                                                           config.reference),
+                            "per_generation": per_generation(config, recs)},
+            "objective": config.objective, "best": result.best, "pareto": result.front,
+            "failures": [{"id": r["id"], "params": r["params"], "reason": r["reason"]}
+                         for r in result.failures]}
+
+
+def write_outputs(config: SearchConfig, result: SearchResult, folder: Path, *,
+                  study: bool = True, progress: bool = False) -> Path:
+    """``summary.json``, the figures, the winner's URDF and its study; returns the summary."""
+    from ..description import write_urdf
+
+    folder.mkdir(exist_ok=True)
+    content = summary(config, result)
+    add_to_manifest(folder, "optimize", "summary.json", "winner.urdf", "study", *FIGURES)
+    hypervolume_figure(content["hypervolume"], folder / "hypervolume.png")
+    if result.front:
+        pareto_figure(result, folder / "pareto.png")
+        parallel_figure(config, result, folder / "parallel.png")
+    path = write_atomic(folder / "summary.json", json.dumps(content, indent=2,
+                                                            allow_nan=False) + "\n")
+    if result.best is not None:
+        winner = design_of(config.base, result.best["params"])
+        write_urdf(winner, folder / "winner.urdf")
+        if study:
+            from ..study import StudyConfig, run_study
+
+            run_study(StudyConfig(designs={"winner": winner}, output=folder / "study"),
+                      progress=progress)
+    return path
+
+
+def _shown(records: list[dict], key: str) -> np.ndarray:
+    label, factor = _SHOWN[key]
+    return np.array([r["objectives"][key] * factor for r in records])
+
+
+def pareto_figure(result: SearchResult, path: Path) -> Path:
+    """Every pair of objectives: the designs that meet the workspace, the Pareto ones marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..figures import save_figure
+
+    ok = [r for r in result.records if r["status"] == "ok"]
+    pairs = list(combinations(OBJECTIVES, 2))
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7.5))
+    for ax, (a, b) in zip(axes.ravel(), pairs, strict=True):
+        ax.scatter(_shown(ok, a), _shown(ok, b), s=8, c="0.7", label="meets the workspace")
+        ax.scatter(_shown(result.front, a), _shown(result.front, b), s=18, c="tab:red",
+                   label="Pareto (all four objectives)")
+        ax.set_xlabel(_SHOWN[a][0])
+        ax.set_ylabel(_SHOWN[b][0])
+        ax.set_title(f"{a} vs {b}")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(f"{len(ok)} of {len(result.records)} designs meet the desired workspace; "
+                 f"{len(result.front)} are Pareto-optimal")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def hypervolume_figure(hv: dict, path: Path) -> Path:
+    """The hypervolume against the number of evaluations."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..figures import save_figure
+
+    rows = hv["per_100_evaluations"]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.plot([r["evaluations"] for r in rows], [r["hypervolume"] for r in rows], "o-", ms=3)
+    ax.set_xlabel("evaluations")
+    ax.set_ylabel("hypervolume (scaled box, 0 … 1)")
+    ax.set_title(f"hypervolume: {hv['final']:.4f} after {rows[-1]['evaluations']} evaluations")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def parallel_figure(config: SearchConfig, result: SearchResult, path: Path) -> Path:
+    """Parallel coordinates of the Pareto designs: parameters (within bounds), objectives."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..figures import save_figure
+
+    front = result.front
+    columns, labels = [], []
+    for k in config.parameters:
+        lo, hi = config.range_of(k)
+        columns.append((np.array([r["params"][k] for r in front]) - lo) / (hi - lo))
+        labels.append(f"{k}\n[{lo:.3g}, {hi:.3g}] {UNITS[k]}")
+    for k in OBJECTIVES:
+        v = _shown(front, k)
+        span = v.max() - v.min()
+        columns.append((v - v.min()) / span if span > 0 else np.full(len(v), 0.5))
+        labels.append(f"{k}\n[{v.min():.3g}, {v.max():.3g}]")
+    data = np.column_stack(columns)
+    colour = _shown(front, config.objective)
+    fig, ax = plt.subplots(figsize=(max(8, 1.3 * data.shape[1]), 5))
+    cmap = plt.get_cmap("viridis")
+    span = np.ptp(colour) or 1.0
+    for row, c in zip(data, colour, strict=True):
+        ax.plot(range(data.shape[1]), row, color=cmap((c - colour.min()) / span), alpha=0.7)
+    ax.set_xticks(range(data.shape[1]), labels, fontsize=8)
+    ax.set_ylabel("within bounds (parameters), within the front (objectives)")
+    ax.set_title(f"{len(front)} Pareto designs, coloured by {_SHOWN[config.objective][0]}")
+    ax.grid(alpha=0.3, axis="x")
+    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(colour.min(), colour.max()))
+    fig.colorbar(sm, ax=ax, label=_SHOWN[config.objective][0])
+    fig.tight_layout()
+    return save_figure(fig, path)

@@ -1,0 +1,127 @@
+"""Running a search: the runners (this process, or Dask), resuming, the result."""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..exceptions import InvalidInput
+from . import methods
+from .evaluation import evaluate_candidate
+from .front import pareto
+from .results import ResultsFile, order
+from .space import OBJECTIVES, SearchConfig
+
+Runner = Callable[[list[tuple[str, dict]], Callable[[dict], None]], None]
+
+
+def serial_runner(config: SearchConfig) -> Runner:
+    """Evaluate candidates one after the other in this process."""
+    def run(candidates, done):
+        for cid, params in candidates:
+            done(evaluate_candidate(cid, params, config.base, config.settings))
+    return run
+
+
+def dask_runner(config: SearchConfig, client) -> Runner:
+    """Evaluate candidates on a ``distributed.Client``; records arrive as they complete.
+
+    Tasks are keyed by candidate id and allowed retries, so that the scheduler runs a dead
+    worker's candidates again.
+    """
+    from distributed import as_completed
+
+    tag = hashlib.sha1(config.fingerprint().encode()).hexdigest()[:12]
+
+    def run(candidates, done):
+        futures = [client.submit(evaluate_candidate, cid, params, config.base, config.settings,
+                                 key=f"pmwm-candidate-{tag}-{cid}", pure=False, retries=3)
+                   for cid, params in candidates]
+        for fut in as_completed(futures):
+            done(fut.result())
+    return run
+
+
+def local_client(workers: int = 2):
+    """A ``distributed.Client`` on a local cluster of ``workers`` single-threaded processes."""
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None,
+                           env={"PMWM_THREADS": "1", "OMP_NUM_THREADS": "1",
+                                "OPENBLAS_NUM_THREADS": "1"})
+    return Client(cluster)
+
+
+@dataclass
+class SearchResult:
+    """The outcome of a search.
+
+    Attributes:
+        records: every record, in evaluation order.
+        best: the successful record best by the config's objective, or None.
+        front: the Pareto-optimal records (every objective), by id.
+    """
+
+    records: list[dict]
+    best: dict | None
+    front: list[dict]
+
+    @property
+    def failures(self) -> list[dict]:
+        """The failed candidates with their reasons."""
+        return [r for r in self.records if r["status"] != "ok"]
+
+    @property
+    def seconds_per_candidate(self) -> float:
+        """Mean evaluation time of a candidate on one core [s]."""
+        times = [r["seconds"] for r in self.records if "seconds" in r]
+        return sum(times) / len(times) if times else 0.0
+
+
+def score(config: SearchConfig, record: dict) -> float:
+    """The ranking key of a successful record by the config's objective (smaller is better)."""
+    value = record["objectives"][config.objective]
+    return -value if OBJECTIVES[config.objective] == "max" else value
+
+
+def search(config: SearchConfig, results_path: Path, runner: Runner,
+           progress: Callable[[dict], None] | None = None) -> SearchResult:
+    """Run (or resume) the search, writing every record to ``results_path``.
+
+    ``progress`` is called with each record: first those of an interrupted run, then each
+    new one as it arrives.
+
+    Raises:
+        InvalidInput: the results file belongs to another search, or holds a record whose
+            parameters are not those the search asks for under that id.
+    """
+    store = ResultsFile(results_path, config.fingerprint())
+
+    def done(rec):
+        store.add(rec)
+        if progress:
+            progress(rec)
+
+    for rec in sorted(store.records.values(), key=order) if progress else ():
+        progress(rec)
+
+    def evaluate(candidates):
+        for cid, params in candidates:
+            kept = store.records.get(cid)
+            if kept is not None and kept["params"] != params:
+                raise InvalidInput("results", f"{results_path}: {cid} was evaluated with other "
+                                   f"parameters than this search asks for; use another "
+                                   f"output folder")
+        pending = [(cid, p) for cid, p in candidates if cid not in store.records]
+        if pending:
+            runner(pending, done)
+        return [store.records[cid] for cid, _ in candidates]
+
+    methods.run(config, evaluate)
+    records = sorted(store.records.values(), key=order)
+    ok = [r for r in records if r["status"] == "ok"]
+    best = min(ok, key=lambda r: (score(config, r), order(r))) if ok else None
+    return SearchResult(records, best, pareto(records))

@@ -1,15 +1,27 @@
-"""Design-search benchmark: one candidate's evaluation time, candidates per second serial and
-on a local Dask cluster, and the desired fit against a per-depth baseline.
+"""Design-search benchmark: one candidate's evaluation, fast route against today's, the
+search's throughput serial and on a local Dask cluster, and the desired fit against a
+per-depth baseline.
 
 One candidate is the study's own evaluation at its default resolution (desired fit with
-self-collision to 1 mm, screw motion with the 10 kN push, stiffness map). The baseline of
-the desired fit is the simple route: every scan depth's cylinder checked whole (cells to the
-10 mm scan step), then the widest run's ends bisected to 1 mm with whole-cylinder checks.
+self-collision to 1 mm, screw motion with the 10 kN push, motor torques, stiffness map), on a
+Latin hypercube of the default bounds. Today's route (version 0.1's) builds each candidate's
+model from the rendered xacro; the fast route re-dimensions a template model
+(pmwm_pin.template). Both run here, on the same candidates, one after the other, and their
+records are compared (to 1e-9). The baseline of the desired fit is the simple route: every
+scan depth's cylinder checked whole (cells to the 10 mm scan step), then the widest run's
+ends bisected to 1 mm with whole-cylinder checks.
 
-Run: ``python benchmarks/bench_optimize.py [--samples 8] [--workers 2]``.
+Run: ``python benchmarks/bench_optimize.py [--samples 24] [--workers 2]``.
 """
 
 from __future__ import annotations
+
+import os
+
+# per core: one thread for coal's collision batches and for numpy's linear algebra (as the
+# search's Dask workers run), set before numpy is imported
+for _name in ("PMWM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
 
 import argparse
 import tempfile
@@ -55,34 +67,68 @@ def per_depth_fit(robot, resolution: float = 0.001, scan_step: float = 0.01):
     return tuple(ends)
 
 
+TARGET = 0.12  #: seconds a candidate on one core (the design search's target)
+
+
+def equal(a: dict, b: dict) -> bool:
+    """Two records the same to 1e-9 (relative for the objectives), times aside."""
+    if {k for k in a if k != "seconds"} != {k for k in b if k != "seconds"}:
+        return False
+    for key in a:
+        if key == "seconds":
+            continue
+        x, y = a[key], b[key]
+        if key == "objectives":
+            if any(abs(x[k] - y[k]) > 1e-9 * max(1.0, abs(y[k])) for k in y):
+                return False
+        elif isinstance(x, float) or key == "depth_band":
+            if np.max(np.abs(np.subtract(x, y))) > 1e-9:
+                return False
+        elif x != y:
+            return False
+    return True
+
+
+def routes(cfg: opt.SearchConfig) -> None:
+    """Time both routes on the Latin hypercube; print the per-candidate times and ratio."""
+    cands = opt.lhs_candidates(cfg)
+    times = {"today": [], "fast": []}
+    same = 0
+    for cid, params in cands:
+        records = {}
+        for route in ("today", "fast"):
+            t0 = time.perf_counter()
+            records[route] = opt.evaluate_candidate(cid, params, cfg.base, cfg.settings,
+                                                    reference=route == "today")
+            times[route].append(time.perf_counter() - t0)
+        same += equal(records["fast"], records["today"])
+    today, fast = float(np.mean(times["today"])), float(np.mean(times["fast"]))
+    print(f"today's route (xacro model) {today:.3f} s a candidate (mean of {len(cands)})")
+    print(f"fast route (template model) {fast:.3f} s a candidate, {today / fast:.2f}× today; "
+          f"target ≤ {TARGET} s ({'met' if fast <= TARGET else 'MISSED'})")
+    print(f"records equal to 1e-9: {same} of {len(cands)}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=8)
+    parser.add_argument("--samples", type=int, default=24)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--baseline", action=argparse.BooleanOptionalAction, default=True,
                         help="time the per-depth baseline of the desired fit (case II)")
     args = parser.parse_args()
-    cfg = opt.SearchConfig(samples=args.samples, rounds=0, seed=7)
+    cfg = opt.SearchConfig(method="lhs", evaluations=args.samples, seed=7)
+    for reference in (True, False):  # warm both routes (imports, the template model)
+        opt.evaluate_candidate("r0-00000", {}, cfg.base, cfg.settings, reference=reference)
+    print(f"pmwm_pin design search benchmark: a Latin hypercube of {args.samples} candidates "
+          f"over {', '.join(cfg.parameters)}")
+    routes(cfg)
     folder = Path(tempfile.mkdtemp())
-    opt.evaluate_candidate("warm-up", {}, cfg.base, cfg.settings)
-    seconds: dict[str, float] = {}
-    serial_run = opt.serial_runner(cfg)
-
-    def timed_run(candidates, done):
-        clock = [time.perf_counter()]
-
-        def timed_done(record):
-            now = time.perf_counter()
-            seconds[record["id"]], clock[0] = now - clock[0], now
-            done(record)
-        serial_run(candidates, timed_done)
-
     t0 = time.perf_counter()
-    serial = opt.search(cfg, folder / "serial.jsonl", timed_run)
+    serial = opt.search(cfg, folder / "serial.jsonl", opt.serial_runner(cfg))
     t_serial = time.perf_counter() - t0
     client = opt.local_client(args.workers)
     try:
-        client.run(lambda: __import__("pmwm_pin.robot"))  # warm the workers' imports
+        client.run(lambda: opt.evaluate_candidate("r0-00000", {}, cfg.base, cfg.settings))
         t0 = time.perf_counter()
         par = opt.search(cfg, folder / "dask.jsonl", opt.dask_runner(cfg, client))
         t_dask = time.perf_counter() - t0
@@ -90,19 +136,10 @@ def main() -> None:
         cluster = client.cluster
         client.close()
         cluster.close()
-    assert par.records == serial.records
+    assert all(equal(a, b) for a, b in zip(par.records, serial.records, strict=True))
     n = len(serial.records)
-    meet = [seconds[r["id"]] for r in serial.records if r["status"] == "ok"]
-    miss = [seconds[r["id"]] for r in serial.records if r["status"] != "ok"]
     rs, rd = n / t_serial, n / t_dask
-    print(f"pmwm_pin design search benchmark: {n} candidates ({len(meet)} meet the desired "
-          f"workspace)")
-    if meet:
-        print(f"one candidate that meets it  mean {np.mean(meet):.2f} s, max {np.max(meet):.2f} s"
-              f"  target well under 1 s ({'met' if np.max(meet) < 1 else 'MISSED'})")
-    if miss:
-        print(f"one candidate that misses it mean {np.mean(miss):.2f} s, max {np.max(miss):.2f} s")
-    print(f"serial (baseline)          {rs:6.2f} candidates/s  ({1 / rs:.2f} s a candidate)")
+    print(f"serial search              {rs:6.2f} candidates/s  ({1 / rs:.3f} s a candidate)")
     print(f"local Dask, {args.workers} workers     {rd:6.2f} candidates/s  ({rd / rs:.2f}× serial)")
     if args.baseline:
         robot = pmwm_pin.load("II", q0="reference")

@@ -4,6 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -27,6 +29,11 @@ def test_design_search_benchmark_runs_and_reports_rates():
                          check=True).stdout
     lines = {line.split()[0]: line for line in out.splitlines() if line.strip()}
     assert "candidates/s" in lines["serial"] and "× serial" in lines["local"]
+    today = float(lines["today's"].split("model) ")[1].split()[0])
+    fast, ratio = lines["fast"].split("model) ")[1].split()[0:5:4]
+    assert float(ratio.rstrip("×")) == pytest.approx(today / float(fast), rel=0.02)
+    assert "(met)" in lines["fast"] or "(MISSED)" in lines["fast"]
+    assert lines["records"].endswith("3 of 3")  # the fast route gives today's records
     assert float(lines["serial"].split()[2]) > 0
     fit = lines["desired"]
     assert "per-depth baseline" in fit and "faster" in fit

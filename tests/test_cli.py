@@ -167,7 +167,8 @@ BOUNDS = {
     "bounds_int.toml": "bounds = 5\n",
     "bounds_scalar.toml": "[bounds]\nr_B = 0.5\n",
     "bounds_inverted.toml": "[bounds]\nr_B = [0.6, 0.4]\n",
-    "bounds_unknown.toml": "[bounds]\nd4 = [0.1, 0.2]\n",
+    "bounds_unknown.toml": "[bounds]\nd7 = [0.1, 0.2]\n",
+    "bounds_angle.toml": "[bounds]\nspherical_limit = [0.1, 2.0]\n",
     "bounds_text.yaml": "bounds: {r_B: [a, b]}\n",
 }
 
@@ -212,11 +213,14 @@ def _malformed():
               ["dynamics", "--case", "I", "--samples", "5"]]
     opt = ["optimize", "--serial", "--quiet", "--no-study", "--output", "opt"]
     for flag, values in (("--workers", ("0", "-1")), ("--seed", ("-1", "1.5")),
-                         ("--samples", ("0", "-3")), ("--rounds", ("-1",)),
-                         ("--per-round", ("-1",)), ("--objective", ("speed",))):
+                         ("--evaluations", ("0", "-3", "2.5")), ("--population", ("3", "-1")),
+                         ("--method", ("random",)), ("--parameters", ("", "r_B,r_B", "x")),
+                         ("--reference", ("force", "force=nan", "torque=1e300")),
+                         ("--objective", ("speed",))):
         cases += [[*opt, flag, v] for v in values]
     for pair in (("0.6", "0.5"), ("nan", "1"), ("-1", "1"), ("0.5", "1e300")):
         cases.append([*opt, "--bound-r-B", *pair])
+    cases += [[*opt, "--bound-spherical-limit", "0.2", "1.6"], [*opt, "--bound-d6", "0", "1"]]
     cases += [[*opt, "--bounds", name] for name in BOUNDS]
     cases += [[*opt, "--bounds", "missing.toml"], [*opt, "--bounds", "bounds.json"],
               ["optimize", "--serial", "--quiet", "--output", "mine"],
@@ -315,7 +319,7 @@ def test_a_stopped_study_exits_with_one_line_and_leaves_nothing(tmp_path, sig, c
 
 def test_an_interrupted_search_keeps_its_records_and_resumes(tmp_path):
     argv = [sys.executable, "-m", "pmwm_pin.cli", "optimize", "--serial", "--quiet",
-            "--no-study", "--samples", "6", "--rounds", "0", "--output", "o"]
+            "--no-study", "--method", "lhs", "--evaluations", "6", "--output", "o"]
     proc = subprocess.Popen(argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     results = tmp_path / "o" / "results.jsonl"

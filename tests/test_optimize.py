@@ -1,23 +1,37 @@
-"""Design search: reproducible, resumable, failures recorded, same results on a Dask cluster
-that loses a worker."""
+"""Design search: the fast evaluation equals the reference one; NSGA-II and the Latin
+hypercube are reproducible and resumable, failures are recorded with their reasons and
+violations, the hypervolume is right, and a Dask cluster that loses a worker gives the
+serial results."""
 
 import json
+import math
 import os
 import signal
+from itertools import product
 
+import numpy as np
 import pytest
 
 from pmwm_pin import InvalidInput
 from pmwm_pin import optimize as opt
 from pmwm_pin.cli import main
+from pmwm_pin.design import Design
 
 FAST = opt.EvaluationSettings(resolution=0.005, scan_step=0.02, collision=False, samples=41,
                               stiffness_spacing=0.1)
 
 
 def config(**kw):
-    base = {"samples": 6, "rounds": 1, "per_round": 2, "seed": 3, "settings": FAST}
+    base = {"method": "nsga2", "evaluations": 20, "population": 8, "seed": 3,
+            "settings": FAST}
     return opt.SearchConfig(**{**base, **kw})
+
+
+def same(a, b):
+    """Records equal but for their evaluation times."""
+    def strip(recs):
+        return [{k: v for k, v in r.items() if k != "seconds"} for r in recs]
+    return strip(a) == strip(b)
 
 
 @pytest.fixture(scope="module")
@@ -27,59 +41,113 @@ def serial(tmp_path_factory):
     return cfg, opt.search(cfg, path, opt.serial_runner(cfg)), path
 
 
+def test_the_fast_evaluation_equals_the_reference_one():
+    """Template model vs xacro-rendered model, at the study's resolution, on fixed candidates
+    of all eight parameters (some meet the workspace, some do not)."""
+    cfg = opt.SearchConfig(method="lhs", parameters=opt.PARAMETERS, evaluations=6, seed=11)
+    cands = opt.lhs_candidates(cfg) + [("r1-00000", {"r_B": 0.5, "r_P": 0.25, "l_min": 0.9,
+                                                     "stroke": 0.8})]
+    statuses = set()
+    for cid, params in cands:
+        fast = opt.evaluate_candidate(cid, params, cfg.base, cfg.settings)
+        ref = opt.evaluate_candidate(cid, params, cfg.base, cfg.settings, reference=True)
+        assert fast.keys() == ref.keys() and fast["status"] == ref["status"], (fast, ref)
+        statuses.add(fast["status"])
+        assert fast["reason"] == ref["reason"]
+        if fast["status"] == "ok":
+            assert fast["binding"] == ref["binding"]
+            np.testing.assert_allclose(fast["depth_band"], ref["depth_band"], rtol=0, atol=1e-9)
+            assert abs(fast["working_depth"] - ref["working_depth"]) <= 1e-9
+            for key in opt.OBJECTIVES:
+                a, b = fast["objectives"][key], ref["objectives"][key]
+                assert abs(a - b) <= 1e-9 * max(1.0, abs(b)), (key, a, b)
+        else:
+            assert abs(fast["violation"] - ref["violation"]) <= 1e-9
+    assert statuses == {"ok", "failed"}
+
+
 def test_a_search_finds_designs_and_records_failures(serial):
     cfg, res, path = serial
-    assert len(res.records) == 8
-    assert res.best is not None and res.best["status"] == "ok"
-    assert res.best in res.front
+    assert len(res.records) == 20
+    assert [opt.order(r) for r in res.records] == sorted(opt.order(r) for r in res.records)
+    assert res.best is not None and res.best in res.front
     ok = [r for r in res.records if r["status"] == "ok"]
     assert res.best == min(ok, key=lambda r: r["objectives"]["force"])
+    assert res.failures, "the default bounds hold designs that miss the workspace"
     for r in res.failures:
-        assert r["reason"]
+        assert r["reason"] and r["violation"] > 0
     lines = path.read_text().splitlines()
-    assert json.loads(lines[0])["search"] == cfg.fingerprint() and len(lines) == 9
-    for r in ok:  # every successful candidate has the three objectives
-        assert r["objectives"]["margin"] > 0 and r["objectives"]["deflection"] > 0
+    assert json.loads(lines[0])["search"] == cfg.fingerprint() and len(lines) == 21
+    for r in ok:
+        o = r["objectives"]
+        assert o["margin"] > 0 and o["force"] > 0 and o["deflection"] > 0 and o["torque"] > 0
         lo, hi = r["depth_band"]
         assert lo <= r["working_depth"] <= hi
+        for k, v in r["params"].items():
+            lo, hi = cfg.range_of(k)
+            assert lo <= v <= hi and v == round(v, 6)
 
 
-def test_impossible_candidates_are_failures_not_crashes(tmp_path):
-    cfg = config(bounds={"r_B": (0.3, 0.35), "r_P": (0.4, 0.5), "l_min": (0.8, 0.9),
-                         "stroke": (0.6, 0.7)}, samples=3, rounds=0)
+def test_the_motor_torque_is_the_drive_trains_of_the_peak_effort():
+    """Independent route: efforts along the screw motion through the drive formula."""
+    from pmwm_pin import load
+    from pmwm_pin.screw import screw_motion
+
+    rec = opt.evaluate_candidate("r0-00000", {}, Design.case("II"), FAST)
+    design = Design.case("II")
+    motion = screw_motion(load(design), rec["working_depth"], samples=FAST.samples)
+    leg = np.abs(motion.efforts[:, :3]).max() * design.leg_screw_lead / (
+        2 * math.pi * design.leg_gear_ratio * design.leg_efficiency)
+    wrist = np.abs(motion.efforts[:, 3:]).max() / (design.wrist_gear_ratio
+                                                   * design.wrist_efficiency)
+    assert rec["objectives"]["torque"] == pytest.approx(max(leg, wrist), rel=1e-12)
+
+
+def test_a_failing_design_is_recorded_with_its_reason(tmp_path):
+    cfg = opt.SearchConfig(method="lhs", evaluations=3, seed=1, settings=FAST,
+                           bounds={"r_B": (0.3, 0.35), "r_P": (0.4, 0.5)})
     res = opt.search(cfg, tmp_path / "r.jsonl", opt.serial_runner(cfg))
-    assert res.best is None and len(res.failures) == 3
-    assert all("r_P" in r["reason"] and "smaller than r_B" in r["reason"] for r in res.failures)
+    assert res.best is None and len(res.failures) == 3 and res.front == []
+    assert all("r_P" in r["reason"] and "smaller than r_B" in r["reason"]
+               and r["violation"] == 1.0 for r in res.failures)
+    # a design whose bodies have no size, and one that misses the workspace by a distance
+    bad = opt.evaluate_candidate("r0-00000", {"d6": 0.1}, Design(), FAST)
+    assert bad["status"] == "failed" and "d6=0.1" in bad["reason"]
+    far = opt.evaluate_candidate("r0-00001", {"stroke": 0.12}, Design(), FAST)
+    assert far["status"] == "failed" and "desired workspace" in far["reason"]
+    assert 0 < far["violation"] < 1
 
 
-def test_the_search_is_reproducible_and_resumes(serial, tmp_path):
-    cfg, full, _ = serial
+@pytest.mark.parametrize("method", ["nsga2", "lhs"])
+def test_a_search_resumes_after_a_kill_with_the_same_records(serial, tmp_path, method):
+    cfg = config(method=method)
+    full = serial[1] if method == "nsga2" else opt.search(cfg, tmp_path / "full.jsonl",
+                                                          opt.serial_runner(cfg))
     path = tmp_path / "results.jsonl"
 
-    class Interrupted(Exception):
+    class Killed(Exception):
         pass
 
     count = {"n": 0}
     inner = opt.serial_runner(cfg)
 
-    def flaky(cands, done):
-        def stop_after_three(rec):
+    def killed_after_eleven(cands, done):
+        def stop(rec):
             done(rec)
             count["n"] += 1
-            if count["n"] == 3:
-                raise Interrupted
+            if count["n"] == 11:  # in the middle of NSGA-II's second generation
+                raise Killed
 
-        inner(cands, stop_after_three)
+        inner(cands, stop)
 
-    with pytest.raises(Interrupted):
-        opt.search(cfg, path, flaky)
-    assert len(path.read_text().splitlines()) == 1 + 3
-    with path.open("a") as fh:  # an interruption in the middle of a line
-        fh.write('{"id": "r0-00')
+    with pytest.raises(Killed):
+        opt.search(cfg, path, killed_after_eleven)
+    assert len(path.read_text().splitlines()) == 1 + 11
+    with path.open("a") as fh:  # a kill in the middle of a line
+        fh.write('{"id": "r1-0000')
     resumed = opt.search(cfg, path, inner)
-    assert resumed.records == full.records
-    assert resumed.best == full.best and resumed.front == full.front
-    # the cut line was dropped, not appended onto: every line is a record, each id once
+    assert same(resumed.records, full.records)
+    assert same(resumed.front, full.front)
     lines = [json.loads(line) for line in path.read_text().splitlines()]
     ids = [rec["id"] for rec in lines[1:]]
     assert len(ids) == len(set(ids)) == len(full.records)
@@ -87,13 +155,26 @@ def test_the_search_is_reproducible_and_resumes(serial, tmp_path):
     opt.search(cfg, path, lambda cands, done: evaluated.extend(cands))
     assert evaluated == []  # a third run evaluates nothing again
     with pytest.raises(InvalidInput, match="another search"):
-        opt.search(config(seed=4), path, inner)
+        opt.search(config(method=method, seed=4), path, inner)
+
+
+def test_a_record_with_other_parameters_is_refused(serial, tmp_path):
+    cfg, _, source = serial
+    lines = source.read_text().splitlines()
+    rec = json.loads(lines[1])
+    rec["params"]["r_B"] += 0.01
+    path = tmp_path / "results.jsonl"
+    path.write_text("\n".join([lines[0], json.dumps(rec)]) + "\n")
+    with pytest.raises(InvalidInput, match="other parameters"):
+        opt.search(cfg, path, opt.serial_runner(cfg))
 
 
 @pytest.mark.parametrize("line", ["{}", "[1, 2]", "null", '{"id": 5}', '"text"',
-                                  '{"id": "r0-000", "status": "ok", "params": {}}',
+                                  '{"id": "r0-00000", "status": "ok", "params": {}}',
+                                  '{"id": "r0-00000", "status": "ok", "params": {}, '
+                                  '"objectives": {"margin": 1, "force": 1, "deflection": 1}}',
                                   '{"id": "x", "status": "failed", "params": {}}'])
-def test_a_results_line_that_is_not_a_record_is_named(tmp_path, capsys, line):
+def test_a_results_line_that_is_not_a_record_is_named(tmp_path, line):
     cfg = config()
     path = tmp_path / "results.jsonl"
     path.write_text(json.dumps({"search": cfg.fingerprint()}) + "\n" + line + "\n")
@@ -116,14 +197,49 @@ def test_a_foreign_results_file_is_refused_before_any_work(tmp_path, capsys):
     assert (out / "results.jsonl").read_text() == "not json\n"
 
 
-def test_pareto_front():
-    def rec(i, m, f, d):
-        return {"id": f"r0-{i:03d}", "status": "ok",
-                "objectives": {"margin": m, "force": f, "deflection": d}}
+def rec(i, margin, force, deflection, torque):
+    return {"id": f"r0-{i:05d}", "status": "ok", "objectives": {
+        "margin": margin, "force": force, "deflection": deflection, "torque": torque}}
 
-    recs = [rec(0, 0.01, 10, 1), rec(1, 0.02, 12, 1), rec(2, 0.005, 11, 2),
-            rec(3, 0.01, 10, 0.5), {"id": "r0-004", "status": "failed"}]
-    assert [r["id"] for r in opt.pareto(recs)] == ["r0-001", "r0-003"]
+
+def test_pareto_front():
+    recs = [rec(0, 0.01, 10, 1, 5), rec(1, 0.02, 12, 1, 5), rec(2, 0.005, 11, 2, 6),
+            rec(3, 0.01, 10, 0.5, 5), rec(4, 0.001, 9, 3, 7), {"id": "r0-00005",
+                                                                "status": "failed"}]
+    assert [r["id"] for r in opt.pareto(recs)] == ["r0-00001", "r0-00003", "r0-00004"]
+
+
+def test_the_hypervolume_against_a_grid_count():
+    """Independent route: the fraction of a fine grid of the scaled box that is dominated."""
+    rng = np.random.default_rng(5)
+    ideal = {"margin": 0.2, "force": 0.0, "deflection": 0.0, "torque": 0.0}
+    reference = {"margin": 0.0, "force": 10.0, "deflection": 1.0, "torque": 4.0}
+    recs = [rec(i, *row) for i, row in enumerate(rng.uniform([-0.05, 0, 0, 0],
+                                                             [0.25, 12, 1.2, 5], (12, 4)))]
+    hv = opt.hypervolume(recs, ideal, reference)
+    pts = np.maximum(np.array([[(0.2 - r["objectives"]["margin"]) / 0.2,
+                                r["objectives"]["force"] / 10, r["objectives"]["deflection"],
+                                r["objectives"]["torque"] / 4] for r in recs]), 0)
+    axis = (np.arange(24) + 0.5) / 24
+    grid = np.array(list(product(axis, repeat=4)))
+    dominated = np.zeros(len(grid), bool)
+    for p in pts:
+        dominated |= np.all(grid >= p, axis=1)
+    assert hv == pytest.approx(dominated.mean(), abs=0.02)
+    assert 0 < hv < 1
+    assert opt.hypervolume(recs[:1], ideal, reference) <= hv
+    assert opt.hypervolume([], ideal, reference) == 0.0
+
+
+def test_nsga2_beats_the_latin_hypercube_at_an_equal_budget(tmp_path):
+    budget = {"evaluations": 120, "population": 20, "seed": 0, "settings": FAST,
+              "parameters": opt.PARAMETERS}
+    results = {}
+    for method in ("nsga2", "lhs"):
+        cfg = opt.SearchConfig(method=method, **budget)
+        res = opt.search(cfg, tmp_path / f"{method}.jsonl", opt.serial_runner(cfg))
+        results[method] = opt.hypervolume(res.records, cfg.ideal, cfg.reference)
+    assert results["nsga2"] >= results["lhs"] > 0, results
 
 
 def test_a_dask_cluster_that_loses_a_worker_gives_the_serial_results(serial, tmp_path):
@@ -147,34 +263,70 @@ def test_a_dask_cluster_that_loses_a_worker_gives_the_serial_results(serial, tmp
         cluster = client.cluster
         client.close()
         cluster.close()
-    assert res.records == full.records
-    assert res.best == full.best
+    assert same(res.records, full.records)
+    assert same([res.best], [full.best])
 
 
 def test_search_config_is_validated():
     with pytest.raises(InvalidInput, match="objective"):
         opt.SearchConfig(objective="beauty")
+    with pytest.raises(InvalidInput, match="method"):
+        opt.SearchConfig(method="random")
     with pytest.raises(InvalidInput, match="bounds.r_B"):
         opt.SearchConfig(bounds={"r_B": (0.5, 0.4)})
     with pytest.raises(InvalidInput, match="bounds.rB"):
         opt.SearchConfig(bounds={"rB": (0.4, 0.5)})
+    with pytest.raises(InvalidInput, match="bounds.spherical_limit"):
+        opt.SearchConfig(bounds={"spherical_limit": (0.2, 2.0)})
+    with pytest.raises(InvalidInput, match="parameters"):
+        opt.SearchConfig(parameters=("r_B", "r_B"))
+    with pytest.raises(InvalidInput, match="parameters"):
+        opt.SearchConfig(parameters=("height",))
+    with pytest.raises(InvalidInput, match="reference.force"):
+        opt.SearchConfig(reference={**opt.REFERENCE_POINT, "force": -1.0})
+    with pytest.raises(InvalidInput, match="population"):
+        opt.SearchConfig(population=2)
 
 
 def test_cli_optimize_serial(tmp_path, capsys):
-    code = main(["optimize", "--serial", "--samples", "3", "--rounds", "0", "--seed", "1",
-                 "--output", str(tmp_path), "--no-study"])
+    argv = ["optimize", "--serial", "--evaluations", "8", "--population", "4", "--seed", "1",
+            "--parameters", "all", "--output", str(tmp_path), "--no-study"]
+    code = main(argv)
     captured = capsys.readouterr()
-    assert code == 0 and "3 candidates" in captured.out
-    assert "candidates: 100%" in captured.err and "3/3" in captured.err  # the progress bar
+    assert code == 0 and "nsga2: 8 candidates over r_B, r_P, l_min, stroke, d4, d5, d6, " \
+        "spherical_limit" in captured.out
+    assert "candidates: 100%" in captured.err and "8/8" in captured.err  # the progress bar
     # resumed: nothing is evaluated again, the bar counts the records found
-    assert main(["optimize", "--serial", "--samples", "3", "--rounds", "0", "--seed", "1",
-                 "--output", str(tmp_path), "--no-study"]) == 0
+    assert main(argv) == 0
     captured = capsys.readouterr()
-    assert "3 candidates" in captured.out and "3/3" in captured.err
-    best = json.loads((tmp_path / "best.json").read_text())
-    assert best["evaluated"] == 3
-    if best["best"] is not None:
+    assert "8 candidates" in captured.out and "8/8" in captured.err
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["method"] == "nsga2" and summary["evaluations"] == 8
+    assert summary["parameters"] == list(opt.PARAMETERS)
+    assert summary["reference_point"] == opt.REFERENCE_POINT
+    assert [r["evaluations"] for r in summary["hypervolume"]["per_generation"]] == [4, 8]
+    assert summary["hypervolume"]["final"] == summary["hypervolume"]["per_generation"][-1][
+        "hypervolume"]
+    assert summary["seconds_per_candidate"] > 0
+    assert (tmp_path / "hypervolume.png").stat().st_size > 0
+    if summary["pareto"]:
+        assert (tmp_path / "pareto.png").exists() and (tmp_path / "parallel.png").exists()
         assert (tmp_path / "winner.urdf").read_text().startswith("<?xml")
-    assert main(["optimize", "--serial", "--bound-r-B", "0.6", "0.5", "--output",
-                 str(tmp_path / "x")]) == 2
-    assert "bounds.r_B" in capsys.readouterr().err
+    for bad, flag in ((["--bound-r-B", "0.6", "0.5"], "--bound-r-B"),
+                      (["--parameters", "r_B,height"], "--parameters"),
+                      (["--reference", "force=x"], "--reference"),
+                      (["--reference", "speed=1"], "--reference"),
+                      (["--bound-spherical-limit", "0.1", "3"], "--bound-spherical-limit")):
+        assert main(["optimize", "--serial", *bad, "--output", str(tmp_path / "x")]) == 2
+        err = capsys.readouterr().err
+        assert flag in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "x").exists()
+
+
+def test_a_bound_given_adds_its_parameter(tmp_path, capsys):
+    code = main(["optimize", "--serial", "--quiet", "--no-study", "--method", "lhs",
+                 "--evaluations", "2", "--bound-d6", "0.2", "0.3", "--output", str(tmp_path)])
+    assert code == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["parameters"] == ["r_B", "r_P", "l_min", "stroke", "d6"]
+    assert summary["bounds"]["d6"] == [0.2, 0.3]

@@ -375,9 +375,9 @@ def _runner(args: argparse.Namespace, config):
     """The runner of ``optimize`` and the Dask client it uses (None when serial)."""
     from .. import optimize as opt
 
+    workers = integer("--workers", args.workers, 1, 256)
     if args.serial:
         return opt.serial_runner(config), None
-    workers = integer("--workers", args.workers, 1, 256)
     if args.scheduler:
         from distributed import Client
 
@@ -400,6 +400,7 @@ def optimize(args: argparse.Namespace) -> int:
     from ..files import check_output_folder
 
     config = _search_config(args)
+    integer("--workers", args.workers, 1, 256)
     out = Path(args.output)
     check_output_folder(out, "optimize", replace=False)
     opt.ResultsFile.check(out / "results.jsonl", config.fingerprint())

@@ -118,9 +118,13 @@ def hypervolume_figure(hv: dict, path: Path) -> Path:
 
     from ..figures import save_figure
 
-    rows = hv["per_100_evaluations"]
+    rows, gens = hv["per_100_evaluations"], hv["per_generation"]
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    ax.plot([r["evaluations"] for r in rows], [r["hypervolume"] for r in rows], "o-", ms=3)
+    ax.plot([r["evaluations"] for r in gens], [r["hypervolume"] for r in gens], "-", lw=1,
+            label="after each generation")
+    ax.plot([r["evaluations"] for r in rows], [r["hypervolume"] for r in rows], "o", ms=4,
+            label="every 100 evaluations")
+    ax.legend(fontsize=8)
     ax.set_xlabel("evaluations")
     ax.set_ylabel("hypervolume (scaled box, 0 … 1)")
     ax.set_title(f"hypervolume: {hv['final']:.4f} after {rows[-1]['evaluations']} evaluations")
@@ -148,7 +152,7 @@ def parallel_figure(config: SearchConfig, result: SearchResult, path: Path) -> P
         v = _shown(front, k)
         span = v.max() - v.min()
         columns.append((v - v.min()) / span if span > 0 else np.full(len(v), 0.5))
-        labels.append(f"{k}\n[{v.min():.3g}, {v.max():.3g}]")
+        labels.append(f"{_SHOWN[k][0]}\n[{v.min():.3g}, {v.max():.3g}]")
     data = np.column_stack(columns)
     colour = _shown(front, config.objective)
     fig, ax = plt.subplots(figsize=(max(8, 1.3 * data.shape[1]), 5))

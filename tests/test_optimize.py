@@ -158,6 +158,24 @@ def test_a_search_resumes_after_a_kill_with_the_same_records(serial, tmp_path, m
         opt.search(config(method=method, seed=4), path, inner)
 
 
+def test_an_nsga2_search_given_more_evaluations_continues(serial, tmp_path):
+    cfg, full, _ = serial  # 20 evaluations, population 8
+    path = tmp_path / "results.jsonl"
+    first = opt.search(config(evaluations=12), path, opt.serial_runner(cfg))
+    assert len(first.records) == 12 and same(first.records, full.records[:12])
+    evaluated = []
+    inner = opt.serial_runner(cfg)
+
+    def counted(cands, done):
+        evaluated.extend(cands)
+        inner(cands, done)
+
+    more = opt.search(cfg, path, counted)
+    assert same(more.records, full.records) and len(evaluated) == 8
+    fewer = opt.search(config(evaluations=6), path, counted)
+    assert same(fewer.records, full.records[:6]) and len(evaluated) == 8
+
+
 def test_a_record_with_other_parameters_is_refused(serial, tmp_path):
     cfg, _, source = serial
     lines = source.read_text().splitlines()

@@ -71,7 +71,8 @@ def told(records: Sequence[dict]) -> tuple[np.ndarray, np.ndarray]:
 def nsga2(config: SearchConfig, evaluate: Evaluate) -> None:
     """NSGA-II over the config's parameters until ``evaluations`` candidates are evaluated.
 
-    The last generation is cut to the budget.
+    The last generation is cut to the budget. The search stops early if NSGA-II has no new
+    candidate to offer (every offspring a duplicate: a space too small for the budget).
     """
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.problem import Problem
@@ -86,6 +87,8 @@ def nsga2(config: SearchConfig, evaluate: Evaluate) -> None:
     while algorithm.has_next():
         pop = algorithm.ask()
         pop = pop[:config.evaluations - algorithm.evaluator.n_eval]
+        if not len(pop):
+            break
         x = _rounded(config, pop.get("X"))
         pop.set("X", x)
         f, g = told(evaluate(_candidates(config, generation, x)))

@@ -92,7 +92,8 @@ def search(config: SearchConfig, results_path: Path, runner: Runner,
     """Run (or resume) the search, writing every record to ``results_path``.
 
     ``progress`` is called with each record: first those of an interrupted run, then each
-    new one as it arrives.
+    new one as it arrives. An NSGA-II search given more evaluations than its results file
+    holds continues it; given fewer, it reports the records of its own budget.
 
     Raises:
         InvalidInput: the results file belongs to another search, or holds a record whose
@@ -105,10 +106,14 @@ def search(config: SearchConfig, results_path: Path, runner: Runner,
         if progress:
             progress(rec)
 
-    for rec in sorted(store.records.values(), key=order) if progress else ():
-        progress(rec)
+    if progress:
+        for rec in sorted(store.records.values(), key=order)[:config.evaluations]:
+            progress(rec)
+
+    asked: list[str] = []  # this search's candidates (the file may hold a longer search's)
 
     def evaluate(candidates):
+        asked.extend(cid for cid, _ in candidates)
         for cid, params in candidates:
             kept = store.records.get(cid)
             if kept is not None and kept["params"] != params:
@@ -121,7 +126,7 @@ def search(config: SearchConfig, results_path: Path, runner: Runner,
         return [store.records[cid] for cid, _ in candidates]
 
     methods.run(config, evaluate)
-    records = sorted(store.records.values(), key=order)
+    records = sorted((store.records[cid] for cid in asked), key=order)
     ok = [r for r in records if r["status"] == "ok"]
     best = min(ok, key=lambda r: (score(config, r), order(r))) if ok else None
     return SearchResult(records, best, pareto(records))

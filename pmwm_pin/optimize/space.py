@@ -147,15 +147,21 @@ class SearchConfig:
         return self.bounds[key]
 
     def fingerprint(self) -> str:
-        """A text that identifies the search (a results file belongs to one search)."""
+        """A text that identifies the search (a results file belongs to one search).
+
+        NSGA-II's budget is not part of it: its generations do not depend on the budget, so
+        the same search with more evaluations continues where the results file ends (a
+        Latin hypercube of another size is another sample).
+        """
         data = {"method": self.method, "parameters": list(self.parameters),
                 "bounds": {k: list(self.bounds[k]) for k in self.parameters},
                 "base": {k: (list(v) if isinstance(v, tuple) else v)
                          for k, v in self.base.parameters().items()},
-                "evaluations": self.evaluations, "seed": self.seed,
-                "settings": asdict(self.settings)}
+                "seed": self.seed, "settings": asdict(self.settings)}
         if self.method == "nsga2":
             data["population"] = self.pop_size
+        else:
+            data["evaluations"] = self.evaluations
         return json.dumps(data, sort_keys=True)
 
 

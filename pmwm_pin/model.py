@@ -58,6 +58,7 @@ class PmwmModel(RobotWrapper):
         """
         if not isinstance(design, Design):
             raise InvalidInput("design", f"expected a Design, got {type(design).__name__}")
+        self.mesh_dir = str(description.MESH_DIR if mesh_dir is None else mesh_dir)
         if template is not None:
             if not isinstance(template, PmwmModel):
                 raise InvalidInput("template", f"expected a PmwmModel, got "
@@ -71,11 +72,9 @@ class PmwmModel(RobotWrapper):
             urdf_xml = description.urdf(design) if urdf_xml is None else urdf_xml
             srdf_xml = description.srdf(design) if srdf_xml is None else srdf_xml
             model = pin.buildModelFromXML(urdf_xml)
-            collision_model = collision.build_collision_model(
-                model, urdf_xml, srdf_xml, str(description.MESH_DIR if mesh_dir is None
-                                               else mesh_dir))
+            collision_model = collision.build_collision_model(model, urdf_xml, srdf_xml,
+                                                              self.mesh_dir)
             loops = description.loop_closures(urdf_xml)
-        self.mesh_dir = str(description.MESH_DIR if mesh_dir is None else mesh_dir)
         world = model.frames[model.getFrameId("world")]
         model.gravity = pin.Motion(world.placement.rotation @ GRAVITY_W, np.zeros(3))
         closures = closure.build_closures(model, loops)

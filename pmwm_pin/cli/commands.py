@@ -371,11 +371,10 @@ def _search_config(args: argparse.Namespace):
             "--population", args.population, 4, 100_000))
 
 
-def _runner(args: argparse.Namespace, config):
+def _runner(args: argparse.Namespace, config, workers: int):
     """The runner of ``optimize`` and the Dask client it uses (None when serial)."""
     from .. import optimize as opt
 
-    workers = integer("--workers", args.workers, 1, 256)
     if args.serial:
         return opt.serial_runner(config), None
     if args.scheduler:
@@ -400,11 +399,11 @@ def optimize(args: argparse.Namespace) -> int:
     from ..files import check_output_folder
 
     config = _search_config(args)
-    integer("--workers", args.workers, 1, 256)
+    workers = integer("--workers", args.workers, 1, 256)  # checked before any work
     out = Path(args.output)
     check_output_folder(out, "optimize", replace=False)
     opt.ResultsFile.check(out / "results.jsonl", config.fingerprint())
-    runner, client = _runner(args, config)
+    runner, client = _runner(args, config, workers)
     bar = tqdm(total=config.evaluations, desc=f"{config.method} candidates", unit="design",
                disable=args.quiet)
     try:

@@ -42,28 +42,41 @@ def scaled(points: np.ndarray, ideal: Mapping[str, float],
     return (points - lo) / (hi - lo)
 
 
-def hypervolume(records: Sequence[dict], ideal: Mapping[str, float],
-                reference: Mapping[str, float]) -> float:
-    """The hypervolume of the successful records in the scaled box [0, 1]^4 (0 … 1).
+def _inside(records: Sequence[dict], ideal: Mapping[str, float],
+            reference: Mapping[str, float]) -> np.ndarray:
+    """Scaled points (N, 4) of the successful records that beat the reference everywhere."""
+    ok = [r for r in records if r["status"] == "ok"]
+    pts = np.maximum(scaled(minimized(ok), ideal, reference), 0.0)  # beyond the ideal: at it
+    return pts[np.all(pts < 1.0, axis=1)]
 
-    Designs no better than the reference point on some objective add nothing.
+
+def hypervolumes(records: Sequence[dict], marks: Sequence[int], ideal: Mapping[str, float],
+                 reference: Mapping[str, float]) -> dict[int, float]:
+    """The hypervolume of the first n records, for each n of ``marks``, in the scaled box.
+
+    One front grows through the records (a point dominated once stays dominated), so each
+    record is screened once, not once per mark. Values in [0, 1]; designs no better than
+    the reference point on some objective add nothing.
     """
     from pymoo.indicators.hv import HV
 
-    ok = [r for r in records if r["status"] == "ok"]
-    if not ok:
-        return 0.0
-    pts = np.maximum(scaled(minimized(ok), ideal, reference), 0.0)  # beyond the ideal: at it
-    pts = pts[np.all(pts < 1.0, axis=1)]
-    if not len(pts):
-        return 0.0
-    pts = pts[nondominated(pts)]
-    return float(HV(ref_point=np.ones(pts.shape[1]))(pts))
+    indicator = HV(ref_point=np.ones(len(OBJECTIVES)))
+    front = np.zeros((0, len(OBJECTIVES)))
+    out, done = {}, 0
+    for n in sorted(set(marks)):
+        front = np.vstack([front, _inside(records[done:n], ideal, reference)])
+        front = front[nondominated(front)]
+        done = n
+        out[n] = float(indicator(front)) if len(front) else 0.0
+    return out
 
 
-def history(records: Sequence[dict], ideal: Mapping[str, float],
-            reference: Mapping[str, float], every: int = 100) -> list[dict]:
-    """The hypervolume after every ``every`` evaluations (records in evaluation order)."""
-    marks = list(range(every, len(records), every)) + [len(records)]
-    return [{"evaluations": n, "hypervolume": hypervolume(records[:n], ideal, reference)}
-            for n in marks if n]
+def hypervolume(records: Sequence[dict], ideal: Mapping[str, float],
+                reference: Mapping[str, float]) -> float:
+    """The hypervolume of the successful records in the scaled box [0, 1]^4 (0 … 1)."""
+    return hypervolumes(records, [len(records)], ideal, reference)[len(records)]
+
+
+def history_marks(count: int, every: int = 100) -> list[int]:
+    """Every ``every`` evaluations up to ``count``, and ``count`` itself (none for 0)."""
+    return [n for n in [*range(every, count, every), count] if n]

@@ -19,6 +19,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from .evaluation import NO_DISTANCE
 from .front import minimized
 from .space import OBJECTIVES, SearchConfig
 
@@ -64,7 +65,7 @@ def told(records: Sequence[dict]) -> tuple[np.ndarray, np.ndarray]:
         if rec["status"] == "ok":
             f[i] = minimized([rec])[0]
         else:
-            g[i, 0] = rec.get("violation", 1.0)
+            g[i, 0] = rec.get("violation", NO_DISTANCE)
     return f, g
 
 

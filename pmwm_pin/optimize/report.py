@@ -10,7 +10,7 @@ import numpy as np
 
 from ..files import add_to_manifest, write_atomic
 from .evaluation import design_of
-from .front import history, hypervolume
+from .front import history_marks, hypervolumes
 from .results import order
 from .run import SearchResult
 from .space import OBJECTIVE_UNITS, OBJECTIVES, UNITS, SearchConfig
@@ -21,20 +21,18 @@ _SHOWN = {"margin": ("margin [mm]", 1e3), "force": ("peak leg force [kN]", 1e-3)
 FIGURES = ("pareto.png", "hypervolume.png", "parallel.png")
 
 
-def per_generation(config: SearchConfig, records: list[dict]) -> list[dict]:
-    """The hypervolume after each generation (records in evaluation order)."""
-    out, last = [], None
-    for n, rec in enumerate(records, start=1):
-        gen = order(rec)[0]
-        if n == len(records) or order(records[n])[0] != gen:
-            last = hypervolume(records[:n], config.ideal, config.reference)
-            out.append({"generation": gen, "evaluations": n, "hypervolume": last})
-    return out
+def generation_ends(records: list[dict]) -> list[tuple[int, int]]:
+    """(generation, evaluations so far) at the end of each generation (evaluation order)."""
+    return [(order(rec)[0], n) for n, rec in enumerate(records, start=1)
+            if n == len(records) or order(records[n])[0] != order(rec)[0]]
 
 
 def summary(config: SearchConfig, result: SearchResult) -> dict:
     """The content of ``summary.json``."""
     recs = result.records
+    every, ends = history_marks(len(recs)), generation_ends(recs)
+    hv = hypervolumes(recs, every + [n for _, n in ends] + [len(recs)], config.ideal,
+                      config.reference)
     return {"method": config.method, "parameters": list(config.parameters),
             "units": {k: UNITS[k] for k in config.parameters} | {
                 f"objective {k}": u for k, u in OBJECTIVE_UNITS.items()},
@@ -43,10 +41,11 @@ def summary(config: SearchConfig, result: SearchResult) -> dict:
             "seconds_per_candidate": result.seconds_per_candidate,
             "objectives": dict(OBJECTIVES), "ideal_point": dict(config.ideal),
             "reference_point": dict(config.reference),
-            "hypervolume": {"final": hypervolume(recs, config.ideal, config.reference),
-                            "per_100_evaluations": history(recs, config.ideal,
-                                                           config.reference),
-                            "per_generation": per_generation(config, recs)},
+            "hypervolume": {"final": hv[len(recs)],
+                            "per_100_evaluations": [{"evaluations": n, "hypervolume": hv[n]}
+                                                    for n in every],
+                            "per_generation": [{"generation": g, "evaluations": n,
+                                                "hypervolume": hv[n]} for g, n in ends]},
             "objective": config.objective, "best": result.best, "pareto": result.front,
             "failures": [{"id": r["id"], "params": r["params"], "reason": r["reason"]}
                          for r in result.failures]}

@@ -277,6 +277,10 @@ def test_a_dask_cluster_that_loses_a_worker_gives_the_serial_results(serial, tmp
                          progress=kill_one)
         assert killed
         assert client.run(os.getpid) != pids  # the nanny restarted the killed worker
+        # every worker, the restarted one too, started with one thread and the malloc settings
+        wanted = {**opt.run.WORKER_THREADS, **opt.run.WORKER_MALLOC}
+        envs = client.run(lambda: {k: os.environ.get(k) for k in wanted})
+        assert list(envs.values()) == [wanted, wanted]
     finally:
         cluster = client.cluster
         client.close()

@@ -44,14 +44,29 @@ def dask_runner(config: SearchConfig, client) -> Runner:
     return run
 
 
+#: glibc's malloc in the workers: memory freed is kept (trimmed above 256 MiB) and blocks up
+#: to 32 MiB come from the heap. Dask's own default (MALLOC_TRIM_THRESHOLD_=65536) also turns
+#: glibc's adaptive thresholds off, so every numpy temporary over 128 KiB is a fresh mmap
+#: whose pages fault in: a third more time a candidate (0.39 s against 0.29 s, measured).
+WORKER_MALLOC = {"MALLOC_TRIM_THRESHOLD_": str(256 << 20), "MALLOC_MMAP_THRESHOLD_": str(32 << 20)}
+#: one thread a worker: coal's batches, OpenMP and OpenBLAS
+WORKER_THREADS = {"PMWM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
+
 def local_client(workers: int = 2):
-    """A ``distributed.Client`` on a local cluster of ``workers`` single-threaded processes."""
+    """A ``distributed.Client`` on a local cluster of ``workers`` single-threaded processes.
+
+    The workers' environment (:data:`WORKER_THREADS`, :data:`WORKER_MALLOC`) is set before
+    they spawn (Dask's ``pre-spawn-environ``): glibc reads its malloc settings at start.
+    """
+    import dask
     from distributed import Client, LocalCluster
 
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None,
-                           env={"PMWM_THREADS": "1", "OMP_NUM_THREADS": "1",
-                                "OPENBLAS_NUM_THREADS": "1"})
+    environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}),
+               **WORKER_THREADS, **WORKER_MALLOC}
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
     return Client(cluster)
 
 

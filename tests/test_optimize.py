@@ -278,15 +278,56 @@ def test_a_dask_cluster_that_loses_a_worker_gives_the_serial_results(serial, tmp
         assert killed
         assert client.run(os.getpid) != pids  # the nanny restarted the killed worker
         # every worker, the restarted one too, started with one thread and the malloc settings
-        wanted = {**opt.run.WORKER_THREADS, **opt.run.WORKER_MALLOC}
-        envs = client.run(lambda: {k: os.environ.get(k) for k in wanted})
-        assert list(envs.values()) == [wanted, wanted]
+        threads = client.run(lambda: {k: os.environ.get(k) for k in opt.run.WORKER_THREADS})
+        assert list(threads.values()) == [opt.run.WORKER_THREADS] * 2
+        assert opt.run.workers_without_malloc(client) == []
     finally:
         cluster = client.cluster
         client.close()
         cluster.close()
     assert same(res.records, full.records)
     assert same([res.best], [full.best])
+
+
+def _records(path):
+    """The records of a results file (its first line is the search's fingerprint)."""
+    return sorted((json.loads(line) for line in path.read_text().splitlines()[1:]),
+                  key=opt.order)
+
+
+def test_the_cli_runs_on_a_cluster_of_ones_own_and_leaves_it_running(tmp_path, capsys,
+                                                                    monkeypatch):
+    from distributed import Client, LocalCluster
+
+    # a cluster started as Dask starts it: its workers lack the malloc settings (which a
+    # local cluster's nannies leave in this process's environment: Dask's pre-spawn caveat)
+    for name in opt.run.WORKER_MALLOC:
+        monkeypatch.delenv(name, raising=False)
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                           dashboard_address=None)
+    argv = ["optimize", "--method", "lhs", "--evaluations", "3", "--seed", "2", "--no-study"]
+    try:
+        assert main(argv + ["--scheduler", cluster.scheduler_address,
+                            "--output", str(tmp_path / "dask")]) == 0
+        err = capsys.readouterr().err
+        assert "pmwm: note: 1 worker(s)" in err and "MALLOC_TRIM_THRESHOLD_=268435456" in err
+        with Client(cluster) as client:  # the command closed its client, not the cluster
+            assert len(client.run(os.getpid)) == 1
+            assert opt.run.workers_without_malloc(client) == sorted(client.run(os.getpid))
+    finally:
+        cluster.close()
+    assert main(argv + ["--serial", "--quiet", "--output", str(tmp_path / "serial")]) == 0
+    assert same(_records(tmp_path / "dask" / "results.jsonl"),
+                _records(tmp_path / "serial" / "results.jsonl"))
+    assert len(_records(tmp_path / "serial" / "results.jsonl")) == 3
+
+
+def test_an_unreachable_scheduler_is_one_line_and_exit_2(tmp_path, capsys):
+    assert main(["optimize", "--scheduler", "tcp://127.0.0.1:9", "--quiet",
+                 "--output", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pmwm: error: --scheduler: cannot reach tcp://127.0.0.1:9")
+    assert err.count("\n") == 1 and not (tmp_path / "o").exists()
 
 
 def test_search_config_is_validated():

@@ -380,10 +380,17 @@ def _runner(args: argparse.Namespace, config, workers: int):
     if args.scheduler:
         from distributed import Client
 
+        from ..optimize.run import WORKER_MALLOC, workers_without_malloc
+
         try:
             client = Client(args.scheduler, timeout=10)
         except (OSError, TimeoutError, ValueError) as exc:
             raise InvalidInput("--scheduler", f"cannot reach {args.scheduler}: {exc}") from None
+        slow = workers_without_malloc(client)
+        if slow and not args.quiet:
+            settings = " ".join(f"{k}={v}" for k, v in WORKER_MALLOC.items())
+            print(f"pmwm: note: {len(slow)} worker(s) of {args.scheduler} started without "
+                  f"{settings}; a candidate takes about a third longer there", file=sys.stderr)
     else:
         client = opt.local_client(workers)
     return opt.dask_runner(config, client), client

@@ -70,6 +70,29 @@ def local_client(workers: int = 2):
     return Client(cluster)
 
 
+def _start_environ() -> dict[str, str]:
+    """The environment this process started with (what glibc read), as far as it is known."""
+    import os
+
+    try:
+        with open("/proc/self/environ", "rb") as f:
+            items = f.read().split(b"\0")
+    except OSError:  # no /proc: the environment as it is now
+        return dict(os.environ)
+    return dict(i.decode(errors="replace").split("=", 1) for i in items if b"=" in i)
+
+
+def workers_without_malloc(client) -> list[str]:
+    """The addresses of ``client``'s workers that started without :data:`WORKER_MALLOC`.
+
+    Read from each worker's start-up environment (``/proc/self/environ``): a variable set
+    after the worker started (Dask's ``distributed.nanny.environ``) does not reach glibc.
+    """
+    environs = client.run(_start_environ)
+    return sorted(addr for addr, env in environs.items()
+                  if any(env.get(k) != v for k, v in WORKER_MALLOC.items()))
+
+
 @dataclass
 class SearchResult:
     """The outcome of a search.

@@ -29,12 +29,20 @@ def build_collision_model(model: pin.Model, urdf_xml: str, srdf_xml: str,
     return geom
 
 
+#: GJK's convergence tolerance for distances (relative). coal's default, 1e-6, leaves the
+#: distance of two cylinders up to 3 µm off, and a warm start from the previous query's guess
+#: makes it depend on that query; at 1e-10 every pair is within 3e-10 m of its limit.
+DISTANCE_TOLERANCE = 1e-10
+
+
 def independent(geom_data: pin.GeometryData) -> pin.GeometryData:
     """Make every query of ``geom_data`` independent of the previous one; returns it.
 
     By default each pair's request starts GJK from the guess cached by the previous query
     of that pair (``enable_cached_gjk_guess``); with contacts disabled, coal can then miss a
-    penetrating pair. Every request here starts from coal's default guess instead.
+    penetrating pair, and a distance depends on the configuration queried before it. Every
+    collision and distance request here starts from coal's default guess instead, and
+    distances converge to :data:`DISTANCE_TOLERANCE`.
     """
     import warnings
 
@@ -42,9 +50,11 @@ def independent(geom_data: pin.GeometryData) -> pin.GeometryData:
 
     with warnings.catch_warnings():  # the flag is deprecated, and still honoured by coal 3.0
         warnings.simplefilter("ignore", DeprecationWarning)
-        for req in geom_data.collisionRequests:
+        for req in [*geom_data.collisionRequests, *geom_data.distanceRequests]:
             req.enable_cached_gjk_guess = False
             req.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
+    for req in geom_data.distanceRequests:
+        req.gjk_tolerance = DISTANCE_TOLERANCE
     return geom_data
 
 

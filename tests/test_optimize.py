@@ -393,3 +393,22 @@ def test_a_bound_given_adds_its_parameter(tmp_path, capsys):
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["parameters"] == ["r_B", "r_P", "l_min", "stroke", "d6"]
     assert summary["bounds"]["d6"] == [0.2, 0.3]
+
+
+def test_a_zero_hypervolume_says_which_reference_point_no_design_beats(tmp_path, capsys):
+    base = ["optimize", "--serial", "--quiet", "--no-study", "--method", "lhs",
+            "--evaluations", "3", "--seed", "1"]
+    assert main([*base, "--output", str(tmp_path / "a")]) == 0
+    out = capsys.readouterr().out
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert summary["hypervolume"]["final"] > 0
+    assert "no design beats the reference point" not in out
+    front = len(summary["pareto"])
+    assert f"Pareto set: {front} design{'' if front == 1 else 's'}\n" in out
+    assert main([*base, "--reference", "force=1000", "--output", str(tmp_path / "b")]) == 0
+    out = capsys.readouterr().out
+    summary = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert summary["hypervolume"]["final"] == 0.0
+    assert ("(no design beats the reference point on every objective: margin 0.0 mm, peak "
+            "leg force 1.00 kN, deflection 10.000 mm, peak motor torque 50.00 N·m; "
+            "--reference moves it)") in out

@@ -428,20 +428,27 @@ def optimize(args: argparse.Namespace) -> int:
     summary = json.loads(path.read_text())
     ok = len(result.records) - len(result.failures)
     print(f"{config.method}: {len(result.records)} candidates over "
-          f"{', '.join(config.parameters)}; {ok} meet the desired workspace, "
-          f"{len(result.failures)} failed (reasons in {path}); "
+          f"{', '.join(config.parameters)}; {ok} {'meets' if ok == 1 else 'meet'} the "
+          f"desired workspace, {len(result.failures)} failed (reasons in {path}); "
           f"{result.seconds_per_candidate:.3f} s a candidate on one core")
     print(f"hypervolume {summary['hypervolume']['final']:.4f}; Pareto set: "
-          f"{len(result.front)} designs")
+          f"{len(result.front)} design{'' if len(result.front) == 1 else 's'}")
     if result.best is None:
         print("no candidate meets the desired workspace")
         return 0
+    if summary["hypervolume"]["final"] == 0.0:
+        print(f"(no design beats the reference point on every objective: "
+              f"{_objectives_text(config.reference)}; --reference moves it)")
     params = ", ".join(f"{k} {v:.4g} {opt.UNITS[k]}" for k, v in result.best["params"].items())
-    o = result.best["objectives"]
-    print(f"best by {config.objective}: {params} -> margin {o['margin'] * 1e3:.1f} mm, peak "
-          f"leg force {o['force'] / 1e3:.2f} kN, deflection {o['deflection'] * 1e3:.3f} mm, "
-          f"peak motor torque {o['torque']:.2f} N·m")
+    print(f"best by {config.objective}: {params} -> "
+          f"{_objectives_text(result.best['objectives'])}")
     return 0
+
+
+def _objectives_text(o) -> str:
+    """The four objectives of a design or point, in the units people read."""
+    return (f"margin {o['margin'] * 1e3:.1f} mm, peak leg force {o['force'] / 1e3:.2f} kN, "
+            f"deflection {o['deflection'] * 1e3:.3f} mm, peak motor torque {o['torque']:.2f} N·m")
 
 
 def study(args: argparse.Namespace) -> int:

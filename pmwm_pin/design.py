@@ -12,7 +12,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 
-from .exceptions import InvalidDesign
+from .exceptions import InvalidDesign, SizelessBody
 from .validation import real
 
 _DEG = math.pi / 180.0
@@ -109,7 +109,10 @@ class Design:
         if key not in CASES:
             raise InvalidDesign("case", name, f"unknown design case; valid: {', '.join(CASES)}")
         label = "custom" if overrides else key
-        return cls.from_mapping({**CASES[key], **overrides}, name=label)
+        try:
+            return cls.from_mapping({**CASES[key], **overrides}, name=label)
+        except SizelessBody as exc:  # name the parameter given, not the case's
+            raise exc.naming(overrides) from None
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object], *, name: str = "custom") -> Design:
@@ -148,7 +151,10 @@ class Design:
         if unknown:
             bad = sorted(unknown)[0]
             raise InvalidDesign(bad, changes[bad], f"unknown parameter; valid: {', '.join(values)}")
-        return dataclasses.replace(self, **changes, name="custom")
+        try:
+            return dataclasses.replace(self, **changes, name="custom")
+        except SizelessBody as exc:  # name a parameter changed, not one kept
+            raise exc.naming(changes) from None
 
     # ----------------------------------------------------------------- validation
     def __post_init__(self) -> None:

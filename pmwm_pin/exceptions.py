@@ -34,6 +34,31 @@ class InvalidDesign(PmwmError, ValueError):
         super().__init__(f"design parameter {parameter}={shown}: {reason}")
 
 
+class SizelessBody(InvalidDesign):
+    """A design leaves a body of the description without a size (a length or radius ≤ 0).
+
+    Several parameters may size one body (a leg housing's length is l_min - 0.14 - 0.16 r_B):
+    ``parameter`` is one of them, and the message gives the others' values.
+
+    Attributes (beyond :class:`InvalidDesign`'s):
+        sizes: every parameter that sizes the body -> its value.
+        detail: the body and its size.
+    """
+
+    def __init__(self, parameter: str, sizes: dict[str, float], detail: str):
+        self.sizes, self.detail = dict(sizes), detail
+        others = ", ".join(f"{k}={v!r}" for k, v in self.sizes.items() if k != parameter)
+        super().__init__(parameter, self.sizes[parameter],
+                         f"with {others}, {detail}" if others else detail)
+
+    def naming(self, changed) -> SizelessBody:
+        """The error naming a parameter in ``changed`` that sizes the body (``self`` if none)."""
+        if self.parameter in changed:
+            return self
+        return next((SizelessBody(k, self.sizes, self.detail) for k in self.sizes
+                     if k in changed), self)
+
+
 class InvalidInput(PmwmError, ValueError):
     """An argument that is not a design parameter is malformed (shape, finiteness, name).
 

@@ -26,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from .design import Design
-from .exceptions import InvalidDesign
+from .exceptions import SizelessBody
 
 #: Leg mount angles φ_i of the xacro (``phi="0"``, ``"${2 * pi / 3}"``, ``"${4 * pi / 3}"``).
 PHI = (0.0, 2 * math.pi / 3, 4 * math.pi / 3)
@@ -111,16 +111,17 @@ def collision_shapes(d: Design) -> dict[str, tuple[str, float, float, float]]:
     return out
 
 
-#: The design parameter that sizes each collision primitive (named when one has no size).
-_SIZED_BY = {"base_link_0": "r_B", "central_tube_0": "l_min", "platform_0": "r_P",
-             "central_rod_0": "l_min", "wrist_roll_link_0": "d5", "spindle_0": "d6",
-             "spindle_1": "d6", "leg1_housing_0": "l_min", "leg1_rod_0": "l_min",
-             "leg2_housing_0": "l_min", "leg2_rod_0": "l_min", "leg3_housing_0": "l_min",
-             "leg3_rod_0": "l_min"}
+#: The design parameters that size each collision primitive, the first named when one has
+#: no size (a capsule's length is its segment less twice a radius that grows with r_B).
+_SIZED_BY = {"base_link_0": ("r_B",), "central_tube_0": ("l_min", "r_B"),
+             "platform_0": ("r_P",), "central_rod_0": ("l_min", "r_B"),
+             "wrist_roll_link_0": ("d5", "d4"), "spindle_0": ("d6",), "spindle_1": ("d6",),
+             **{f"leg{i}_{body}_0": ("l_min", "r_B") for i in (1, 2, 3)
+                for body in ("housing", "rod")}}
 
 
 def check_sizes(d: Design) -> None:
-    """Raise :class:`InvalidDesign` when a collision primitive of the description has no size.
+    """Raise :class:`SizelessBody` when a collision primitive of the description has no size.
 
     The description scales its bodies with the design (tube length ``l_min - 0.08``, the
     spindle's cylinder ``0.55 d6 - 0.091``, ...); a design that leaves one of them with a
@@ -128,10 +129,10 @@ def check_sizes(d: Design) -> None:
     """
     for name, (kind, radius, length, _) in collision_shapes(d).items():
         if not (radius > 0 and length > 0):
-            key = _SIZED_BY[name]
-            raise InvalidDesign(key, getattr(d, key),
-                                f"leaves the description's {kind} {name[:-2]} with length "
-                                f"{length:.4g} m and radius {radius:.4g} m (both must be > 0)")
+            keys = _SIZED_BY[name]
+            raise SizelessBody(keys[0], {k: getattr(d, k) for k in keys},
+                               f"leaves the description's {kind} {name[:-2]} with length "
+                               f"{length:.4g} m and radius {radius:.4g} m (both must be > 0)")
 
 
 def joint_ranges(d: Design) -> dict[str, tuple[float, float]]:

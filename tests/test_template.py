@@ -123,3 +123,21 @@ def test_a_design_whose_bodies_have_no_size_is_refused(changes, name):
         Design(**changes)
     assert info.value.parameter == name
     assert math.isfinite(info.value.value)
+
+
+@pytest.mark.parametrize(("base", "changes", "named", "other"),
+                         [({}, {"r_B": 3.0}, "r_B", "l_min=0.9"),
+                          ({}, {"l_min": 0.2}, "l_min", "r_B=0.5"),
+                          ({"d5": 0.001}, {"d4": 0.001}, "d4", "d5=0.001")])
+def test_a_body_sized_by_several_parameters_names_the_one_given(base, changes, named, other):
+    """A capsule's length falls with a larger r_B (its radius) as with a shorter l_min."""
+    start = Design.case("II", **base)
+    makes = [lambda: start.replace(**changes)]
+    if not base:  # overrides of a case; with both given, the first sizing one is named
+        makes.append(lambda: Design.case("II", **changes))
+    for make in makes:
+        with pytest.raises(InvalidDesign, match=f"parameter {named}=.*with {other}, leaves "
+                                                f"the description's .* length -") as info:
+            make()
+        assert info.value.parameter == named
+        assert info.value.value == changes[named]

@@ -22,7 +22,10 @@ Wrist branch (deterministic): the roll-pitch-roll wrist has two solutions
 ``θ5 ≥ 0`` is taken. With a previous solution (the six actuated coordinates of a nearby pose),
 the branch nearest to it in wrapped angle distance is taken. At ``θ5 = 0`` (the wrist
 singularity) only ``θ4 + θ6`` is defined: ``θ4`` is kept at its previous value (0 without one)
-and ``θ6`` takes the rest; likewise ``θ4 - θ6`` at ``θ5 = π``.
+and ``θ6`` takes the rest; likewise ``θ4 - θ6`` at ``θ5 = π``. The two rolls lie in
+(-π, π]: within :data:`SEAM` of -π they are returned as π, so that the last bit of a sine,
+which differs between :mod:`math` and numpy, cannot put one pose's θ6 at π and the same
+pose's in a batch at -π.
 
 Implementation: the formulas are written once, on components (scalars or arrays), against a
 small math namespace. One pose runs them on Python floats with :mod:`math` (a few µs); a batch
@@ -60,6 +63,8 @@ SERIAL_COLUMNS = np.array([COLUMN[n] for n in SERIAL_NAMES])
 #: |sin θ5| below which the wrist is singular: θ4 is kept by the branch rule, and the pose is
 #: reproduced to this (far inside the 1e-9 promised for every returned pose)
 SINGULAR_SIN = 1e-10
+#: A roll angle within this of -π is returned as π [rad] (the tool point moves < 1e-12 d6)
+SEAM = 1e-12
 #: The passive joint families of the paper's Table II, by joint name.
 FAMILIES: dict[str, tuple[str, ...]] = {
     "spherical": tuple(f"leg{i}_{j}" for i in (1, 2, 3) for j in ("sx", "sy", "sz")),
@@ -238,7 +243,8 @@ def _wrist(xp, r00, r01, r10, r11, r02, r12, r22, previous):
         d_alt = wrap(alt4 - p4) ** 2 + (t5 + p5) ** 2 + wrap(alt6 - p6) ** 2
         flip = xp.where(singular, False, d_alt < d_main)
         t4, t5, t6 = xp.where(flip, alt4, t4), xp.where(flip, -t5, t5), xp.where(flip, alt6, t6)
-    return t4, t5, t6, singular
+    return (xp.where(t4 < SEAM - math.pi, math.pi, t4), t5,
+            xp.where(t6 < SEAM - math.pi, math.pi, t6), singular)
 
 
 def axis_frame(xp, ax, ay, az):

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 import pmwm_pin
 from pmwm_pin import InvalidInput, NoConvergence, Unreachable
-from pmwm_pin.kinematics import ACTUATED_NAMES, COLUMN, JOINT_NAMES
+from pmwm_pin.kinematics import ACTUATED_NAMES, COLUMN, JOINT_NAMES, wrap
 
 SETTINGS = settings(max_examples=40, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -282,12 +282,34 @@ def test_edge_ik_reproduces_every_pose_near_the_wrist_singularity(robots, data):
     assert ik.singular_wrist == (abs(math.sin(theta5)) < SINGULAR_SIN) or \
         abs(abs(math.sin(theta5)) - SINGULAR_SIN) < 1e-15
     if ik.singular_wrist:
-        kept = 0.0 if prev is None else math.pi - (math.pi - prev[3]) % (2 * math.pi)
-        assert ik.a[ACTUATED_NAMES.index("wrist_roll")] == pytest.approx(kept, abs=1e-12)
+        kept = 0.0 if prev is None else prev[3]
+        assert abs(wrap(ik.a[ACTUATED_NAMES.index("wrist_roll")] - kept)) <= 1e-12
     batch = robot.inverse_kinematics_batch(pose.translation[None], pose.rotation[None],
                                            previous=None if prev is None else [prev])
     assert np.allclose(batch.a[0], ik.a, atol=1e-12, rtol=0)
     assert batch.singular_wrist[0] == ik.singular_wrist
+
+
+def test_rolls_at_the_seam_are_pi_for_one_pose_and_in_a_batch(robots):
+    """A roll at ±π comes back as π, one pose or batched (the last bit of a sine differs).
+
+    θ6 = 0 with θ5 < 0 is θ6 = π on the branch θ5 > 0; rounding put it at -π in a batch and
+    at π alone for about half such poses.
+    """
+    robot = robots["II"]
+    rng = np.random.default_rng(4)
+    n = 400
+    s = np.column_stack([np.zeros(n), np.zeros(n), np.full(n, 1.2757), rng.uniform(-3.1, 3.1, n),
+                         -rng.choice([1e-5, 1e-3, 0.3], n), np.zeros(n)])
+    poses = [tool_pose(robot.design, row) for row in s]
+    single = np.array([robot.inverse_kinematics(p, check_limits=False).a for p in poses])
+    batch = robot.inverse_kinematics_batch(np.array([p.translation for p in poses]),
+                                           np.array([p.rotation for p in poses])).a
+    roll = ACTUATED_NAMES.index("tool_roll")
+    assert (single[:, roll] == math.pi).sum() > n / 2
+    assert np.abs(batch - single).max() <= 1e-12
+    rolls = batch[:, [ACTUATED_NAMES.index("wrist_roll"), roll]]
+    assert (rolls > -math.pi).all() and (rolls <= math.pi).all()
 
 
 def test_previous_is_validated_and_wrapped_once_for_single_and_batch(robots):

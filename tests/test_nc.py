@@ -196,3 +196,54 @@ def test_the_lines_where_the_actuators_not_f_limit_the_speed(tmp_path, rs274, ro
     res = nc.analyse(robots["II"], toolpath(tmp_path, text))
     assert res.reachable and 3 in res.actuator_limited_lines
     assert res.cycle_time > res.programmed_time
+
+
+@pytest.mark.parametrize(("rows", "message"), [
+    ("0,0,0\n1,abc,3\n", "row 3, column y: 'abc' is not a number"),
+    ("0,0,nan\n", "row 2, column z: 'nan' is not finite"),
+    ("0,0\n", "row 2, column z: missing"),
+    ("0,0,0\n1e300,0,0\n", "row 3: x = 1e+300 mm is beyond 10 m of program zero"),
+    ("0,0,0\n0,-2e7,0\n", "row 3: y = -2e+07 mm is beyond 10 m of program zero"),
+])
+def test_cam_points_name_the_row_and_column_of_a_bad_value(tmp_path, rows, message, capsys):
+    csv = tmp_path / "cam.csv"
+    csv.write_text("x,y,z\n" + rows)
+    with pytest.raises(pmwm_pin.InvalidInput, match=f"^{csv}: {message}$".replace("+", r"\+")):
+        nc.from_csv(csv)
+    assert main(["nc", str(csv), "--output", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pmwm: error: ") and message in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_cam_feed_must_be_positive(tmp_path):
+    csv = tmp_path / "cam.csv"
+    csv.write_text("x,y,z,feed\n0,0,0,600\n1,2,3,-5\n")
+    with pytest.raises(pmwm_pin.InvalidInput, match="row 3, column feed: -5 must be > 0"):
+        nc.from_csv(csv)
+
+
+def _feed(line, x, y=0.0, z=0.0):
+    return nc.interpreter.Call("STRAIGHT_FEED", (str(x), str(y), str(z)), line, None)
+
+
+def test_a_path_too_long_to_sample_is_refused_before_it_is_built():
+    """1,000,000 points at most (2 km of lines at 2 mm): a longer path is refused at its line.
+
+    Both a far point (a 10 km move hung the command and filled the memory) and a path of
+    many moves within reach, and an arc of many turns.
+    """
+    start = [nc.interpreter.Call("SET_FEED_RATE", ("100",), 1, None)]
+    with pytest.raises(pmwm_pin.InvalidInput,
+                       match=r"^p\.ngc: line 2: x = 1e\+07 mm is beyond 10 m of program zero$"):
+        nc.from_calls([*start, _feed(2, 1e7)], source="p.ngc")
+    moves = [_feed(k + 2, 9000.0 if k % 2 == 0 else -9000.0) for k in range(120)]
+    path = nc.from_calls([*start, *moves[:100]], source="p.ngc")  # 1,791 m: 895,500 points
+    assert len(path.points) == 4500 + 99 * 9000
+    with pytest.raises(pmwm_pin.InvalidInput, match=r"^p\.ngc: line 113: a move of 18 m: the "
+                                                    r"path would need more than 1,000,000 "
+                                                    r"points \(2 mm apart\)$"):
+        nc.from_calls([*start, *moves], source="p.ngc")
+    arc = nc.interpreter.Call("ARC_FEED", ("0", "0", "5000", "0", "-300", "0"), 2, None)
+    with pytest.raises(pmwm_pin.InvalidInput, match=r"line 2: a move of 9424\.78 m"):
+        nc.from_calls([*start, arc], source="p.ngc")

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import InvalidInput
+from ..validation import MAX_LENGTH, MAX_SAMPLES
 from .interpreter import Call, canonical
 
 UNITS = {"CANON_UNITS_MM": 1e-3, "CANON_UNITS_INCHES": 0.0254, "CANON_UNITS_CM": 1e-2}
@@ -66,15 +67,42 @@ class ToolPath:
         return float(dt.sum())
 
 
+def _within_reach(pts: np.ndarray, where: str, first_row: int | None = None) -> np.ndarray:
+    """``pts`` (N, 3) [m] in {P}, when every coordinate is within MAX_LENGTH of program zero.
+
+    ``first_row``: the CSV row of ``pts[0]``, to name the row of a point beyond it.
+    """
+    bad = ~(np.abs(pts) <= MAX_LENGTH)  # NaN too
+    if bad.any():
+        k, j = np.argwhere(bad)[0]
+        if first_row is not None:
+            where = f"{where}: row {first_row + k}"
+        raise InvalidInput(where, f"{'xyz'[j]} = {pts[k, j] * 1e3:.6g} mm is beyond "
+                                  f"{MAX_LENGTH:g} m of program zero")
+    return pts
+
+
+def _budget(count: float, done: int, length: float, where: str, step: float) -> int:
+    """The number of points of a move (``count``, rounded up), within the path's budget."""
+    if not done + count <= MAX_SAMPLES:
+        raise InvalidInput(where, f"a move of {length:.6g} m: the path would need more than "
+                                  f"{MAX_SAMPLES:,} points ({step * 1e3:g} mm apart)")
+    return max(1, math.ceil(count))
+
+
 class _Builder:
-    def __init__(self, tolerance: float, step: float):
-        self.tolerance, self.step = tolerance, step
+    def __init__(self, tolerance: float, step: float, source: str):
+        self.tolerance, self.step, self.source = tolerance, step, source
         self.pos = np.zeros(3)
         self.scale = 1e-3
         self.feed = math.nan
         self.plane = PLANES["CANON_PLANE_XY"]
         self.out: list[tuple] = []
         self.moves = 0
+
+    def where(self, call: Call) -> str:
+        """The program and line of ``call``, for an error."""
+        return f"{self.source}: line {call.line}" if self.source else f"line {call.line}"
 
     def _emit(self, pts: np.ndarray, call: Call, rapid: bool) -> None:
         speed = math.nan if rapid else self.feed
@@ -84,7 +112,9 @@ class _Builder:
         self.moves += 1
 
     def line(self, end: np.ndarray, call: Call, rapid: bool) -> None:
-        n = max(1, math.ceil(np.linalg.norm(end - self.pos) / self.step))
+        where = self.where(call)
+        length = float(np.linalg.norm(_within_reach(end[None], where)[0] - self.pos))
+        n = _budget(length / self.step, len(self.out), length, where, self.step)
         s = np.arange(1, n + 1)[:, None] / n
         self._emit(self.pos + s * (end - self.pos), call, rapid)
 
@@ -106,7 +136,9 @@ class _Builder:
             sweep += 2 * math.pi * (abs(rot) - 1)
         r = max(r0, r1, 1e-12)
         dtheta = 2 * math.acos(max(-1.0, 1 - self.tolerance / r)) if self.tolerance < r else math.pi
-        n = max(1, math.ceil(abs(sweep) / dtheta), math.ceil(abs(sweep) * r / self.step))
+        length = abs(sweep) * r
+        n = _budget(max(abs(sweep) / dtheta if dtheta > 0 else math.inf, length / self.step),
+                    len(self.out), length, self.where(call), self.step)
         s = np.arange(1, n + 1) / n
         theta = t0 + sweep * s
         radius = r0 + (r1 - r0) * s  # rs274 gives a true arc; this absorbs its rounding
@@ -114,7 +146,7 @@ class _Builder:
         pts[:, i1] = c1 + radius * np.cos(theta)
         pts[:, i2] = c2 + radius * np.sin(theta)
         pts[:, i3] = s3 + (axis_end - s3) * s
-        self._emit(pts, call, rapid=False)
+        self._emit(_within_reach(pts, self.where(call)), call, rapid=False)
 
     def run(self, calls: list[Call]) -> None:
         for call in calls:
@@ -128,18 +160,18 @@ class _Builder:
                 end = np.array([float(x) for x in call.args[:3]]) * self.scale
                 rapid = call.name == "STRAIGHT_TRAVERSE"
                 if not rapid and not self.feed > 0:
-                    raise InvalidInput(f"line {call.line}", "a feed move without a feed rate F")
+                    raise InvalidInput(self.where(call), "a feed move without a feed rate F")
                 self.line(end, call, rapid)
             elif call.name == "ARC_FEED":
                 if not self.feed > 0:
-                    raise InvalidInput(f"line {call.line}", "an arc without a feed rate F")
+                    raise InvalidInput(self.where(call), "an arc without a feed rate F")
                 self.arc(call)
 
 
 def from_calls(calls: list[Call], *, tolerance: float = 1e-5, step: float = 0.002,
                source: str = "") -> ToolPath:
     """The tool path of canonical calls (3-axis: the tool along -z_P), starting at zero."""
-    b = _Builder(tolerance, step)
+    b = _Builder(tolerance, step, source)
     b.run(calls)
     if not b.out:
         raise InvalidInput(source or "program", "no motion: nothing to analyse")
@@ -175,23 +207,29 @@ def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:
         raise InvalidInput(str(p), f"cannot read the CSV: {exc}") from None
     if not rows or not {"x", "y", "z"} <= set(rows[0]):
         raise InvalidInput(str(p), "expected a header with x, y, z [mm] (optional i, j, k, feed)")
-    try:
-        xyz = np.array([[float(r[c]) for c in "xyz"] for r in rows]) * 1e-3
-        ijk = np.array([[float(r[c]) for c in "ijk"] for r in rows]) if "i" in rows[0] \
-            else np.tile([0.0, 0.0, 1.0], (len(rows), 1))
-        feed = np.array([float(r["feed"]) for r in rows]) * 1e-3 / 60 if "feed" in rows[0] \
-            else np.full(len(rows), 0.05)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInput(str(p), f"a value is not a number: {exc}") from None
-    if not (np.isfinite(xyz).all() and np.isfinite(ijk).all() and (feed > 0).all()):
-        raise InvalidInput(str(p), "values must be finite and feeds positive")
+    columns = ["x", "y", "z", *("ijk" if "i" in rows[0] else ""),
+               *(["feed"] if "feed" in rows[0] else [])]
+    table = np.array([[_number(r, c, f"{p}: row {k + 2}, column {c}") for c in columns]
+                      for k, r in enumerate(rows)])
+    xyz = _within_reach(table[:, :3] * 1e-3, str(p), first_row=2)
+    ijk = table[:, 3:6] if "i" in rows[0] else np.tile([0.0, 0.0, 1.0], (len(rows), 1))
+    feed = table[:, -1] * 1e-3 / 60 if "feed" in rows[0] else np.full(len(rows), 0.05)
+    if not (feed > 0).all():
+        k = int(np.argmin(feed > 0))
+        raise InvalidInput(str(p), f"row {k + 2}, column feed: {table[k, -1]:g} must be > 0")
     norm = np.linalg.norm(ijk, axis=1)
     if (norm < 1e-9).any():
         raise InvalidInput(str(p), f"row {int(np.argmin(norm)) + 2}: the tool axis is zero")
+    seg = np.linalg.norm(np.diff(xyz, axis=0), axis=1)
+    counts = np.maximum(1, np.ceil(seg / step))
+    total = 1 + np.cumsum(counts)
+    if len(total) and total[-1] > MAX_SAMPLES:
+        k = int(np.argmax(total > MAX_SAMPLES))
+        _budget(counts[k], int(total[k] - counts[k]), float(seg[k]), f"{p}: row {k + 3}", step)
     axes = -ijk / norm[:, None]
     pts, ax, line, speed = [xyz[0]], [axes[0]], [2], [feed[0]]
     for k in range(1, len(xyz)):
-        n = max(1, math.ceil(np.linalg.norm(xyz[k] - xyz[k - 1]) / step))
+        n = int(counts[k - 1])
         for s in np.arange(1, n + 1) / n:
             pts.append(xyz[k - 1] + s * (xyz[k] - xyz[k - 1]))
             a = axes[k - 1] + s * (axes[k] - axes[k - 1])
@@ -201,3 +239,17 @@ def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:
     count = len(pts)
     return ToolPath(np.array(pts), np.array(ax), np.array(line), np.full(count, ""),
                     np.zeros(count, bool), np.array(speed), len(xyz), str(p))
+
+
+def _number(row: dict, column: str, where: str) -> float:
+    """The finite number in ``column`` of a CSV row; ``where`` names the row and column."""
+    text = row.get(column)
+    if text is None or not text.strip():
+        raise InvalidInput(where, "missing")
+    try:
+        value = float(text)
+    except ValueError:
+        raise InvalidInput(where, f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise InvalidInput(where, f"{text!r} is not finite")
+    return value

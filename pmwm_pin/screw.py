@@ -206,13 +206,16 @@ class ScrewDynamics:
 def screw_dynamics(robot, depth: float, *, feed: float = 0.1, force: float = WORKING_FORCE,
                    payload=None, samples: int = 201, radius: float = DESIRED_RADIUS,
                    height: float = DESIRED_HEIGHT, turns: float = 2.0,
-                   step: float = 1e-3) -> ScrewDynamics:
+                   step: float = 1e-3, progress: bool = False) -> ScrewDynamics:
     """Inverse dynamics of the screw motion at ``feed`` [m/s] (see :class:`ScrewDynamics`).
 
     Actuated rates and accelerations come from 5-point differences (time step ``step`` [s])
     of the closed-form inverse kinematics along the timed helix; the passive ones from the
-    constraints (:func:`pmwm_pin.dynamics.complete_motion`).
+    constraints (:func:`pmwm_pin.dynamics.complete_motion`). ``progress``: a tqdm bar over
+    the samples (about 1.5 ms each) on stderr.
     """
+    from tqdm import tqdm
+
     from . import dynamics as dyn
 
     feed = real("feed", feed, 0.0, MAX_FEED, lo_open=True)
@@ -231,7 +234,8 @@ def screw_dynamics(robot, depth: float, *, feed: float = 0.1, force: float = WOR
     parts = {name: np.empty((samples, 6)) for name in
              ("gravity", "inertial", "payload", "process", "total")}
     central = np.empty((samples, 6))
-    for k in range(samples):
+    for k in tqdm(range(samples), desc="screw dynamics", unit="sample", leave=False,
+                  disable=not progress):
         moving = dyn.complete_motion(robot, q[k], rates[k], accel[k])
         still = dyn.Motion(moving.q, np.zeros_like(moving.v), np.zeros_like(moving.a))
         parts["gravity"][k] = dyn.inverse_dynamics(robot, still).efforts

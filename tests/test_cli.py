@@ -141,6 +141,15 @@ def test_dynamics_json_and_errors(tmp_path, capsys):
     assert code == 2 and "does not meet" in err
 
 
+def test_dynamics_counts_its_samples_unless_quiet(capsys):
+    code, _, err = run(capsys, "dynamics", "--samples", "30")
+    states = [(int(a), int(b)) for a, b in re.findall(r"screw dynamics:[^\r\n]*?(\d+)/(\d+)",
+                                                      err)]
+    assert code == 0 and states and all(total == 30 for _, total in states)
+    code, _, err = run(capsys, "dynamics", "--samples", "30", "--quiet")
+    assert code == 0 and err == ""
+
+
 # ---------------------------------------------------------------------------- malformed input
 BAD_NUMBERS = ["nan", "inf", "-inf", "1e400", "abc", "", "1+2j", "-1", "1e300", "0x", "--"]
 DESIGN_FLAGS = ["--r-B", "--r-P", "--l-min", "--stroke", "--d4", "--d5", "--d6", "--mount-tilt",

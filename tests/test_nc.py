@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -247,3 +248,39 @@ def test_a_path_too_long_to_sample_is_refused_before_it_is_built():
     arc = nc.interpreter.Call("ARC_FEED", ("0", "0", "5000", "0", "-300", "0"), 2, None)
     with pytest.raises(pmwm_pin.InvalidInput, match=r"line 2: a move of 9424\.78 m"):
         nc.from_calls([*start, arc], source="p.ngc")
+
+
+def test_a_long_path_is_drawn_thinned_to_the_worst_point_of_each_run():
+    from pmwm_pin.nc.figures import PLOTTED, thinned
+
+    rng = np.random.default_rng(0)
+    values = rng.uniform(size=3 * PLOTTED + 7)
+    values[77_777], values[99] = -5.0, 9.0
+    for worst, extreme in (("min", 77_777), ("max", 99)):
+        shown = thinned(values, worst)
+        assert len(shown) <= PLOTTED and extreme in shown
+        assert (np.diff(shown) > 0).all() and shown[-1] < len(values)
+        runs = np.array_split(np.arange(len(values)), len(shown))  # each run shows its worst
+        assert all((values[i] <= values[r].min()) if worst == "min" else
+                   (values[i] >= values[r].max()) for i, r in zip(shown[:50], runs[:50],
+                                                                  strict=True))
+    assert (thinned(values[:PLOTTED], "min") == np.arange(PLOTTED)).all()
+
+
+def test_the_command_shows_its_steps_unless_quiet(tmp_path, capsys):
+    csv = tmp_path / "cam.csv"
+    csv.write_text("x,y,z\n0,0,0\n20,0,0\n")
+    assert main(["nc", str(csv), "--output", str(tmp_path / "a")]) == 0
+    err = capsys.readouterr().err
+    states = [(int(a), int(b)) for a, b in re.findall(r"nc:[^\r\n]*?(\d+)/(\d+)", err)]
+    assert states and all(t == 4 for _, t in states)
+    assert [n for n, _ in states] == sorted(n for n, _ in states)
+    for step in ("solve and check", "time", "loads", "results"):
+        assert step in err
+    assert main(["nc", str(csv), "--output", str(tmp_path / "b"), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+    csv.write_text("x,y,z\n0,0,0\n5000,0,0\n")  # out of reach: neither timed nor loaded
+    assert main(["nc", str(csv), "--output", str(tmp_path / "c")]) == 1
+    states = [(int(a), int(b)) for a, b in re.findall(r"nc:[^\r\n]*?(\d+)/(\d+)",
+                                                      capsys.readouterr().err)]
+    assert states[-1][1] == 2 and all(n <= t for n, t in states)

@@ -197,6 +197,8 @@ def export(args: argparse.Namespace) -> int:
 
 def nc(args: argparse.Namespace) -> int:
     """``pmwm nc``: an NC program or CAM points through the robot (0 runs, 1 cannot, 2 bad)."""
+    from tqdm import tqdm
+
     from .. import nc as machining
     from ..files import check_output_folder
     from ..robot import load
@@ -205,13 +207,17 @@ def nc(args: argparse.Namespace) -> int:
     rapid = bounded("--rapid", args.rapid, 0.0, MAX_FEED, lo_open=True)
     origin = np.array([bounded("--origin", v, -1e4, 1e4) for v in args.origin]) * 1e-3
     rotate = math.radians(bounded("--rotate", args.rotate, -360.0, 360.0))
-    check_output_folder(args.output, "nc", replace=True)
-    path = machining.load_path(args.program, tolerance=tol)
     wrench = [bounded("--wrench", v, -MAX_FORCE, MAX_FORCE) for v in args.wrench]
-    res = machining.analyse(load(design_from(args)), path, origin=origin, rotate=rotate,
-                            rapid_speed=rapid, collision=not args.no_collision,
-                            wrench=wrench)
-    folder = machining.write_results(res, args.output)
+    check_output_folder(args.output, "nc", replace=True)
+    path = machining.load_path(args.program, tolerance=tol)  # a bad program: one line
+    steps = len(machining.analysis.STEPS) + 1  # the analysis, the results
+    with tqdm(total=steps, desc="nc", unit="step", leave=False, disable=args.quiet) as bar:
+        res = machining.analyse(load(design_from(args)), path, origin=origin, rotate=rotate,
+                                rapid_speed=rapid, collision=not args.no_collision,
+                                wrench=wrench, bar=bar)
+        bar.set_postfix_str("results")
+        folder = machining.write_results(res, args.output)
+        bar.update()
     for line in machining.analysis.failure_lines(res):
         print(line)
     if res.reachable:
@@ -301,7 +307,8 @@ def dynamics(args: argparse.Namespace) -> int:
     if depth is None:
         raise InvalidInput("--case", f"design {robot.design.name} does not meet the desired "
                            "workspace: no working placement for the screw motion")
-    dyn = screw_dynamics(robot, depth, feed=feed, force=force, payload=payload, samples=samples)
+    dyn = screw_dynamics(robot, depth, feed=feed, force=force, payload=payload, samples=samples,
+                         progress=not args.quiet)
     rep = dyn.report(robot.design.name, depth)
     parts = rep["parts"]
     if args.plot:

@@ -85,6 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "default 201")
     p.add_argument("--plot", help="write the figure of the efforts here (.png, .pdf or .svg); "
                    "default: none")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
     p.set_defaults(func=commands.dynamics)
 
     p = sub.add_parser("optimize", help="multi-objective design search (NSGA-II or a Latin "
@@ -151,6 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "moves, tool frame [N, N·m]; default 0 0 10000 0 0 0")
     p.add_argument("--no-collision", action="store_true", help="skip the coal checks "
                    "(default: checked)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
     p.set_defaults(func=commands.nc)
 
     p = sub.add_parser("view", help="meshcat: the robot playing the screw motion",

@@ -141,19 +141,34 @@ def _failures(robot, path: ToolPath, joints, violated, par, wrist, hit, threshol
     return out
 
 
+#: The steps of :func:`analyse`, for a progress bar (a path that cannot run skips the last two)
+STEPS = ("solve and check", "time", "loads")
+
+
+def _advance(bar, step: str | None) -> None:
+    """Count a step of ``bar`` (a tqdm bar, or None) done, and name the next one."""
+    if bar is not None:
+        bar.update()
+        if step:
+            bar.set_postfix_str(step)
+
+
 def analyse(robot, path: ToolPath, *, origin=(0.0, 0.0, 0.0), rotate: float = 0.0,
             rapid_speed: float = RAPID_SPEED, collision: bool = True,
-            wrench=(0.0, 0.0, WORKING_FORCE, 0.0, 0.0, 0.0)) -> NcResult:
+            wrench=(0.0, 0.0, WORKING_FORCE, 0.0, 0.0, 0.0), bar=None) -> NcResult:
     """Place ``path`` on ``robot``, solve and check every point, time the path, load it.
 
     ``wrench``: the process wrench [F; M] the tool applies to the work on feed moves, in the
-    tool frame (default the 10 kN push along the tool axis).
+    tool frame (default the 10 kN push along the tool axis). ``bar``: a tqdm bar advanced
+    once per step of :data:`STEPS` (the steps a path skips are taken off its total).
     """
     from ..collision import in_collision_batch
     from ..workspace import SIGMA_THRESHOLD, Problem, point_measures
     from ..workspace.measures import PARALLEL
 
     origin = np.asarray(origin, float)
+    if bar is not None:
+        bar.set_postfix_str(STEPS[0])
     positions, rotations, start = _place(robot, path, origin, rotate)
     ik = robot.inverse_kinematics_batch(positions, rotations,
                                         previous=np.tile(start, (len(positions), 1)))
@@ -174,12 +189,22 @@ def analyse(robot, path: ToolPath, *, origin=(0.0, 0.0, 0.0), rotate: float = 0.
     res = NcResult(path, positions, rotations, joints, q, np.nan_to_num(margin, nan=-np.inf),
                    failures, int(hit.sum()), float(np.min(np.minimum(par, wrist))),
                    path.programmed_time(rapid_speed))
+    _advance(bar, STEPS[1] if res.reachable else None)
+    done = 1
     if res.reachable:
         w = np.asarray(wrench, float)
-        if _time(robot, res, rapid_speed, w):
+        timed = _time(robot, res, rapid_speed, w)
+        _advance(bar, STEPS[2] if timed else None)
+        done += 1
+        if timed:
             _loads(robot, res, w)
+            _advance(bar, None)
+            done += 1
         else:
             res.failures = _effort_failures(robot, res, w)
+    if bar is not None:
+        bar.total -= len(STEPS) - done
+        bar.refresh()
     return res
 
 

@@ -8,9 +8,32 @@ import numpy as np
 
 from ..kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES
 
+#: Points drawn at most in a panel of the path figure
+PLOTTED = 50_000
+
+
+def thinned(values: np.ndarray, worst: str) -> np.ndarray:
+    """Indices of at most :data:`PLOTTED` of ``values``: the worst of each run of points.
+
+    A longer path is cut into runs of consecutive points and each run shows its ``worst``
+    ("min" or "max") value, so thinning never hides an extreme. Shorter paths: every index.
+    """
+    n = len(values)
+    k = -(-n // PLOTTED)
+    if k <= 1:
+        return np.arange(n)
+    sign = 1.0 if worst == "max" else -1.0
+    padded = np.full(-(-n // k) * k, -np.inf)
+    padded[:n] = sign * np.asarray(values, float)
+    return padded.reshape(-1, k).argmax(axis=1) + np.arange(0, len(padded), k)
+
 
 def path_figure(res, path: str | Path) -> Path:
-    """The tool path in {P} [mm], coloured by the TCP deflection and by the joint margin."""
+    """The tool path in {P} [mm], coloured by the TCP deflection and by the joint margin.
+
+    A path of more than :data:`PLOTTED` points shows the worst point of each run
+    (:func:`thinned`): the largest deflection, the smallest margin.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -20,12 +43,16 @@ def path_figure(res, path: str | Path) -> Path:
 
     p = res.path.points * 1e3
     fig = plt.figure(figsize=(13, 5.5))
-    panels = [("smallest joint-range margin [mm or mrad]", np.clip(res.clearance, -1, 1) * 1e3)]
+    panels = [("smallest joint-range margin [mm or mrad]", np.clip(res.clearance, -1, 1) * 1e3,
+               "min")]
     if res.deflection is not None:
-        panels.insert(0, ("TCP deflection under the process wrench [mm]", res.deflection * 1e3))
-    for k, (label, values) in enumerate(panels):
+        panels.insert(0, ("TCP deflection under the process wrench [mm]", res.deflection * 1e3,
+                          "max"))
+    for k, (label, values, worst) in enumerate(panels):
         ax = fig.add_subplot(1, len(panels), k + 1, projection="3d")
-        sc = ax.scatter(p[:, 0], p[:, 1], p[:, 2], c=values, s=2, cmap="viridis")
+        shown = thinned(values, worst)
+        sc = ax.scatter(p[shown, 0], p[shown, 1], p[shown, 2], c=values[shown], s=2,
+                        cmap="viridis")
         fig.colorbar(sc, ax=ax, label=label, shrink=0.7)
         ax.set_xlabel("x_P [mm]")
         ax.set_ylabel("y_P [mm]")

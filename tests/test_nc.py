@@ -167,6 +167,21 @@ def test_loads_along_the_path_match_the_statics_of_the_push(tmp_path, rs274, rob
     assert ld["max_deflection_line"] in (2, 3) and ld["peak_leg_force_line"] in (2, 3)
 
 
+def test_the_elastic_model_in_chunks_gives_the_same_deflections(tmp_path, robots, monkeypatch):
+    from pmwm_pin.stiffness import Materials, compliance
+
+    robot = robots["II"]
+    csv = tmp_path / "cam.csv"
+    csv.write_text("x,y,z\n0,0,0\n30,0,0\n30,30,-2\n")
+    monkeypatch.setattr(nc.analysis, "LOAD_CHUNK", 7)  # 32 points: 5 chunks, the last short
+    res = nc.analyse(robot, nc.from_csv(csv))
+    assert len(res.q) % 7 and len(res.q) > 3 * 7
+    comp = compliance(robot.geometry, res.joints, Materials.for_design(robot.design))
+    whole = np.linalg.norm(np.einsum("nij,nj->ni", comp.C, nc.analysis.process_wrenches(
+        res, np.array([0.0, 0.0, 10_000.0, 0.0, 0.0, 0.0])))[:, :3], axis=1)
+    assert np.array_equal(res.deflection, whole)
+
+
 def test_view_animates_a_program(tmp_path, rs274, capsys):
     prog = program(tmp_path, "G21 G90\nG0 X0 Y0 Z2\nG1 Z-1 F600\nG2 X20 Y0 I10 J0\nM2\n")
     page = tmp_path / "nc.html"

@@ -256,6 +256,10 @@ def _effort_failures(robot, res: NcResult, wrench_tool: np.ndarray) -> list[dict
                                    "excess": None, "unit": ""}]
 
 
+#: points of the elastic model at once in :func:`_loads` (its matrices take ~4 kB a point)
+LOAD_CHUNK = 20_000
+
+
 def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) -> None:
     """Efforts (process, gravity, inertia) and the TCP deflection along the timed path.
 
@@ -270,8 +274,12 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
 
     path = res.path
     w = process_wrenches(res, wrench_tool)
-    comp = compliance(robot.geometry, res.joints, Materials.for_design(robot.design))
-    defl = np.einsum("nij,nj->ni", comp.C, w)[:, :3]
+    materials = Materials.for_design(robot.design)
+    defl = np.empty((len(res.joints), 3))
+    for s in range(0, len(defl), LOAD_CHUNK):  # the elastic model's matrices chunk by chunk
+        part = slice(s, s + LOAD_CHUNK)
+        comp = compliance(robot.geometry, res.joints[part], materials)
+        defl[part] = np.einsum("nij,nj->ni", comp.C, w[part])[:, :3]
     tangent = np.gradient(res.positions, axis=0)
     norm = np.linalg.norm(tangent, axis=1)
     tangent = np.divide(tangent, norm[:, None], out=np.zeros_like(tangent),

@@ -181,6 +181,13 @@ BOUNDS = {
     "bounds_text.yaml": "bounds: {r_B: [a, b]}\n",
 }
 
+PROGRAMS = {  # CAM points for `nc` (no interpreter needed)
+    "cam.csv": "x,y,z\n0,0,0\n20,0,0\n",
+    "bad.csv": "x,y,z\n0,abc,0\n",
+    "far.csv": "x,y,z\n0,0,0\n2e4,0,0\n",
+    "nofeed.csv": "x,y,z,feed\n0,0,0,0\n",
+}
+
 
 def _malformed():
     cases = []
@@ -248,6 +255,15 @@ def _malformed():
     cases += [[*study, "--config", "missing.toml"]]
     cases += [["view", "--samples", "1"], ["view", "--html", "/nonexistent/x.html"],
               ["view", "--html", "mine"], ["view", "--colour-by", "taste"]]
+    nc = ["nc", "cam.csv", "--output", "o"]  # no --quiet: no progress bar before the error
+    cases += [[*nc, "--r-B", "nan"], [*nc, "--r-B", "3"], [*nc, "--l-min", "0.2"],
+              [*nc, "--tolerance", "0"], [*nc, "--rapid", "nan"], [*nc, "--rotate", "1e9"],
+              [*nc, "--origin", "0", "0", "1e300"], [*nc, "--wrench", "nan", "0", "0", "0", "0",
+                                                    "0"],
+              ["nc", "cam.csv", "--output", "mine"], ["nc", "cam.csv", "--output", "mine.txt"],
+              ["nc", "missing.csv"], ["nc", "bad.csv"], ["nc", "far.csv"], ["nc", "nofeed.csv"],
+              ["nc", "mine.txt"]]
+    cases += [["dynamics", "--r-B", "3"], ["dynamics", "--d6", "0.1"]]
     return cases
 
 
@@ -271,7 +287,7 @@ def test_malformed_command_lines_exit_2_with_one_line_and_write_nothing(
     (mine / "thesis.tex").write_text("the user's")
     (tmp_path / "mine.txt").write_text("the user's")
     (tmp_path / "bounds.json").write_text("{}")
-    for name, text in {**CONFIGS, **BOUNDS}.items():
+    for name, text in {**CONFIGS, **BOUNDS, **PROGRAMS}.items():
         (tmp_path / name).write_text(text)
     monkeypatch.chdir(tmp_path)
     before = _tree(tmp_path)

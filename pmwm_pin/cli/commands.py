@@ -209,10 +209,11 @@ def nc(args: argparse.Namespace) -> int:
     rotate = math.radians(bounded("--rotate", args.rotate, -360.0, 360.0))
     wrench = [bounded("--wrench", v, -MAX_FORCE, MAX_FORCE) for v in args.wrench]
     check_output_folder(args.output, "nc", replace=True)
-    path = machining.load_path(args.program, tolerance=tol)  # a bad program: one line
+    robot = load(design_from(args))
+    path = machining.load_path(args.program, tolerance=tol)  # bad input: one line, no bar
     steps = len(machining.analysis.STEPS) + 1  # the analysis, the results
     with tqdm(total=steps, desc="nc", unit="step", leave=False, disable=args.quiet) as bar:
-        res = machining.analyse(load(design_from(args)), path, origin=origin, rotate=rotate,
+        res = machining.analyse(robot, path, origin=origin, rotate=rotate,
                                 rapid_speed=rapid, collision=not args.no_collision,
                                 wrench=wrench, bar=bar)
         bar.set_postfix_str("results")

@@ -63,7 +63,7 @@ SERIAL_COLUMNS = np.array([COLUMN[n] for n in SERIAL_NAMES])
 #: |sin θ5| below which the wrist is singular: θ4 is kept by the branch rule, and the pose is
 #: reproduced to this (far inside the 1e-9 promised for every returned pose)
 SINGULAR_SIN = 1e-10
-#: A roll angle within this of -π is returned as π [rad] (the tool point moves < 1e-12 d6)
+#: A roll angle within this of -π is returned as π [rad] (it turns the tool by < 1e-12 rad)
 SEAM = 1e-12
 #: The passive joint families of the paper's Table II, by joint name.
 FAMILIES: dict[str, tuple[str, ...]] = {

@@ -223,8 +223,8 @@ def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:
     seg = np.linalg.norm(np.diff(xyz, axis=0), axis=1)
     counts = np.maximum(1, np.ceil(seg / step))
     total = 1 + np.cumsum(counts)
-    if len(total) and total[-1] > MAX_SAMPLES:
-        k = int(np.argmax(total > MAX_SAMPLES))
+    if len(total) and total[-1] > MAX_SAMPLES:  # refused before a point is built
+        k = int(np.argmax(total > MAX_SAMPLES))  # the first row past the budget: it raises
         _budget(counts[k], int(total[k] - counts[k]), float(seg[k]), f"{p}: row {k + 3}", step)
     axes = -ijk / norm[:, None]
     pts, ax, line, speed = [xyz[0]], [axes[0]], [2], [feed[0]]

@@ -333,6 +333,32 @@ def test_band_search_finds_the_bands_of_a_known_set(ends, screened, data):
             assert abs(limit.worst_point[2] - limit.depth) <= h / 2 + 1e-9
 
 
+def test_box_reach_is_the_margin_fall_to_the_box_corners(robots):
+    """Evaluation.box, m / Σ|∂m/∂x_i| h_i, against the margins evaluated at the box's 8
+    corners: to first order the margin falls most at a corner, by Σ|∂m/∂x_i| h_i; for boxes
+    of 0.5-2 mm the ratio agrees within 2 % wherever a boundary is within reach (box < 20)."""
+    robot = robots["II"]
+    prob = ws.Problem.from_robot(robot)
+    rng = np.random.default_rng(5)
+    pts = np.column_stack([rng.uniform(-0.3, 0.3, 4000), rng.uniform(-0.3, 0.3, 4000),
+                           rng.uniform(1.1, 1.6, 4000)])
+    half = rng.uniform(0.25e-3, 1e-3, (4000, 3))
+    ev = ws.measures.evaluate_serial(prob, pts, False, half=half)
+    m0 = ws.raw_margins(prob, ws.point_measures(prob, pts.T.copy()))
+    fall = np.zeros_like(m0)
+    for signs in np.array(np.meshgrid(*[(-1.0, 1.0)] * 3)).reshape(3, -1).T:
+        corner = ws.raw_margins(prob, ws.point_measures(prob, (pts + signs * half).T.copy()))
+        fall = np.maximum(fall, m0 - corner)
+    with np.errstate(all="ignore"):
+        ratio = np.where(fall > 0, m0 / fall, np.inf).min(axis=0)
+    near = np.isfinite(ratio) & (ratio > 0) & (ev.box < 20)
+    assert near.sum() >= 50
+    np.testing.assert_allclose(ev.box[near], ratio[near], rtol=0.02)
+    # the ball is the weaker test: the box's reach is at most |∇m| × the half-diagonal
+    ball = ev.clearance / np.linalg.norm(half, axis=1)
+    assert np.all(ev.box[near] >= ball[near] * (1 - 1e-12))
+
+
 def test_cylinder_check_reports_the_violation(robots):
     robot = robots["II"]
     prob = ws.Problem.from_robot(robot)

@@ -27,10 +27,11 @@ class CylinderCheck:
 
     Attributes:
         depth: centre depth z_c [m].
-        fits: the cylinder is verified to fit: every cell is certified (its sample's clearance
-            is at least 1.25 × its half-diagonal, so no constraint boundary crosses it, to
-            first order) and no sample collides. A cylinder with a violation, or with a cell
-            of the finest size that could not be certified (``unresolved``), does not fit.
+        fits: the cylinder is verified to fit: every cell is certified (no constraint
+            boundary crosses it, to first order, with a safety factor 1.25; see
+            :func:`check_cylinder`) and no sample collides. A cylinder with a violation, or
+            with a cell of the finest size that could not be certified (``unresolved``),
+            does not fit.
         clearance: smallest clearance over the samples [m] (negative: a violation).
         worst_point: (3,) sample with that clearance.
         binding: the constraint giving it.
@@ -54,7 +55,7 @@ class CylinderCheck:
     collision_pair: tuple[str, str] | None = None
 
 
-SAFETY = 1.25  #: a cell is certified when its sample's clearance ≥ SAFETY × half-diagonal
+SAFETY = 1.25  #: safety factor on the first-order reach of a cell (see check_cylinder)
 #: self-collision is sampled at the samples of cells at least this long [m] (bodies keep
 #: centimetres apart: the finest cells near a joint-range boundary add nothing to it)
 COLLISION_CELL = 0.005
@@ -67,10 +68,13 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
 
     Adaptive cells: the cylinder's bounding box is cut into cells of about ``coarse`` [m];
     each cell is represented by its centre projected onto the cylinder (every point of the
-    cylinder in the cell lies within the cell's half-diagonal ρ of it). A sample with
-    negative clearance is a violation: the cylinder does not fit. A sample whose clearance
-    is at least 1.25 ρ certifies its cell (the clearance is a first-order distance to the
-    nearest constraint boundary). Other cells are halved along their long axes
+    cylinder in the cell lies within the cell's half-diagonal ρ of it, and within h_i =
+    s_i / 2 + |centre_i - sample_i| of it along axis i). A sample with negative clearance
+    is a violation: the cylinder does not fit. A sample certifies its cell when, for every
+    constraint, its margin m is at least 1.25 × how far it can fall over the cell to first
+    order: either m / |∇m| ≥ 1.25 ρ (the ball) or m ≥ 1.25 Σ_i |∂m/∂x_i| h_i (the box,
+    which a thin slab's flat cells pass long before the ball: their height, not their
+    width, faces the nearby boundary). Other cells are halved along their long axes
     (:func:`split_cells`), down to ``finest``.
     Self-collision is checked by coal at the samples of every cell of at least 5 mm
     (:data:`COLLISION_CELL`; in one batch, once the joint ranges and singularity thresholds
@@ -90,7 +94,10 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
         if (raw < 0).any():  # a violating sample: no need to refine
             k = int(np.argmin(raw))
             return violation_check(prob, depth, samples[k], total + len(samples), unresolved)
-        ev = evaluate_serial(prob, samples, True, measures)
+        # each point of the cylinder in a cell lies within the cell's half-size, plus the
+        # sample's offset from the centre, of the sample along each axis
+        ev = evaluate_serial(prob, samples, True, measures,
+                             half=size / 2 + np.abs(centres - samples))
         total += len(samples)
         dmin = np.minimum(dmin, ev.distances.min(axis=1, initial=np.inf))
         k = int(np.argmin(ev.clearance))
@@ -99,7 +106,7 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
         if size.max() >= COLLISION_CELL * (1 - 1e-9):
             checked.append(samples)
         rho = 0.5 * float(np.linalg.norm(size))
-        open_cells = centres[ev.clearance < SAFETY * rho]
+        open_cells = centres[(ev.clearance < SAFETY * rho) & (ev.box < SAFETY)]
         if size.max() <= finest * (1 + 1e-9):
             unresolved += len(open_cells)
             break

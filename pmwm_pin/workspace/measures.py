@@ -163,6 +163,9 @@ class Evaluation:
         singular: below a singularity threshold (parallel or wrist).
         sigma_parallel, sigma_wrist: the two scaled singularity measures.
         distances: (n_constraints - 1, N) first-order distances per constraint [m], when asked.
+        box: when the points are samples of boxes (``half``), the smallest over the
+            constraints of margin / Σ_i |∂margin/∂x_i| h_i (dimensionless): the first-order
+            fraction of the way to a boundary that the box's farthest corner goes.
     """
 
     clearance: np.ndarray
@@ -172,6 +175,7 @@ class Evaluation:
     sigma_parallel: np.ndarray
     sigma_wrist: np.ndarray
     distances: np.ndarray | None = None
+    box: np.ndarray | None = None
 
     @property
     def feasible(self) -> np.ndarray:
@@ -183,8 +187,14 @@ class Evaluation:
         return np.array(CONSTRAINTS)[self.binding]
 
 
+def _per_constraint(per_measure: np.ndarray) -> np.ndarray:
+    """Rows of :func:`point_measures` repeated into the rows of :func:`raw_margins`."""
+    return np.concatenate([np.repeat(per_measure[:N_JOINTS], 2, axis=0),
+                           per_measure[[PARALLEL, WRIST]]])
+
+
 def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool,
-                    v0: np.ndarray | None = None) -> tuple:
+                    v0: np.ndarray | None = None, half: np.ndarray | None = None) -> tuple:
     with np.errstate(all="ignore"):
         v0 = point_measures(prob, pts) if v0 is None else v0
         n = pts.shape[1]
@@ -195,25 +205,44 @@ def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool,
         diff[_ROLL_ROWS] = kin.wrap(diff[_ROLL_ROWS])  # a jump of 2π is not motion
         norm = np.sqrt((diff * diff).sum(axis=1)) / FD_STEP
         m0 = raw_margins(prob, v0)
-        dist = m0 / np.concatenate([np.repeat(norm[:N_JOINTS], 2, axis=0),
-                                    norm[[PARALLEL, WRIST]]])
-        dist[~np.isfinite(m0)] = -np.inf  # NaN joint values: outside every range
-        dist[np.isnan(dist)] = np.inf  # 0/0: a constraint the point does not move
+        dist = _first_order(m0, _per_constraint(norm))
+        box = None
+        if half is not None:  # Σ_i |∂v/∂x_i| h_i per measure: how far the box's corners go
+            reach = (np.abs(diff) * half[None]).sum(axis=1) / FD_STEP
+            box = _first_order(m0, _per_constraint(reach)).min(axis=0, initial=np.inf)
     binding = np.argmin(dist, axis=0)
     clearance = dist[binding, np.arange(dist.shape[1])]
     reachable = (m0[JOINT_ROWS] >= 0).all(axis=0)
     return (clearance, binding.astype(np.int16), reachable,
             (m0[PARALLEL_ROW] < 0) | (m0[WRIST_ROW] < 0), v0[PARALLEL], v0[WRIST],
-            dist.astype(np.float32) if keep else None)
+            dist.astype(np.float32) if keep else None, box)
+
+
+def _first_order(margins: np.ndarray, rate: np.ndarray) -> np.ndarray:
+    """First-order distances margins / rate (NaN margins -inf, 0/0 +inf)."""
+    out = margins / rate
+    out[~np.isfinite(margins)] = -np.inf  # NaN joint values: outside every range
+    out[np.isnan(out)] = np.inf  # 0/0: a constraint the point does not move
+    return out
 
 
 def evaluate_serial(prob: Problem, points: np.ndarray, keep: bool,
-                     measures: np.ndarray | None = None) -> Evaluation:
-    """:func:`evaluate` in one process; ``measures`` (N_MEASURES, N) of the points, if known."""
-    parts = [Evaluation(*_evaluate_chunk(prob, points[s:s + CHUNK].T.copy(), keep,
-                                         None if measures is None else measures[:, s:s + CHUNK]))
-             for s in range(0, len(points), CHUNK)]
-    return concatenate(parts or [Evaluation(*_evaluate_chunk(prob, np.zeros((3, 0)), keep))])
+                    measures: np.ndarray | None = None,
+                    half: np.ndarray | None = None) -> Evaluation:
+    """:func:`evaluate` in one process; ``measures`` (N_MEASURES, N) of the points, if known.
+
+    ``half`` (N, 3): the half-extents [m] of boxes about the points, to return
+    :attr:`Evaluation.box`.
+    """
+    def chunk(s: int) -> Evaluation:
+        return Evaluation(*_evaluate_chunk(
+            prob, points[s:s + CHUNK].T.copy(), keep,
+            None if measures is None else measures[:, s:s + CHUNK],
+            None if half is None else half[s:s + CHUNK].T.copy()))
+
+    parts = [chunk(s) for s in range(0, len(points), CHUNK)]
+    return concatenate(parts or [Evaluation(*_evaluate_chunk(
+        prob, np.zeros((3, 0)), keep, None, None if half is None else np.zeros((3, 0))))])
 
 
 def _worker(args):

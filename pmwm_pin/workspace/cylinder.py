@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..kinematics import platform_configurations
+from ..kinematics import CHUNK, platform_configurations
 from ..task import DESIRED_HEIGHT, DESIRED_RADIUS, cylinder_grid
 from .measures import (
     CONSTRAINTS,
@@ -15,6 +15,7 @@ from .measures import (
     evaluate,
     evaluate_serial,
     feasibility,
+    moved_points,
     point_measures_batch,
     smallest_margin,
 )
@@ -59,6 +60,10 @@ SAFETY = 1.25  #: safety factor on the first-order reach of a cell (see check_cy
 #: self-collision is sampled at the samples of cells at least this long [m] (bodies keep
 #: centimetres apart: the finest cells near a joint-range boundary add nothing to it)
 COLLISION_CELL = 0.005
+#: levels of at most this many samples evaluate the gradients' moved points in the same call
+#: as the samples (a call's fixed cost, ~0.3 ms, is then paid once; a violating level wastes
+#: at most this many gradients)
+FUSED = CHUNK // 4
 
 
 def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRED_RADIUS,
@@ -89,7 +94,12 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
     checked: list[np.ndarray] = []
     while len(centres):
         centres, samples = project_cells(centres, size, radius)
-        measures = point_measures_batch(prob, samples.T.copy())
+        pts, moved = samples.T.copy(), None
+        if len(samples) <= FUSED:  # one call for the samples and their moved copies
+            both = point_measures_batch(prob, np.hstack([pts, moved_points(pts)]))
+            measures, moved = both[:, :len(samples)], both[:, len(samples):]
+        else:
+            measures = point_measures_batch(prob, pts)
         raw, _ = smallest_margin(prob, measures)  # cheap: no gradients
         if (raw < 0).any():  # a violating sample: no need to refine
             k = int(np.argmin(raw))
@@ -97,7 +107,7 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
         # each point of the cylinder in a cell lies within the cell's half-size, plus the
         # sample's offset from the centre, of the sample along each axis
         ev = evaluate_serial(prob, samples, True, measures,
-                             half=size / 2 + np.abs(centres - samples))
+                             half=size / 2 + np.abs(centres - samples), moved=moved)
         total += len(samples)
         dmin = np.minimum(dmin, ev.distances.min(axis=1, initial=np.inf))
         k = int(np.argmin(ev.clearance))

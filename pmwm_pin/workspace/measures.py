@@ -193,22 +193,31 @@ def _per_constraint(per_measure: np.ndarray) -> np.ndarray:
                            per_measure[[PARALLEL, WRIST]]])
 
 
+def moved_points(pts: np.ndarray) -> np.ndarray:
+    """Points (3, n) moved by FD_STEP along x, then y, then z: (3, 3n), for one call."""
+    n = pts.shape[1]
+    shifted = np.tile(pts, 3)
+    for axis in range(3):
+        shifted[axis, axis * n:(axis + 1) * n] += FD_STEP
+    return shifted
+
+
 def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool,
-                    v0: np.ndarray | None = None, half: np.ndarray | None = None) -> tuple:
+                    v0: np.ndarray | None = None, half: np.ndarray | None = None,
+                    moved: np.ndarray | None = None) -> tuple:
     with np.errstate(all="ignore"):
         v0 = point_measures(prob, pts) if v0 is None else v0
         n = pts.shape[1]
-        shifted = np.tile(pts, 3)  # the points moved by FD_STEP along x, y and z: one call
-        for axis in range(3):
-            shifted[axis, axis * n:(axis + 1) * n] += FD_STEP
-        diff = point_measures(prob, shifted).reshape(N_MEASURES, 3, n) - v0[:, None, :]
+        if moved is None:
+            moved = point_measures(prob, moved_points(pts))
+        diff = moved.reshape(N_MEASURES, 3, n) - v0[:, None, :]
         diff[_ROLL_ROWS] = kin.wrap(diff[_ROLL_ROWS])  # a jump of 2π is not motion
-        norm = np.sqrt((diff * diff).sum(axis=1)) / FD_STEP
+        norm = np.sqrt(np.einsum("mkn,mkn->mn", diff, diff)) / FD_STEP
         m0 = raw_margins(prob, v0)
         dist = _first_order(m0, _per_constraint(norm))
         box = None
         if half is not None:  # Σ_i |∂v/∂x_i| h_i per measure: how far the box's corners go
-            reach = (np.abs(diff) * half[None]).sum(axis=1) / FD_STEP
+            reach = np.einsum("mkn,kn->mn", np.abs(diff), half) / FD_STEP
             box = _first_order(m0, _per_constraint(reach)).min(axis=0, initial=np.inf)
     binding = np.argmin(dist, axis=0)
     clearance = dist[binding, np.arange(dist.shape[1])]
@@ -227,18 +236,24 @@ def _first_order(margins: np.ndarray, rate: np.ndarray) -> np.ndarray:
 
 
 def evaluate_serial(prob: Problem, points: np.ndarray, keep: bool,
-                    measures: np.ndarray | None = None,
-                    half: np.ndarray | None = None) -> Evaluation:
+                    measures: np.ndarray | None = None, half: np.ndarray | None = None,
+                    moved: np.ndarray | None = None) -> Evaluation:
     """:func:`evaluate` in one process; ``measures`` (N_MEASURES, N) of the points, if known.
 
     ``half`` (N, 3): the half-extents [m] of boxes about the points, to return
-    :attr:`Evaluation.box`.
+    :attr:`Evaluation.box`. ``moved`` (N_MEASURES, 3N): the measures of
+    :func:`moved_points` of the points, if known.
     """
+    n = len(points)
+
     def chunk(s: int) -> Evaluation:
+        e = min(s + CHUNK, n)
         return Evaluation(*_evaluate_chunk(
-            prob, points[s:s + CHUNK].T.copy(), keep,
-            None if measures is None else measures[:, s:s + CHUNK],
-            None if half is None else half[s:s + CHUNK].T.copy()))
+            prob, points[s:e].T.copy(), keep,
+            None if measures is None else measures[:, s:e],
+            None if half is None else half[s:e].T.copy(),
+            None if moved is None else np.hstack([moved[:, k * n + s:k * n + e]
+                                                  for k in range(3)])))
 
     parts = [chunk(s) for s in range(0, len(points), CHUNK)]
     return concatenate(parts or [Evaluation(*_evaluate_chunk(

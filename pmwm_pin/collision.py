@@ -134,12 +134,37 @@ def _pool(robot, threads: int):
     return kept[1]
 
 
+#: A pair whose lower bound comes within this of the nearest distance found is left to coal [m]
+BOUND_GUARD = 1e-9
+
+
 def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
-    """Smallest distance between active pairs over configurations q (N, nq) [m], and its pair."""
+    """Smallest distance between active pairs over configurations q (N, nq) [m], and its pair.
+
+    coal's distance of every pair at every configuration, but for the pairs that cannot be
+    the nearest: every pair is measured at the first configuration, and a pair whose lower
+    bound (:mod:`pmwm_pin.proximity`) stays above that distance and above zero at every
+    configuration is left out (the same answer, for a fraction of coal's queries).
+    """
+    from .proximity import bodies_of
+
+    q = np.asarray(q, float)
     model, data = robot.model, robot.model.createData()
     geom, gdata = robot.collision_model, independent(pin.GeometryData(robot.collision_model))
+    bodies = bodies_of(robot)
+    if bodies is not None and len(q) > 1:
+        k = pin.computeDistances(model, data, geom, gdata, q[0])
+        upper = max(float(gdata.distanceResults[k].min_distance), 0.0) + BOUND_GUARD
+        placed = bodies.placements(q)
+        # a pair stays unless a bound clears it everywhere (a NaN bound clears nothing)
+        keep = ~(bodies.sphere_bounds(placed).min(axis=1) >= upper)
+        near = np.flatnonzero(keep)
+        keep[near] = ~(bodies.lower_bounds(placed, near).min(axis=1) >= upper)
+        keep[k] = True
+        for index in np.flatnonzero(~keep):
+            gdata.deactivateCollisionPair(int(index))
     best, pair = np.inf, ("", "")
-    for qq in np.asarray(q, float):
+    for qq in q:
         k = pin.computeDistances(model, data, geom, gdata, qq)  # the closest pair's index
         d = gdata.distanceResults[k].min_distance
         if d < best:

@@ -127,7 +127,7 @@ def compliance(g: Geometry, joints: np.ndarray, materials: Materials) -> Complia
     ce = element_compliances(g, joints, materials)
     parts = {}
     for name, sl in (("legs", slice(0, 3)), ("wrist", slice(3, 6)), ("central", slice(6, 9))):
-        parts[name] = np.einsum("nki,nkl,nlj->nij", b[:, sl], ce[:, sl, sl], b[:, sl])
+        parts[name] = np.swapaxes(b[:, sl], 1, 2) @ ce[:, sl, sl] @ b[:, sl]  # B_eᵀ C_e B_e
     c = parts["legs"] + parts["wrist"] + parts["central"]
     return Compliance(c, np.linalg.inv(c), parts, b)
 

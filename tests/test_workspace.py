@@ -333,6 +333,61 @@ def test_band_search_finds_the_bands_of_a_known_set(ends, screened, data):
             assert abs(limit.worst_point[2] - limit.depth) <= h / 2 + 1e-9
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(0.07, 1.93), min_size=2, max_size=8, unique=True))
+def test_band_ends_grown_side_by_side_give_the_same_bands(ends):
+    """The two ends of a band grow side by side, their slabs checked two at a time: the
+    same bands, limits and failures as one check at a time, in fewer calls."""
+    ends = sorted(ends)
+    good = list(zip(ends[::2], ends[1::2], strict=False))
+    h, res, step = 0.4, 0.001, 0.008
+
+    def check(depth, height):  # deterministic: the middle of the first gap
+        gaps = _gaps(good, depth - height / 2, depth + height / 2)
+        if not gaps:
+            return ws.CylinderCheck(depth, True, 0.01, np.array([0.0, 0.0, depth]), "", 1, 0)
+        zeta = 0.5 * sum(gaps[0])
+        return ws.CylinderCheck(depth, False, -0.001, np.array([0.3, 0.0, zeta]), "x", 1, 0)
+
+    calls = []
+
+    def check_many(cylinders):
+        calls.append(len(cylinders))
+        return [check(*c) for c in cylinders]
+
+    levels = np.arange(0.0, 2.0 + 1e-9, step)
+    edges = [(levels[0] - step, check(0.0, 0.0)), (levels[-1] + step, check(0.0, 0.0))]
+    runs = band.initial_runs(edges, step, h, res)
+    one = band.search(check, runs, height=h, resolution=res)
+    two = band.search(check, runs, height=h, resolution=res, check_many=check_many)
+    assert list(one.found) == list(two.found)
+    for a, b in zip(one.found.values(), two.found.values(), strict=True):
+        assert [(c.depth, c.worst_point.tolist()) for c in a] == \
+            [(c.depth, c.worst_point.tolist()) for c in b]
+    assert [c.depth for c in one.failed] == [c.depth for c in two.failed]
+    if one.found:
+        assert max(calls) == 2
+
+
+def test_several_cylinders_checked_at_once_are_each_checked_alone(robots, fits):
+    """check_cylinders refines several cylinders together; each result equals
+    check_cylinder's alone: a whole cylinder that fits, one that violates, thin slabs at
+    and beyond a band end (one unresolved or violating), self-collision on."""
+    robot = robots["II"]
+    prob = ws.Problem.from_robot(robot)
+    lo, hi = fits["II"].depth_band
+    cylinders = [(0.5 * (lo + hi), 0.4), (1.0, 0.4), (lo - 0.2 + 0.0005, 0.001),
+                 (hi + 0.2 + 0.002, 0.004), (lo - 0.2 - 0.001, 0.002), (hi + 0.19, 0.02)]
+    together = ws.cylinder.check_cylinders(robot, prob, cylinders)
+    assert {c.fits for c in together} == {True, False}
+    for (depth, height), got in zip(cylinders, together, strict=True):
+        alone = ws.check_cylinder(robot, prob, depth, height=height)
+        assert (got.depth, got.fits, got.clearance, got.binding, got.samples, got.unresolved,
+                got.distances) == (alone.depth, alone.fits, alone.clearance, alone.binding,
+                                   alone.samples, alone.unresolved, alone.distances)
+        assert np.array_equal(got.worst_point, alone.worst_point)
+
+
 def test_box_reach_is_the_margin_fall_to_the_box_corners(robots):
     """Evaluation.box, m / Σ|∂m/∂x_i| h_i, against the margins evaluated at the box's 8
     corners: to first order the margin falls most at a corner, by Σ|∂m/∂x_i| h_i; for boxes

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field, replace
 from .cylinder import CylinderCheck
 
 Check = Callable[[float, float], CylinderCheck]
+#: checks of several cylinders at once: [(depth, height), ...] -> their checks, in order
+CheckMany = Callable[[list[tuple[float, float]]], list[CylinderCheck]]
 
 
 @dataclass
@@ -64,12 +66,13 @@ def initial_runs(edges: Sequence[tuple[float, CylinderCheck]], step: float, heig
             if b - a > height + resolution]
 
 
-def _extend(check: Check, a: float, bad: float, beyond: CylinderCheck, guess: float | None,
-            sign: int, height: float, resolution: float) -> tuple[float, float, CylinderCheck]:
+def _extend(a: float, bad: float, beyond: CylinderCheck, guess: float | None, sign: int,
+            height: float, resolution: float):
     """Move the band end a (its cylinder fits) outwards, towards the violation at ``bad``.
 
-    To ``resolution``, over verified slabs only; returns the end, and the height and check
-    of the violation beyond it.
+    To ``resolution``, over verified slabs only. A generator: it yields the (depth, height)
+    of each slab to check and is sent the check; it returns the end, and the height and
+    check of the violation beyond it.
     """
     half = height / 2
     b = bad - sign * half  # the nearest centre depth whose cylinder holds the violation
@@ -78,7 +81,7 @@ def _extend(check: Check, a: float, bad: float, beyond: CylinderCheck, guess: fl
         if mid is None or not 0 < sign * (mid - a) < abs(b - a):
             mid = 0.5 * (a + b)
         near, far = a + sign * half, mid + sign * half
-        res = check(0.5 * (near + far), abs(far - near))  # the slab the union gains
+        res = yield 0.5 * (near + far), abs(far - near)  # the slab the union gains
         if res.fits:
             a = mid
         else:  # the sample ζ lies in every cylinder centred between ζ ∓ h/2 and b
@@ -89,21 +92,44 @@ def _extend(check: Check, a: float, bad: float, beyond: CylinderCheck, guess: fl
     return a, bad, beyond
 
 
-def _explore(check: Check, run: Run, out: Bands, height: float,
+def _together(check_many: CheckMany, ends: list) -> list:
+    """Run the generators ``ends`` of :func:`_extend` side by side.
+
+    Each round, the slabs they ask for are checked in one call. Returns what each
+    returns, in order.
+    """
+    asked, done = {}, {}
+
+    def step(i: int, res: CylinderCheck | None) -> None:
+        try:
+            asked[i] = ends[i].send(res)
+        except StopIteration as stop:
+            done[i] = stop.value
+            asked.pop(i, None)
+
+    for i in range(len(ends)):
+        step(i, None)
+    while asked:
+        order = list(asked)
+        for i, res in zip(order, check_many([asked[i] for i in order]), strict=True):
+            step(i, res)
+    return [done[i] for i in range(len(ends))]
+
+
+def _explore(check_many: CheckMany, run: Run, out: Bands, height: float,
              resolution: float) -> list[Run]:
     """Test a run by its middle cylinder; record the band it holds; return the runs left."""
     centre = 0.5 * (run.lo + run.hi)
-    res = check(centre, height)
+    res = check_many([(centre, height)])[0]
     if not res.fits:
         zeta = float(res.worst_point[2])
         out.failed.append(res)
         return [Run(run.lo, zeta, run.lo_check, res, run.lo_guess, None),
                 Run(zeta, run.hi, res, run.hi_check, None, run.hi_guess)]
     half = height / 2
-    lo, lo_bad, lo_check = _extend(check, centre, run.lo, run.lo_check, run.lo_guess, -1,
-                                   height, resolution)
-    hi, hi_bad, hi_check = _extend(check, centre, run.hi, run.hi_check, run.hi_guess, +1,
-                                   height, resolution)
+    (lo, lo_bad, lo_check), (hi, hi_bad, hi_check) = _together(check_many, [
+        _extend(centre, run.lo, run.lo_check, run.lo_guess, -1, height, resolution),
+        _extend(centre, run.hi, run.hi_check, run.hi_guess, +1, height, resolution)])
     out.found[(lo, hi)] = [replace(lo_check, depth=lo_bad + half),
                            replace(hi_check, depth=hi_bad - half)]
     left = []  # what lies beyond the violations that stop the band
@@ -115,7 +141,7 @@ def _explore(check: Check, run: Run, out: Bands, height: float,
 
 
 def search(check: Check, runs: list[Run], *, height: float, resolution: float,
-           bar=None) -> Bands:
+           bar=None, check_many: CheckMany | None = None) -> Bands:
     """Every band of centre depths wider than ``resolution`` within ``runs``.
 
     1. a run (lo, hi) longer than ``height + resolution`` is tested by the cylinder at its
@@ -126,14 +152,19 @@ def search(check: Check, runs: list[Run], *, height: float, resolution: float,
        stops the band is a run again.
 
     The band ends are rounded inward to ``resolution`` (:func:`round_inward`). ``bar``: a
-    tqdm bar counting the runs tested.
+    tqdm bar counting the runs tested. The two ends of a band grow side by side: each
+    round's two slabs go to ``check_many`` in one call when it is given (the same checks,
+    fewer calls), else to ``check`` one by one.
     """
+    if check_many is None:
+        def check_many(cylinders):
+            return [check(depth, h) for depth, h in cylinders]
     out = Bands()
     runs = list(runs)
     while runs:
         run = runs.pop(0)
         if run.hi - run.lo > height + resolution:  # a shorter one holds no band wider than it
-            runs += _explore(check, run, out, height, resolution)
+            runs += _explore(check_many, run, out, height, resolution)
         if bar is not None:
             bar.total = bar.n + 1 + len(runs)
             bar.update()

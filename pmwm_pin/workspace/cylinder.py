@@ -85,55 +85,122 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
     (:data:`COLLISION_CELL`; in one batch, once the joint ranges and singularity thresholds
     hold everywhere).
     """
+    return check_cylinders(robot, prob, [(depth, height)], radius=radius, coarse=coarse,
+                           finest=finest, collision=collision)[0]
+
+
+@dataclass
+class _Cells:
+    """The refinement of one cylinder of :func:`check_cylinders`."""
+
+    depth: float
+    centres: np.ndarray
+    size: np.ndarray
+    total: int = 0
+    unresolved: int = 0
+    worst: tuple = (math.inf, np.zeros(3), "")
+    dmin: np.ndarray = field(default_factory=lambda: np.full(len(CONSTRAINTS) - 1, np.inf))
+    checked: list = field(default_factory=list)
+    result: CylinderCheck | None = None
+
+    def take(self, samples: np.ndarray, ev, finest: float) -> None:
+        """Record the evaluation ``ev`` of this level's ``samples``; split the open cells."""
+        self.total += len(samples)
+        self.dmin = np.minimum(self.dmin, ev.distances.min(axis=1, initial=np.inf))
+        k = int(np.argmin(ev.clearance))
+        if ev.clearance[k] < self.worst[0]:
+            self.worst = (float(ev.clearance[k]), samples[k], CONSTRAINTS[ev.binding[k]])
+        if self.size.max() >= COLLISION_CELL * (1 - 1e-9):
+            self.checked.append(samples)
+        rho = 0.5 * float(np.linalg.norm(self.size))
+        open_cells = self.centres[(ev.clearance < SAFETY * rho) & (ev.box < SAFETY)]
+        if self.size.max() <= finest * (1 + 1e-9):
+            self.unresolved += len(open_cells)
+            self.centres = open_cells[:0]
+        else:
+            self.centres, self.size = split_cells(open_cells, self.size, finest)
+
+    def finish(self, fits: bool) -> None:
+        self.result = CylinderCheck(self.depth, fits, *self.worst, self.total, self.unresolved,
+                                    named_distances(self.dmin))
+
+
+def check_cylinders(robot, prob: Problem, cylinders, *, radius: float = DESIRED_RADIUS,
+                    coarse: float = 0.04, finest: float = 0.001,
+                    collision: bool = True) -> list[CylinderCheck]:
+    """:func:`check_cylinder` of several cylinders ((depth, height) pairs [m]) at once.
+
+    Their cells are refined level by level together, in one evaluation a level (a level's
+    fixed cost is paid once), and their self-collision samples go to coal in one batch;
+    each result is the one :func:`check_cylinder` gives alone.
+    """
+    states = [_Cells(float(d), *cylinder_cells(d, radius, h, coarse)) for d, h in cylinders]
+    while live := [c for c in states if c.result is None and len(c.centres)]:
+        _level(prob, live, radius, finest)
+    for c in states:
+        if c.result is None and c.unresolved:  # not verified: the worst cell may violate
+            c.finish(False)
+    if collision:
+        _collide(robot, prob, [c for c in states if c.result is None and c.checked])
+    for c in states:
+        if c.result is None:
+            c.finish(True)
+    return [c.result for c in states]
+
+
+def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> None:
+    """One level of refinement of every live cylinder, in one evaluation."""
+    parts = []
+    for c in live:
+        c.centres, samples = project_cells(c.centres, c.size, radius)
+        parts.append(samples)
+    samples = np.vstack(parts)
+    n = len(samples)
+    pts, moved = samples.T.copy(), None
+    if n <= FUSED:  # one call for the samples and their moved copies
+        both = point_measures_batch(prob, np.hstack([pts, moved_points(pts)]))
+        measures, moved = both[:, :n], both[:, n:]
+    else:
+        measures = point_measures_batch(prob, pts)
+    raw, _ = smallest_margin(prob, measures)  # cheap: no gradients
+    ends = np.cumsum([0] + [len(p) for p in parts])
+    keep = []
+    for c, a, b in zip(live, ends[:-1], ends[1:], strict=True):
+        if (raw[a:b] < 0).any():  # a violating sample: no need to refine
+            k = a + int(np.argmin(raw[a:b]))
+            c.result = violation_check(prob, c.depth, samples[k], c.total + b - a,
+                                       c.unresolved)
+        elif b > a:
+            keep.append((c, a, b))
+    if not keep:
+        return
+    idx = np.concatenate([np.arange(a, b) for _, a, b in keep])
+    # each point of the cylinder in a cell lies within the cell's half-size, plus the
+    # sample's offset from the centre, of the sample along each axis
+    half = np.vstack([c.size / 2 + np.abs(c.centres - samples[a:b]) for c, a, b in keep])
+    ev = evaluate_serial(prob, samples[idx], True, measures[:, idx], half=half,
+                         moved=None if moved is None else
+                         moved[:, np.concatenate([idx, idx + n, idx + 2 * n])])
+    start = 0
+    for c, a, b in keep:
+        c.take(samples[a:b], ev.part(slice(start, start + b - a)), finest)
+        start += b - a
+
+
+def _collide(robot, prob: Problem, cylinders: list[_Cells]) -> None:
+    """Self-collision at the samples of the cells ≥ 5 mm of ``cylinders``, in one coal batch."""
     from ..collision import in_collision_batch
 
-    centres, size = cylinder_cells(depth, radius, height, coarse)
-    total, unresolved = 0, 0
-    worst = (math.inf, np.zeros(3), "")
-    dmin = np.full(len(CONSTRAINTS) - 1, np.inf)
-    checked: list[np.ndarray] = []
-    while len(centres):
-        centres, samples = project_cells(centres, size, radius)
-        pts, moved = samples.T.copy(), None
-        if len(samples) <= FUSED:  # one call for the samples and their moved copies
-            both = point_measures_batch(prob, np.hstack([pts, moved_points(pts)]))
-            measures, moved = both[:, :len(samples)], both[:, len(samples):]
-        else:
-            measures = point_measures_batch(prob, pts)
-        raw, _ = smallest_margin(prob, measures)  # cheap: no gradients
-        if (raw < 0).any():  # a violating sample: no need to refine
-            k = int(np.argmin(raw))
-            return violation_check(prob, depth, samples[k], total + len(samples), unresolved)
-        # each point of the cylinder in a cell lies within the cell's half-size, plus the
-        # sample's offset from the centre, of the sample along each axis
-        ev = evaluate_serial(prob, samples, True, measures,
-                             half=size / 2 + np.abs(centres - samples), moved=moved)
-        total += len(samples)
-        dmin = np.minimum(dmin, ev.distances.min(axis=1, initial=np.inf))
-        k = int(np.argmin(ev.clearance))
-        if ev.clearance[k] < worst[0]:
-            worst = (float(ev.clearance[k]), samples[k], CONSTRAINTS[ev.binding[k]])
-        if size.max() >= COLLISION_CELL * (1 - 1e-9):
-            checked.append(samples)
-        rho = 0.5 * float(np.linalg.norm(size))
-        open_cells = centres[(ev.clearance < SAFETY * rho) & (ev.box < SAFETY)]
-        if size.max() <= finest * (1 + 1e-9):
-            unresolved += len(open_cells)
-            break
-        centres, size = split_cells(open_cells, size, finest)
-    if unresolved:  # not verified: the worst sample's cell may hold a violation
-        return CylinderCheck(depth, False, worst[0], worst[1], worst[2], total, unresolved,
-                             named_distances(dmin))
-    if collision and checked:  # the samples of the cells ≥ 5 mm, in one coal batch
-        samples = np.vstack(checked)
-        hit = in_collision_batch(robot, platform_configurations(
-            robot, samples, tool_rotation=prob.tool_rotation))
-        if hit.any():
-            k = int(np.argmax(hit))
-            return CylinderCheck(depth, False, -math.inf, samples[k], "self-collision",
-                                 total, unresolved, named_distances(dmin))
-    return CylinderCheck(depth, True, worst[0], worst[1], worst[2], total, unresolved,
-                         named_distances(dmin))
+    if not cylinders:
+        return
+    samples = [np.vstack(c.checked) for c in cylinders]
+    hit = in_collision_batch(robot, platform_configurations(
+        robot, np.vstack(samples), tool_rotation=prob.tool_rotation))
+    ends = np.cumsum([0] + [len(p) for p in samples])
+    for c, p, a, b in zip(cylinders, samples, ends[:-1], ends[1:], strict=True):
+        if hit[a:b].any():
+            c.worst = (-math.inf, p[int(np.argmax(hit[a:b]))], "self-collision")
+            c.finish(False)
 
 
 def split_cells(centres: np.ndarray, size: np.ndarray,
@@ -245,4 +312,5 @@ def best_attempt(prob: Problem, depths: np.ndarray, radius: float,
 
 def named_distances(dmin: np.ndarray) -> dict[str, float]:
     """Per-constraint distances (an array in :data:`CONSTRAINTS` order) by name, finite ones."""
-    return {CONSTRAINTS[i]: float(v) for i, v in enumerate(dmin) if math.isfinite(v)}
+    values = np.asarray(dmin, float).tolist()  # without self-collision, or with it
+    return {name: v for name, v in zip(CONSTRAINTS, values, strict=False) if math.isfinite(v)}

@@ -15,6 +15,7 @@ from .cylinder import (
     CylinderCheck,
     best_attempt,
     check_cylinder,
+    check_cylinders,
     cylinder_cells,
     prescreen,
     project_cells,
@@ -33,7 +34,9 @@ class DesiredFit:
         bands: every feasible band found.
         working_depth: middle of ``depth_band`` [m], or None.
         resolution: resolution of the band ends [m].
-        working: the check at the working depth (margins per constraint), or None.
+        working: the check at the working depth (margins per constraint), or None; its
+            self-collision entry is the smallest body distance there (coal's collision test
+            is not repeated on its samples: the band's checks sampled that volume).
         limits: the checks just outside the band ends (what stops it), or the best failing
             check when the cylinder never fits.
         radius, height: the cylinder [m].
@@ -132,13 +135,15 @@ def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
     screen, runs, depths, window, step = _scan(prob, model.design, radius, height, resolution,
                                                scan_step)
 
-    def check(depth: float, h: float) -> CylinderCheck:
-        return check_cylinder(model, prob, depth, radius=radius, height=h, finest=resolution,
-                              collision=collision)
+    def check_many(cylinders: list[tuple[float, float]]) -> list[CylinderCheck]:
+        return check_cylinders(model, prob, cylinders, radius=radius, finest=resolution,
+                               collision=collision)
 
     with tqdm(total=len(runs), desc=f"desired fit {model.design.name}", unit="run",
               leave=False, disable=not progress) as bar:
-        found = band.search(check, runs, height=height, resolution=resolution, bar=bar)
+        found = band.search(lambda depth, h: check_many([(depth, h)])[0], runs,
+                            height=height, resolution=resolution, bar=bar,
+                            check_many=check_many)
     if not found.found:
         if not explain:
             best = _least_violated(screen, depths, window, found.failed)
@@ -150,7 +155,10 @@ def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
     bands = sorted(found.found)
     widest = max(bands, key=lambda b: b[1] - b[0])
     mid = 0.5 * (widest[0] + widest[1])
-    working = check(mid, height)
+    # the band is verified, self-collision included: the working check is for the margins,
+    # and self-collision's margin is the smallest body distance (which coal finds anyway)
+    working = check_cylinder(model, prob, mid, radius=radius, height=height,
+                             finest=resolution, collision=False)
     if collision:
         working.distances["self-collision"], working.collision_pair = \
             _collision_distance(model, prob, mid, radius, height)

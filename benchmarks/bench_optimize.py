@@ -4,12 +4,13 @@ per-depth baseline.
 
 One candidate is the study's own evaluation at its default resolution (desired fit with
 self-collision to 1 mm, screw motion with the 10 kN push, motor torques, stiffness map), on a
-Latin hypercube of the default bounds. Today's route (version 0.1's) builds each candidate's
-model from the rendered xacro; the fast route re-dimensions a template model
-(pmwm_pin.template). Both run here, on the same candidates, one after the other, and their
-records are compared (to 1e-9). The baseline of the desired fit is the simple route: every
-scan depth's cylinder checked whole (cells to the 10 mm scan step), then the widest run's
-ends bisected to 1 mm with whole-cylinder checks.
+Latin hypercube of the default bounds. Today's route builds each candidate's model from the
+rendered xacro, as version 0.1 did (the analyses after it are the current ones, shared by
+both routes); the fast route re-dimensions a template model (pmwm_pin.template). Both run
+here, on the same candidates, one after the other, and their records are compared (to
+1e-9). The baseline of the desired fit is the simple route: every scan depth's cylinder
+checked whole (cells to the 10 mm scan step), then the widest run's ends bisected to 1 mm
+with whole-cylinder checks.
 
 Run: ``python benchmarks/bench_optimize.py [--samples 24] [--workers 2]``.
 """

@@ -141,10 +141,12 @@ BOUND_GUARD = 1e-9
 def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
     """Smallest distance between active pairs over configurations q (N, nq) [m], and its pair.
 
-    coal's distance of every pair at every configuration, but for the pairs that cannot be
-    the nearest: every pair is measured at the first configuration, and a pair whose lower
-    bound (:mod:`pmwm_pin.proximity`) stays above that distance and above zero at every
-    configuration is left out (the same answer, for a fraction of coal's queries).
+    coal's distance of every pair at every configuration, but for what cannot be the
+    nearest (the same answer, for a fraction of coal's queries): every pair is measured at
+    the first configuration; a pair whose lower bound (:mod:`pmwm_pin.proximity`) stays
+    above that distance and above zero at every configuration is left out, and the others
+    are measured configuration by configuration in the order of their smallest bound, until
+    that bound passes the nearest distance found (ties go to the first configuration).
     """
     from .proximity import bodies_of
 
@@ -152,6 +154,7 @@ def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
     model, data = robot.model, robot.model.createData()
     geom, gdata = robot.collision_model, independent(pin.GeometryData(robot.collision_model))
     bodies = bodies_of(robot)
+    order, bound = range(len(q)), None
     if bodies is not None and len(q) > 1:
         k = pin.computeDistances(model, data, geom, gdata, q[0])
         upper = max(float(gdata.distanceResults[k].min_distance), 0.0) + BOUND_GUARD
@@ -159,16 +162,25 @@ def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
         # a pair stays unless a bound clears it everywhere (a NaN bound clears nothing)
         keep = ~(bodies.sphere_bounds(placed).min(axis=1) >= upper)
         near = np.flatnonzero(keep)
-        keep[near] = ~(bodies.lower_bounds(placed, near).min(axis=1) >= upper)
+        lower = bodies.lower_bounds(placed, near)
+        keep[near] = ~(lower.min(axis=1) >= upper)
         keep[k] = True
         for index in np.flatnonzero(~keep):
             gdata.deactivateCollisionPair(int(index))
-    best, pair = np.inf, ("", "")
-    for qq in q:
-        k = pin.computeDistances(model, data, geom, gdata, qq)  # the closest pair's index
+        # a configuration's bound: the smallest of its kept pairs' (none known: -inf)
+        kept = keep[near]
+        bound = lower[kept].min(axis=0) if kept.any() and k in near \
+            else np.full(len(q), -np.inf)
+        bound[np.isnan(bound)] = -np.inf
+        order = np.argsort(bound, kind="stable")
+    best, at, pair = np.inf, -1, ("", "")
+    for n in order:
+        if bound is not None and bound[n] >= max(best, 0.0) + BOUND_GUARD:
+            break  # every configuration left is farther apart than the nearest found
+        k = pin.computeDistances(model, data, geom, gdata, q[n])  # the closest pair's index
         d = gdata.distanceResults[k].min_distance
-        if d < best:
+        if d < best or (d == best and n < at):
             cp = geom.collisionPairs[k]
-            best, pair = float(d), (link_of(model, geom, cp.first),
-                                    link_of(model, geom, cp.second))
+            best, at, pair = float(d), int(n), (link_of(model, geom, cp.first),
+                                                link_of(model, geom, cp.second))
     return best, pair

@@ -253,6 +253,31 @@ def test_prescreen_rules_out_only_real_violations(robots):
         assert ws.feasibility(prob, p[:, None].copy())[0][0] < 0 and c.clearance < 0
 
 
+@pytest.mark.parametrize("case", ["I", "II"])
+def test_prescreen_in_two_passes_equals_every_sample_at_once(robots, case):
+    """The first pass's subset decides the discs it finds bad; the others are sampled
+    whole, and a bad disc's check, asked for one by one or all at once, is its most
+    violated sample among all of them, as one evaluation of every sample gives."""
+    prob = ws.Problem.from_robot(robots[case])
+    levels = np.arange(0.05, 2.2, 0.008)
+    cells, size = ws.cylinder.cylinder_cells(0.0, 0.3, 0.06, 0.06)
+    _, disc = ws.cylinder.project_cells(cells, size, 0.3)
+    pts = np.repeat(disc[None], len(levels), axis=0)
+    pts[:, :, 2] = levels[:, None]
+    raw = ws.feasibility(prob, pts.reshape(-1, 3).T.copy())[0].reshape(len(levels), -1)
+    screen = ws.prescreen(prob, levels, 0.3)
+    assert np.array_equal(screen.bad, (raw < 0).any(axis=1))
+    assert 20 < screen.bad.sum() < len(levels) - 20
+    bad = np.flatnonzero(screen.bad)
+    some = screen.checks_of(bad[::7].tolist())  # a few first, the others afterwards
+    every = screen.checks
+    assert set(every) == set(bad.tolist()) and all(every[k] is c for k, c in some.items())
+    for k, c in every.items():
+        assert np.array_equal(c.worst_point, pts[k, np.argmin(raw[k])])
+    shallow = ws.prescreen(prob, levels[:15], 0.3)  # every disc bad in the first pass
+    assert shallow.bad.all() and len(shallow.checks) == 15
+
+
 @pytest.mark.parametrize("size", [(0.04, 0.04, 0.04), (0.04, 0.04, 0.005), (0.003, 0.003, 0.0007)])
 def test_split_cells_tile_their_parent(size):
     size = np.array(size)
@@ -324,7 +349,9 @@ def test_band_search_finds_the_bands_of_a_known_set(ends, screened, data):
              + [(z, violation(z, z)) for z in bad]
              + [(levels[-1] + step, violation(0.0, levels[-1] + step))])
     found = band.search(check, band.initial_runs(edges, step, h, res), height=h, resolution=res)
-    truth = [(a + h / 2, b - h / 2) for a, b in good if b - a >= h]
+    # an interval as long as the cylinder to rounding holds a band of one depth: the
+    # checker's own sums may fit the cylinder there (1.9 - 1.5 < 0.4 by an ulp)
+    truth = [(a + h / 2, b - h / 2) for a, b in good if b - a >= h - 1e-12]
     _assert_bands_match(sorted(found.found), truth, res)
     for (lo, hi), limits in found.found.items():
         assert len(limits) == 2 and not any(c.fits for c in limits)

@@ -249,46 +249,79 @@ def violation_check(prob: Problem, depth: float, sample: np.ndarray, total: int,
                          named_distances(ev.distances[:, 0]))
 
 
-@dataclass
+#: The prescreen samples every FIRST_PASS-th sample of each disc first: a disc that violates
+#: there is bad whatever its other samples hold (they are evaluated when its check is asked)
+FIRST_PASS = 4
+
+
 class Screen:
     """Discs z = const of the desired radius sampled without gradients (:func:`prescreen`).
 
     Attributes:
         levels: (L,) disc heights [m].
-        checks: per index of a level where a sample violates a constraint, the most
-            violated sample evaluated (depth: the level).
+        bad: (L,) a sample of that disc violates a constraint.
+
+    The check of a bad disc, its most violated sample evaluated with distances (depth: the
+    level), is made when first asked for (:meth:`checks_of`; :attr:`checks`, every one).
     """
 
-    levels: np.ndarray
-    checks: dict[int, CylinderCheck]
+    def __init__(self, prob: Problem, pts: np.ndarray, raw: np.ndarray, known: np.ndarray):
+        self.levels = pts[:, 0, 2].copy()
+        self.bad = (raw < 0).any(axis=1)  # NaN (not yet sampled) is not a violation
+        self._prob, self._pts, self._raw, self._known = prob, pts, raw, known
+        self._checks: dict[int, CylinderCheck] = {}
+
+    @property
+    def checks(self) -> dict[int, CylinderCheck]:
+        """The check of every bad disc, by level index."""
+        return self.checks_of(np.flatnonzero(self.bad).tolist())
+
+    def checks_of(self, indices) -> dict[int, CylinderCheck]:
+        """The checks of the bad discs among level ``indices``, by index."""
+        want = [k for k in indices if self.bad[k] and k not in self._checks]
+        if want:
+            rest = [k for k in want if not self._known[k]]
+            if rest:  # the samples the first pass left out
+                cols = np.isnan(self._raw[rest[0]])
+                self._raw[np.ix_(rest, cols)] = feasibility(
+                    self._prob, self._pts[rest][:, cols].reshape(-1, 3).T.copy()
+                )[0].reshape(len(rest), -1)
+                self._known[rest] = True
+            worst = np.argmin(self._raw[want], axis=1)
+            samples = self._pts[want, worst]
+            ev = evaluate(self._prob, samples, distances=True, workers=1)
+            for j, k in enumerate(want):  # one batched evaluation of the worst samples
+                self._checks[k] = CylinderCheck(
+                    float(self.levels[k]), False, float(min(ev.clearance[j], -0.0)),
+                    samples[j], CONSTRAINTS[ev.binding[j]], self._pts.shape[1], 0,
+                    named_distances(ev.distances[:, j]))
+        return {k: self._checks[k] for k in indices if self.bad[k]}
 
 
 def prescreen(prob: Problem, levels: np.ndarray, radius: float,
-               coarse: float = 0.06) -> Screen:
+              coarse: float = 0.06) -> Screen:
     """Sample the discs at heights ``levels`` [m], all at once, with raw margins.
 
     At the projected centres of ``coarse`` [m] cells, without gradients: a violating sample
-    is a real violation; a clean disc may still hold one between its samples.
+    is a real violation; a clean disc may still hold one between its samples. Every
+    :data:`FIRST_PASS`-th sample of every disc first, then the others of the discs still
+    clean (a bad disc's others when its check is asked for).
     """
     levels = np.asarray(levels, float)
     cells, size = cylinder_cells(0.0, radius, coarse, coarse)
     _, disc = project_cells(cells, size, radius)
     pts = np.repeat(disc[None], len(levels), axis=0)
     pts[:, :, 2] = levels[:, None]
-    raw, _ = feasibility(prob, pts.reshape(-1, 3).T.copy())
-    raw = raw.reshape(len(levels), len(disc))
-    worst = np.argmin(raw, axis=1)
-    idx = np.flatnonzero(raw[np.arange(len(levels)), worst] < 0)
-    checks = {}
-    if len(idx):  # one batched evaluation of every bad disc's worst sample
-        samples = pts[idx, worst[idx]]
-        ev = evaluate(prob, samples, distances=True, workers=1)
-        for j, k in enumerate(idx):
-            checks[int(k)] = CylinderCheck(float(levels[k]), False,
-                                           float(min(ev.clearance[j], -0.0)), samples[j],
-                                           CONSTRAINTS[ev.binding[j]], len(disc), 0,
-                                           named_distances(ev.distances[:, j]))
-    return Screen(levels, checks)
+    raw = np.full((len(levels), len(disc)), np.nan)
+    first = np.zeros(len(disc), dtype=bool)
+    first[::FIRST_PASS] = True
+    raw[:, first] = feasibility(prob, pts[:, first].reshape(-1, 3).T.copy())[0].reshape(
+        len(levels), -1)
+    clean = ~(raw[:, first] < 0).any(axis=1)
+    if clean.any():
+        raw[np.ix_(clean, ~first)] = feasibility(
+            prob, pts[clean][:, ~first].reshape(-1, 3).T.copy())[0].reshape(clean.sum(), -1)
+    return Screen(prob, pts, raw, clean.copy())
 
 
 def best_attempt(prob: Problem, depths: np.ndarray, radius: float,

@@ -85,25 +85,36 @@ def _scan(prob: Problem, design, radius: float, height: float, resolution: float
     screen = prescreen(prob, depths[0] - half + scan_step * np.arange(len(depths) + window - 1),
                        radius)
     levels = screen.levels.tolist()
-    edges = [(levels[0] - scan_step, out_of_scan(
-        levels[0] - scan_step, radius, "top face within 50 mm of the base plane"))]
-    edges += [(levels[k], c) for k, c in sorted(screen.checks.items())]  # the bad discs
-    edges.append((levels[-1] + scan_step, out_of_scan(
-        levels[-1] + scan_step, radius, "bottom face beyond the deepest reachable platform")))
+    bad = np.flatnonzero(screen.bad).tolist()
+    heights = [levels[0] - scan_step] + [levels[k] for k in bad] + [levels[-1] + scan_step]
+    # only the bad discs that bound a run need their checks (band.initial_runs' test)
+    bounding = [i for i in range(len(heights) - 1)
+                if heights[i + 1] - heights[i] > height + resolution]
+    checks = screen.checks_of(sorted({bad[j - 1] for i in bounding for j in (i, i + 1)
+                                      if 0 < j <= len(bad)}))
+    edges = [(heights[0], out_of_scan(heights[0], radius,
+                                      "top face within 50 mm of the base plane"))]
+    edges += [(levels[k], checks.get(k)) for k in bad]  # the bad discs
+    edges.append((heights[-1], out_of_scan(
+        heights[-1], radius, "bottom face beyond the deepest reachable platform")))
     return screen, band.initial_runs(edges, scan_step, height, resolution), depths, window, \
         scan_step
 
 
 def _least_violated(screen, depths: np.ndarray, window: int,
                     failed: list[CylinderCheck]) -> CylinderCheck:
-    """The least violated depth among the checks made (no band): cheap, no new samples."""
+    """The least violated depth among the prescreen's checks and ``failed`` (no band).
+
+    Cheap: the prescreen's bad discs get their other samples, no new depths are checked.
+    """
+    checks = screen.checks
     clear = np.full(len(screen.levels), np.inf)
-    for k, c in screen.checks.items():
+    for k, c in checks.items():
         clear[k] = c.clearance
     k = np.lib.stride_tricks.sliding_window_view(clear, window).argmin(axis=1) \
         + np.arange(len(depths))
-    options = [replace(screen.checks[int(j)], depth=float(z))
-               for j, z in zip(k, depths, strict=True) if int(j) in screen.checks]
+    options = [replace(checks[int(j)], depth=float(z))
+               for j, z in zip(k, depths, strict=True) if int(j) in checks]
     return max(options + failed, key=lambda c: c.clearance)
 
 

@@ -12,10 +12,13 @@ h + r for a capsule, √(h² + r²) for a cylinder); a cylinder also lies inside
 - the *slab bound* of a cylinder A: d ≥ min over s_B of |n_A · (x - c_A)| - h_A - r_B
   (0 where s_B crosses A's mid-plane), which keeps a flat plate's bound tight.
 
-They let :func:`pmwm_pin.collision.min_distance` leave to coal only the pairs that can be
-the nearest. The bodies are placed by a forward kinematics of the tree in numpy (revolute
-and prismatic joints about the coordinate axes, as the description has), equal to
-Pinocchio's to rounding. Frames and units: the base frame {0} (Pinocchio's universe), m.
+Where two bodies overlap, the bounds hold only as far as zero (a penetration depth is not
+bounded: two crossing capsules are farther in than their radii), so a bound at or below
+zero never clears anything. They let :func:`pmwm_pin.collision.min_distance` leave to coal
+only the pairs and configurations that can be the nearest. The bodies are placed by a
+forward kinematics of the tree in numpy (revolute and prismatic joints about the coordinate
+axes, as the description has), equal to Pinocchio's to rounding. Frames and units: the
+base frame {0} (Pinocchio's universe), m.
 """
 
 from __future__ import annotations
@@ -198,17 +201,31 @@ def _segment_distance(p0, p1, q0, q1) -> np.ndarray:
     return np.sqrt(_dot(gap, gap))
 
 
-_BODIES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  #: robot -> Bodies | None
+_BODIES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  #: robot -> (key, Bodies)
+
+
+def _key(model: pin.Model, geom: pin.GeometryModel) -> tuple:
+    """What :class:`Bodies` is made of: the joints' placements, the bodies, the pairs."""
+    joints = tuple((model.parents[i], model.joints[i].shortname(),
+                    *model.jointPlacements[i].homogeneous.ravel()) for i in range(model.njoints))
+    objs = tuple((o.parentJoint, type(o.geometry).__name__,
+                  getattr(o.geometry, "radius", None), getattr(o.geometry, "halfLength", None),
+                  *o.placement.homogeneous.ravel()) for o in geom.geometryObjects)
+    return joints, objs, tuple((p.first, p.second) for p in geom.collisionPairs)
 
 
 def bodies_of(robot) -> Bodies | None:
-    """The :class:`Bodies` of ``robot``'s collision model (kept per robot).
+    """The :class:`Bodies` of ``robot``'s collision model, or None when not bounded here.
 
-    None when a body or a joint is of a kind not bounded here.
+    Kept per robot, and made again when its model or its collision bodies change. None
+    when a body or a joint is of a kind not bounded here.
     """
-    if robot not in _BODIES:
+    key = _key(robot.model, robot.collision_model)
+    kept = _BODIES.get(robot)
+    if kept is None or kept[0] != key:
         try:
-            _BODIES[robot] = Bodies.of(robot.model, robot.collision_model)
+            bodies = Bodies.of(robot.model, robot.collision_model)
         except PmwmError:
-            _BODIES[robot] = None
-    return _BODIES[robot]
+            bodies = None
+        kept = _BODIES[robot] = (key, bodies)
+    return kept[1]

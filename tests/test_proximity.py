@@ -106,3 +106,27 @@ def test_unbounded_bodies_fall_back_to_every_pair(robots):
     geom.addGeometryObject(box)
     with pytest.raises(PmwmError, match="box: a Box"):
         proximity.Bodies.of(robot.model, geom)
+
+
+def test_bodies_follow_a_collision_model_changed_in_place(random_configurations):
+    """Remove the nearest pair, or move a body, after a first query: the bounds are made
+    again (no stale pair indices), and the answer is still every pair's by coal."""
+    import pmwm_pin
+
+    robot = pmwm_pin.load("II", q0="reference")
+    q = np.array(random_configurations(robot, np.random.default_rng(9), 20))
+    first = collision.min_distance(robot, q)
+    kept = proximity.bodies_of(robot)
+    geom = robot.collision_model
+    nearest = next(p for p in geom.collisionPairs
+                   if {collision.link_of(robot.model, geom, i) for i in (p.first, p.second)}
+                   == set(first[1]))
+    geom.removeCollisionPair(nearest)
+    assert proximity.bodies_of(robot) is not kept
+    second = collision.min_distance(robot, q)
+    assert second == exhaustive_min_distance(robot, q) and second[0] > first[0]
+    base = next(i for i, o in enumerate(geom.geometryObjects) if o.name.startswith("base"))
+    geom.geometryObjects[base].placement = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.9]))
+    third = collision.min_distance(robot, q)  # the base plate moved among the legs
+    assert third == exhaustive_min_distance(robot, q) and third[0] < second[0]
+    assert "base_link" in third[1]

@@ -167,10 +167,9 @@ def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
         keep[k] = True
         for index in np.flatnonzero(~keep):
             gdata.deactivateCollisionPair(int(index))
-        # a configuration's bound: the smallest of its kept pairs' (none known: -inf)
-        kept = keep[near]
-        bound = lower[kept].min(axis=0) if kept.any() and k in near \
-            else np.full(len(q), -np.inf)
+        # a configuration's bound: the smallest of its kept pairs' (-inf when the pair the
+        # first configuration found has no bound: its sphere bound was NaN)
+        bound = lower[keep[near]].min(axis=0) if k in near else np.full(len(q), -np.inf)
         bound[np.isnan(bound)] = -np.inf
         order = np.argsort(bound, kind="stable")
     best, at, pair = np.inf, -1, ("", "")

@@ -241,12 +241,19 @@ def project_cells(centres: np.ndarray, size: np.ndarray,
 
 
 def violation_check(prob: Problem, depth: float, sample: np.ndarray, total: int,
-               unresolved: int) -> CylinderCheck:
+                    unresolved: int) -> CylinderCheck:
     """The failed check of a cylinder whose ``sample`` violates a constraint."""
-    ev = evaluate(prob, sample[None], distances=True, workers=1)
-    return CylinderCheck(depth, False, float(min(ev.clearance[0], -0.0)), sample,
-                         CONSTRAINTS[ev.binding[0]], total, unresolved,
-                         named_distances(ev.distances[:, 0]))
+    return violation_checks(prob, [depth], sample[None], total, unresolved)[0]
+
+
+def violation_checks(prob: Problem, depths, samples: np.ndarray, total: int,
+                     unresolved: int) -> list[CylinderCheck]:
+    """:func:`violation_check` of several cylinders (``samples`` (K, 3)), in one evaluation."""
+    ev = evaluate(prob, samples, distances=True, workers=1)
+    return [CylinderCheck(float(depth), False, float(min(ev.clearance[j], -0.0)), samples[j],
+                          CONSTRAINTS[ev.binding[j]], total, unresolved,
+                          named_distances(ev.distances[:, j]))
+            for j, depth in enumerate(depths)]
 
 
 #: The prescreen samples every FIRST_PASS-th sample of each disc first: a disc that violates
@@ -265,10 +272,10 @@ class Screen:
     level), is made when first asked for (:meth:`checks_of`; :attr:`checks`, every one).
     """
 
-    def __init__(self, prob: Problem, pts: np.ndarray, raw: np.ndarray, known: np.ndarray):
+    def __init__(self, prob: Problem, pts: np.ndarray, raw: np.ndarray):
         self.levels = pts[:, 0, 2].copy()
         self.bad = (raw < 0).any(axis=1)  # NaN (not yet sampled) is not a violation
-        self._prob, self._pts, self._raw, self._known = prob, pts, raw, known
+        self._prob, self._pts, self._raw = prob, pts, raw
         self._checks: dict[int, CylinderCheck] = {}
 
     @property
@@ -280,21 +287,16 @@ class Screen:
         """The checks of the bad discs among level ``indices``, by index."""
         want = [k for k in indices if self.bad[k] and k not in self._checks]
         if want:
-            rest = [k for k in want if not self._known[k]]
-            if rest:  # the samples the first pass left out
+            rest = [k for k in want if np.isnan(self._raw[k]).any()]
+            if rest:  # the samples the first pass left out (the same ones on every disc)
                 cols = np.isnan(self._raw[rest[0]])
                 self._raw[np.ix_(rest, cols)] = feasibility(
                     self._prob, self._pts[rest][:, cols].reshape(-1, 3).T.copy()
                 )[0].reshape(len(rest), -1)
-                self._known[rest] = True
             worst = np.argmin(self._raw[want], axis=1)
-            samples = self._pts[want, worst]
-            ev = evaluate(self._prob, samples, distances=True, workers=1)
-            for j, k in enumerate(want):  # one batched evaluation of the worst samples
-                self._checks[k] = CylinderCheck(
-                    float(self.levels[k]), False, float(min(ev.clearance[j], -0.0)),
-                    samples[j], CONSTRAINTS[ev.binding[j]], self._pts.shape[1], 0,
-                    named_distances(ev.distances[:, j]))
+            checks = violation_checks(self._prob, self.levels[want], self._pts[want, worst],
+                                      self._pts.shape[1], 0)
+            self._checks.update(zip(want, checks, strict=True))
         return {k: self._checks[k] for k in indices if self.bad[k]}
 
 
@@ -321,7 +323,7 @@ def prescreen(prob: Problem, levels: np.ndarray, radius: float,
     if clean.any():
         raw[np.ix_(clean, ~first)] = feasibility(
             prob, pts[clean][:, ~first].reshape(-1, 3).T.copy())[0].reshape(clean.sum(), -1)
-    return Screen(prob, pts, raw, clean.copy())
+    return Screen(prob, pts, raw)
 
 
 def best_attempt(prob: Problem, depths: np.ndarray, radius: float,

@@ -180,9 +180,12 @@ CENTRAL_KINDS = ("R", "R", "P", "R", "R", "R")
 LEG_KINDS = ("R", "R", "R", "P", "R", "R")
 
 
-def paper_matrices(g: Geometry, joints: np.ndarray) -> PaperJacobian:
-    """Motor-vector matrices of eq. (4)-(10) at closed configurations ``joints`` (N, 24)."""
-    c = chains(g, joints)
+def paper_matrices(g: Geometry, joints: np.ndarray, c: Chains | None = None) -> PaperJacobian:
+    """Motor-vector matrices of eq. (4)-(10) at closed configurations ``joints`` (N, 24).
+
+    ``c``: their :func:`chains`, when known.
+    """
+    c = chains(g, joints) if c is None else c
     n = len(c.o3)
     j_c = motor_vectors(CENTRAL_KINDS, c.central_axes, c.central_points, c.o6)
     o4j_c = motor_vectors(CENTRAL_KINDS[:3], c.central_axes[:, :3], c.central_points[:, :3], c.o4)

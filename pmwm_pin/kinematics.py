@@ -179,6 +179,31 @@ def _axes(c1, s1, c2, s2):
     return (c2, s1 * s2, -c1 * s2), (0.0 * c1, c1, s1), (s2, -s1 * c2, c1 * c2)
 
 
+#: arrays of at most this many poses compute the three legs in one numpy call (fewer calls
+#: pay for the (3, n) temporaries up to about here; beyond, they leave the cache)
+STACKED = 1024
+
+
+def _mounts(g: Geometry, like) -> list:
+    """The legs' (cos φ_i, sin φ_i) for the formulas below, given an input ``like``.
+
+    The three float pairs; or, for an array of at most :data:`STACKED` poses, one pair of
+    (3, 1) columns, so that each formula computes the three legs in one numpy call as (3, n)
+    arrays (the same operations on each element, so the same values, in a third of the
+    calls).
+    """
+    if isinstance(like, np.ndarray) and like.ndim == 1 and like.size <= STACKED:
+        return [(np.array(g.cos_phi)[:, None], np.array(g.sin_phi)[:, None])]
+    return list(zip(g.cos_phi, g.sin_phi, strict=True))
+
+
+def _per_leg(rows: list) -> list:
+    """The values of :func:`_mounts`' legs, leg by leg (a (3, n) value holds three legs)."""
+    if len(rows) == 1:
+        return [v[i] for i in range(3) for v in rows[0]]
+    return [v for leg in rows for v in leg]
+
+
 def _legs(xp, g: Geometry, x3, y3, z3, t3) -> list:
     """The 18 leg joint values (sx, sy, sz, slide, ux, uy per leg) of a platform placement.
 
@@ -190,7 +215,7 @@ def _legs(xp, g: Geometry, x3, y3, z3, t3) -> list:
     z0, z1, z2 = z3
     o0, o1, o2 = t3 * z0, t3 * z1, t3 * z2
     out = []
-    for cf, sf in zip(g.cos_phi, g.sin_phi, strict=True):
+    for cf, sf in _mounts(g, t3):
         # g0, g1: first two columns of R03 Rz(φ) (the platform frame at P_i); z3 is the third
         g00, g01, g02 = cf * x0 + sf * y0, cf * x1 + sf * y1, cf * x2 + sf * y2
         g10, g11, g12 = cf * y0 - sf * x0, cf * y1 - sf * x1, cf * y2 - sf * x2
@@ -213,8 +238,9 @@ def _legs(xp, g: Geometry, x3, y3, z3, t3) -> list:
         m20 = (vx * g00 + vy * g01 + vz * g02) * inv
         m21 = (vx * g10 + vy * g11 + vz * g12) * inv
         m22 = (vx * z0 + vy * z1 + vz * z2) * inv
-        out += [sx, sy, xp.arctan2(-m01, m11), length, xp.arcsin(m21), xp.arctan2(-m20, m22)]
-    return out
+        out.append([sx, sy, xp.arctan2(-m01, m11), length, xp.arcsin(m21),
+                    xp.arctan2(-m20, m22)])
+    return _per_leg(out)
 
 
 def _wrist(xp, r00, r01, r10, r11, r02, r12, r22, previous):
@@ -301,16 +327,17 @@ def _leg_gradients(xp, g: Geometry, x3, y3, z3, t3) -> list:
     rp, rb = g.r_P, g.r_B
     c1, s1 = y3[1], y3[2]
     out = []
-    for cf, sf in zip(g.cos_phi, g.sin_phi, strict=True):
+    for cf, sf in _mounts(g, t3):
         wx = t3 * z3[0] + rp * (cf * x3[0] + sf * y3[0])  # P_i in {0}
         wy = t3 * z3[1] + rp * (cf * x3[1] + sf * y3[1])
         wz = t3 * z3[2] + rp * (cf * x3[2] + sf * y3[2])
         cx, cy, cz = wx - rb * cf, wy - rb * sf, wz
-        out.append((cz * wy - cy * wz,                                      # e_x × P
+        out.append([cz * wy - cy * wz,                                      # e_x × P
                     cx * (c1 * wz - s1 * wy) + cy * s1 * wx - cz * c1 * wx,  # (Rx e_y) × P
                     cx * z3[0] + cy * z3[1] + cz * z3[2],                    # z3
-                    cx * cx + cy * cy + cz * cz))
-    return out
+                    cx * cx + cy * cy + cz * cz])
+    flat = _per_leg(out)
+    return [tuple(flat[4 * i:4 * i + 4]) for i in range(3)]
 
 
 def leg_rates(xp, g: Geometry, x3, y3, z3, t3) -> list:

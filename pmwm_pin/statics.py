@@ -35,14 +35,16 @@ def _as_batch(wrench: np.ndarray, n: int, name: str) -> np.ndarray:
 
 
 def effort_matrix(g: Geometry, joints: np.ndarray, *, length: float | None = None,
-                  tol: float = SINGULAR_TOL) -> np.ndarray:
+                  tol: float = SINGULAR_TOL, chains=None) -> np.ndarray:
     """E (N, 6, 6) with τ = E w, eq. (12): ``[K⁻ᵀ (J_cᵀ)_{1:3}; (J_cᵀ)_{4:6}]``.
+
+    ``chains``: the configurations' :func:`jacobian.chains`, when known.
 
     Raises:
         SingularConfiguration: K is singular (parallel singularity) at some configuration:
             the legs cannot balance every wrench there.
     """
-    m = paper_matrices(g, joints)
+    m = paper_matrices(g, joints, chains)
     _require_regular(scaled(m.J_c, m.K, characteristic_length(g, length), joints)[1],
                      "parallel", tol)
     jt = np.swapaxes(m.J_c, -1, -2)  # J_cᵀ: tool wrench -> generalized forces on θ1 … θ6
@@ -123,17 +125,18 @@ class CentralAxisWrench:
         return self.moment[:, 2]
 
 
-def central_axis_matrix(g: Geometry, joints: np.ndarray) -> np.ndarray:
+def central_axis_matrix(g: Geometry, joints: np.ndarray, *, chains=None) -> np.ndarray:
     """X (N, 6, 6): (τ_1, τ_2, τ_3, α, β, μ) = X w, the equilibrium of :func:`central_axis_wrench`.
 
     Unknowns: the leg forces τ_i and the central-axis wrench ``[α x3 + β y3; μ n]`` at O0,
     ``n = e_x × y3``: no force along z3 (passive slide) and no moment about the U-joint axes
     e_x and y3 (passive universal joint). Six equations: the wrenches on the platform sum to
-    zero, the work pushing on the tool with -w.
+    zero, the work pushing on the tool with -w. ``chains``: the configurations'
+    :func:`jacobian.chains`, when known.
     """
-    from .jacobian import chains
+    from .jacobian import chains as chains_of
 
-    return _central_axis(chains(g, joints))
+    return _central_axis(chains_of(g, joints) if chains is None else chains)
 
 
 def _central_axis(c) -> np.ndarray:

@@ -117,8 +117,9 @@ def element_compliances(g: Geometry, joints: np.ndarray, materials: Materials) -
 
 def element_loads(g: Geometry, joints: np.ndarray) -> np.ndarray:
     """B (N, 9, 6): the element loads per unit tool wrench (legs, wrist, central α β μ)."""
-    return np.concatenate([effort_matrix(g, joints), central_axis_matrix(g, joints)[:, 3:]],
-                          axis=1)
+    c = chains(g, joints)  # shared by both
+    return np.concatenate([effort_matrix(g, joints, chains=c),
+                           central_axis_matrix(g, joints, chains=c)[:, 3:]], axis=1)
 
 
 def compliance(g: Geometry, joints: np.ndarray, materials: Materials) -> Compliance:

@@ -363,8 +363,9 @@ def test_band_search_finds_the_bands_of_a_known_set(ends, screened, data):
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.floats(0.07, 1.93), min_size=2, max_size=8, unique=True))
 def test_band_ends_grown_side_by_side_give_the_same_bands(ends):
-    """The two ends of a band grow side by side, their slabs checked two at a time: the
-    same bands, limits and failures as one check at a time, in fewer calls."""
+    """The two ends of a band grow side by side, their slabs checked two at a time (the
+    first two with the run's middle cylinder): the same bands, limits and failures as one
+    check at a time, in fewer calls."""
     ends = sorted(ends)
     good = list(zip(ends[::2], ends[1::2], strict=False))
     h, res, step = 0.4, 0.001, 0.008
@@ -393,7 +394,7 @@ def test_band_ends_grown_side_by_side_give_the_same_bands(ends):
             [(c.depth, c.worst_point.tolist()) for c in b]
     assert [c.depth for c in one.failed] == [c.depth for c in two.failed]
     if one.found:
-        assert max(calls) == 2
+        assert max(calls) == 3
 
 
 def test_several_cylinders_checked_at_once_are_each_checked_alone(robots, fits):
@@ -413,6 +414,34 @@ def test_several_cylinders_checked_at_once_are_each_checked_alone(robots, fits):
                 got.distances) == (alone.depth, alone.fits, alone.clearance, alone.binding,
                                    alone.samples, alone.unresolved, alone.distances)
         assert np.array_equal(got.worst_point, alone.worst_point)
+
+
+def test_a_dive_decides_a_check_as_the_full_refinement_does(robots, fits):
+    """A dive (the few most nearly crossed cells a level) fails a cylinder only where the
+    full refinement fails it too; where it does not fail, the full check is the result, so
+    the fits, samples and margins equal check_cylinder's. Thin slabs at and beyond a band
+    end (fitting, unresolved, violating), a whole cylinder, with dives of 1 and 4 cells."""
+    robot = robots["II"]
+    prob = ws.Problem.from_robot(robot)
+    lo, hi = fits["II"].depth_band
+    cylinders = [(0.5 * (lo + hi), 0.4)]
+    for end, sign in ((lo, -1), (hi, 1)):
+        cylinders += [(end + sign * (0.2 + k * 0.0005), 0.001) for k in range(-3, 6)]
+    full = ws.cylinder.check_cylinders(robot, prob, cylinders)
+    assert {c.fits for c in full} == {True, False}
+    for dive in (1, 4):
+        dived = ws.cylinder.check_cylinders(robot, prob, cylinders, dive=dive)
+        assert [c.fits for c in dived] == [c.fits for c in full]
+        for (_, height), got, want in zip(cylinders, dived, full, strict=True):
+            if want.fits:
+                assert (got.samples, got.clearance, got.distances) == \
+                    (want.samples, want.clearance, want.distances)
+            else:  # the dive's own worst sample: in the cylinder, and not certified
+                assert got.clearance < 1e-3
+                assert abs(got.worst_point[2] - got.depth) <= height / 2 + 1e-12
+        failed = [(g.samples, w.samples) for g, w in zip(dived, full, strict=True)
+                  if not w.fits]
+        assert sum(g for g, _ in failed) < sum(w for _, w in failed)  # what a dive is for
 
 
 def test_box_reach_is_the_margin_fall_to_the_box_corners(robots):

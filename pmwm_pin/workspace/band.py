@@ -92,11 +92,11 @@ def _extend(a: float, bad: float, beyond: CylinderCheck, guess: float | None, si
     return a, bad, beyond
 
 
-def _together(check_many: CheckMany, ends: list) -> list:
+def _together(check_many: CheckMany, ends: list, first: list) -> list:
     """Run the generators ``ends`` of :func:`_extend` side by side.
 
-    Each round, the slabs they ask for are checked in one call. Returns what each
-    returns, in order.
+    Each has asked for its first slab already; ``first`` holds their checks. Each round, the
+    slabs they ask for next are checked in one call. Returns what each returns, in order.
     """
     asked, done = {}, {}
 
@@ -107,8 +107,8 @@ def _together(check_many: CheckMany, ends: list) -> list:
             done[i] = stop.value
             asked.pop(i, None)
 
-    for i in range(len(ends)):
-        step(i, None)
+    for i, res in enumerate(first):
+        step(i, res)
     while asked:
         order = list(asked)
         for i, res in zip(order, check_many([asked[i] for i in order]), strict=True):
@@ -118,18 +118,32 @@ def _together(check_many: CheckMany, ends: list) -> list:
 
 def _explore(check_many: CheckMany, run: Run, out: Bands, height: float,
              resolution: float) -> list[Run]:
-    """Test a run by its middle cylinder; record the band it holds; return the runs left."""
+    """Test a run by its middle cylinder; record the band it holds; return the runs left.
+
+    The first slab of each end (which does not depend on the middle cylinder's check) is
+    checked with it, in the same call: wasted when the middle cylinder does not fit.
+    """
     centre = 0.5 * (run.lo + run.hi)
-    res = check_many([(centre, height)])[0]
+    ends = [_extend(centre, run.lo, run.lo_check, run.lo_guess, -1, height, resolution),
+            _extend(centre, run.hi, run.hi_check, run.hi_guess, +1, height, resolution)]
+    done: dict[int, tuple] = {}
+    asks = []
+    for i, end in enumerate(ends):
+        try:
+            asks.append(next(end))
+        except StopIteration as stop:  # already within resolution of its violation
+            done[i] = stop.value
+    res, *first = check_many([(centre, height)] + asks)
     if not res.fits:
         zeta = float(res.worst_point[2])
         out.failed.append(res)
         return [Run(run.lo, zeta, run.lo_check, res, run.lo_guess, None),
                 Run(zeta, run.hi, res, run.hi_check, None, run.hi_guess)]
     half = height / 2
-    (lo, lo_bad, lo_check), (hi, hi_bad, hi_check) = _together(check_many, [
-        _extend(centre, run.lo, run.lo_check, run.lo_guess, -1, height, resolution),
-        _extend(centre, run.hi, run.hi_check, run.hi_guess, +1, height, resolution)])
+    live = [i for i in range(2) if i not in done]
+    results = dict(zip(live, _together(check_many, [ends[i] for i in live], first),
+                       strict=True)) | done
+    (lo, lo_bad, lo_check), (hi, hi_bad, hi_check) = results[0], results[1]
     out.found[(lo, hi)] = [replace(lo_check, depth=lo_bad + half),
                            replace(hi_check, depth=hi_bad - half)]
     left = []  # what lies beyond the violations that stop the band

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,6 +61,9 @@ SAFETY = 1.25  #: safety factor on the first-order reach of a cell (see check_cy
 #: self-collision is sampled at the samples of cells at least this long [m] (bodies keep
 #: centimetres apart: the finest cells near a joint-range boundary add nothing to it)
 COLLISION_CELL = 0.005
+#: self-collision is sampled at least this densely [m]: a certified cell longer than it
+#: gives coal the projected centres of its sub-cells of at most this size
+COLLISION_SPACING = 0.04
 #: levels of at most this many samples evaluate the gradients' moved points in the same call
 #: as the samples (a call's fixed cost, ~0.3 ms, is then paid once; a violating level wastes
 #: at most this many gradients)
@@ -102,18 +106,25 @@ class _Cells:
     dmin: np.ndarray = field(default_factory=lambda: np.full(len(CONSTRAINTS) - 1, np.inf))
     checked: list = field(default_factory=list)
     result: CylinderCheck | None = None
+    dive: int = 0
 
-    def take(self, samples: np.ndarray, ev, finest: float) -> None:
+    def take(self, samples: np.ndarray, ev, finest: float, radius: float) -> None:
         """Record the evaluation ``ev`` of this level's ``samples``; split the open cells."""
         self.total += len(samples)
         self.dmin = np.minimum(self.dmin, ev.distances.min(axis=1, initial=np.inf))
         k = int(np.argmin(ev.clearance))
         if ev.clearance[k] < self.worst[0]:
             self.worst = (float(ev.clearance[k]), samples[k], CONSTRAINTS[ev.binding[k]])
-        if self.size.max() >= COLLISION_CELL * (1 - 1e-9):
-            self.checked.append(samples)
         rho = 0.5 * float(np.linalg.norm(self.size))
-        open_cells = self.centres[(ev.clearance < SAFETY * rho) & (ev.box < SAFETY)]
+        shut = (ev.clearance >= SAFETY * rho) | (ev.box >= SAFETY)
+        open_cells = self.centres[~shut]
+        if self.dive:  # a dive splits only its most nearly crossed open cells
+            if len(open_cells) > self.dive:
+                open_cells = open_cells[np.argpartition(ev.box[~shut], self.dive)[:self.dive]]
+        elif self.size.max() > COLLISION_SPACING * (1 + 1e-9):  # the open ones are split
+            self.checked.append(sub_samples(self.centres[shut], self.size, radius))
+        elif self.size.max() >= COLLISION_CELL * (1 - 1e-9):
+            self.checked.append(samples)
         if self.size.max() <= finest * (1 + 1e-9):
             self.unresolved += len(open_cells)
             self.centres = open_cells[:0]
@@ -127,24 +138,46 @@ class _Cells:
 
 def check_cylinders(robot, prob: Problem, cylinders, *, radius: float = DESIRED_RADIUS,
                     coarse: float = 0.04, finest: float = 0.001,
-                    collision: bool = True) -> list[CylinderCheck]:
+                    collision: bool = True,
+                    dive: int | Sequence[int] = 0) -> list[CylinderCheck]:
     """:func:`check_cylinder` of several cylinders ((depth, height) pairs [m]) at once.
 
     Their cells are refined level by level together, in one evaluation a level (a level's
     fixed cost is paid once), and their self-collision samples go to coal in one batch;
     each result is the one :func:`check_cylinder` gives alone.
+
+    ``dive`` (an int, or one per cylinder): a cylinder with dive k > 0 is first refined
+    through only the k open cells of smallest box ratio a level. A dive that meets a
+    violation, or a cell of the finest size it cannot certify, is the check: the full
+    refinement would split the same cells down to it, so the cylinder does not fit (its
+    worst sample is the dive's). Otherwise the cylinder is checked in full. Cheap where a
+    check is likely to fail (a band end's last slabs), wasted where it fits.
     """
-    states = [_Cells(float(d), *cylinder_cells(d, radius, h, coarse)) for d, h in cylinders]
-    while live := [c for c in states if c.result is None and len(c.centres)]:
-        _level(prob, live, radius, finest)
-    for c in states:
-        if c.result is None and c.unresolved:  # not verified: the worst cell may violate
-            c.finish(False)
+    def refine(dives) -> list[_Cells]:
+        states = [_Cells(float(d), *cylinder_cells(d, radius, h, coarse), dive=k)
+                  for (d, h), k in zip(cylinders, dives, strict=True)]
+        while live := [c for c in states if c.result is None and len(c.centres)]:
+            _level(prob, live, radius, finest)
+        for c in states:
+            if c.result is None and c.unresolved:  # not verified: the worst cell may violate
+                c.finish(False)
+        return states
+
+    dives = [dive] * len(cylinders) if isinstance(dive, int) else list(dive)
+    if any(dives):
+        dived = refine(dives)
+        keep = [i for i, c in enumerate(dived) if c.result is None]
+        cylinders = [cylinders[i] for i in keep]
+    states = refine([0] * len(cylinders))
     if collision:
         _collide(robot, prob, [c for c in states if c.result is None and c.checked])
     for c in states:
         if c.result is None:
             c.finish(True)
+    if any(dives):
+        for i, c in zip(keep, states, strict=True):
+            dived[i] = c
+        states = dived
     return [c.result for c in states]
 
 
@@ -164,14 +197,19 @@ def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> N
         measures = point_measures_batch(prob, pts)
     raw, _ = smallest_margin(prob, measures)  # cheap: no gradients
     ends = np.cumsum([0] + [len(p) for p in parts])
-    keep = []
+    keep, bad = [], []
     for c, a, b in zip(live, ends[:-1], ends[1:], strict=True):
         if (raw[a:b] < 0).any():  # a violating sample: no need to refine
-            k = a + int(np.argmin(raw[a:b]))
-            c.result = violation_check(prob, c.depth, samples[k], c.total + b - a,
-                                       c.unresolved)
+            bad.append((c, a + int(np.argmin(raw[a:b])), b - a))
         elif b > a:
             keep.append((c, a, b))
+    if bad:  # their violating samples evaluated together, from the measures known
+        k = np.array([j for _, j, _ in bad])
+        ev = evaluate_serial(prob, samples[k], True, measures[:, k], moved=None if moved is None
+                             else moved[:, np.concatenate([k, k + n, k + 2 * n])])
+        for j, (c, _, count) in enumerate(bad):
+            c.result = _violation(c.depth, samples[k[j]], ev.part(j), c.total + count,
+                                  c.unresolved)
     if not keep:
         return
     idx = np.concatenate([np.arange(a, b) for _, a, b in keep])
@@ -183,7 +221,7 @@ def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> N
                          moved[:, np.concatenate([idx, idx + n, idx + 2 * n])])
     start = 0
     for c, a, b in keep:
-        c.take(samples[a:b], ev.part(slice(start, start + b - a)), finest)
+        c.take(samples[a:b], ev.part(slice(start, start + b - a)), finest, radius)
         start += b - a
 
 
@@ -217,6 +255,15 @@ def split_cells(centres: np.ndarray, size: np.ndarray,
     return (centres[:, None, :] + (signs * size / 2)[None]).reshape(-1, 3), size
 
 
+def sub_samples(centres: np.ndarray, size: np.ndarray, radius: float) -> np.ndarray:
+    """The samples of the sub-cells of at most :data:`COLLISION_SPACING` of cells (M, 3)."""
+    n = np.maximum(np.ceil(size / COLLISION_SPACING - 1e-9), 1).astype(int)
+    sub = size / n
+    offsets = grid_points(tuple((np.arange(k) + 0.5) * d - s / 2
+                                for k, d, s in zip(n, sub, size, strict=True)))
+    return project_cells((centres[:, None, :] + offsets[None]).reshape(-1, 3), sub, radius)[1]
+
+
 def cylinder_cells(depth: float, radius: float, height: float,
                     coarse: float) -> tuple[np.ndarray, np.ndarray]:
     """Centres (M, 3) and size (3,) of cells of about ``coarse`` [m] tiling the cylinder's box."""
@@ -240,20 +287,20 @@ def project_cells(centres: np.ndarray, size: np.ndarray,
     return centres, centres * np.column_stack([scale, scale, np.ones_like(scale)])
 
 
-def violation_check(prob: Problem, depth: float, sample: np.ndarray, total: int,
-                    unresolved: int) -> CylinderCheck:
-    """The failed check of a cylinder whose ``sample`` violates a constraint."""
-    return violation_checks(prob, [depth], sample[None], total, unresolved)[0]
-
-
 def violation_checks(prob: Problem, depths, samples: np.ndarray, total: int,
                      unresolved: int) -> list[CylinderCheck]:
-    """:func:`violation_check` of several cylinders (``samples`` (K, 3)), in one evaluation."""
+    """The failed checks of cylinders whose ``samples`` (K, 3) violate, in one evaluation."""
     ev = evaluate(prob, samples, distances=True, workers=1)
-    return [CylinderCheck(float(depth), False, float(min(ev.clearance[j], -0.0)), samples[j],
-                          CONSTRAINTS[ev.binding[j]], total, unresolved,
-                          named_distances(ev.distances[:, j]))
+    return [_violation(depth, samples[j], ev.part(j), total, unresolved)
             for j, depth in enumerate(depths)]
+
+
+def _violation(depth: float, sample: np.ndarray, ev, total: int,
+               unresolved: int) -> CylinderCheck:
+    """The failed check whose violating ``sample`` has the evaluation ``ev`` (one point)."""
+    return CylinderCheck(float(depth), False, float(min(ev.clearance, -0.0)), sample,
+                         CONSTRAINTS[ev.binding], total, unresolved,
+                         named_distances(ev.distances))
 
 
 #: The prescreen samples every FIRST_PASS-th sample of each disc first: a disc that violates

@@ -22,6 +22,13 @@ from .cylinder import (
 )
 from .measures import SIGMA_THRESHOLD, Problem
 
+#: the band search's checks start from cells of about this size [m]: most of a band's volume
+#: is certified by them (the working check keeps 40 mm cells: its margins are objectives)
+BAND_CELL = 0.08
+#: slabs at most DIVE_HEIGHT [m] tall (a band end's last steps, most of which fail) are
+#: first checked by a dive through DIVE cells a level (:func:`check_cylinders`' ``dive``)
+DIVE, DIVE_HEIGHT = 4, 0.01
+
 
 @dataclass
 class DesiredFit:
@@ -147,8 +154,9 @@ def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
                                                scan_step)
 
     def check_many(cylinders: list[tuple[float, float]]) -> list[CylinderCheck]:
-        return check_cylinders(model, prob, cylinders, radius=radius, finest=resolution,
-                               collision=collision)
+        return check_cylinders(model, prob, cylinders, radius=radius, coarse=BAND_CELL,
+                               finest=resolution, collision=collision,
+                               dive=[DIVE if h <= DIVE_HEIGHT else 0 for _, h in cylinders])
 
     with tqdm(total=len(runs), desc=f"desired fit {model.design.name}", unit="run",
               leave=False, disable=not progress) as bar:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -250,9 +251,14 @@ def split_cells(centres: np.ndarray, size: np.ndarray,
     """
     cut = (size > finest * (1 + 1e-9)) & (size > 0.5 * size.max() * (1 + 1e-9))
     size = np.where(cut, size / 2, size)
-    signs = np.array(np.meshgrid(*[(-1.0, 1.0) if c else (0.0,) for c in cut],
-                                 indexing="ij")).reshape(3, -1).T
-    return (centres[:, None, :] + (signs * size / 2)[None]).reshape(-1, 3), size
+    return (centres[:, None, :] + (_signs(*cut.tolist()) * size / 2)[None]).reshape(-1, 3), size
+
+
+@functools.cache
+def _signs(*cut: bool) -> np.ndarray:
+    """The (children, 3) sign patterns of a cell's children: ±1 along the axes ``cut``."""
+    return np.array(np.meshgrid(*[(-1.0, 1.0) if c else (0.0,) for c in cut],
+                                indexing="ij")).reshape(3, -1).T
 
 
 def sub_samples(centres: np.ndarray, size: np.ndarray, radius: float) -> np.ndarray:

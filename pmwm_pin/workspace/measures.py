@@ -260,6 +260,8 @@ def evaluate_serial(prob: Problem, points: np.ndarray, keep: bool,
                                                   for k in range(3)])))
 
     parts = [chunk(s) for s in range(0, len(points), CHUNK)]
+    if len(parts) == 1:
+        return parts[0]
     return concatenate(parts or [Evaluation(*_evaluate_chunk(
         prob, np.zeros((3, 0)), keep, None, None if half is None else np.zeros((3, 0))))])
 

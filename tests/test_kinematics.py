@@ -364,3 +364,31 @@ def test_overflowing_efforts_are_an_error_not_inf(robots):
     with pytest.raises(NonFiniteResult, match="actuator efforts"):
         r.actuator_efforts(r.q0, 1e308 * np.ones(6))
     assert np.isfinite(r.actuator_efforts(r.q0, 1e6 * np.ones(6))).all()
+
+
+def test_three_legs_in_one_call_give_the_same_values_bit_for_bit(robots):
+    """Up to kinematics.STACKED poses, each leg formula computes the three legs in one numpy
+    call ((3, n) arrays); beyond, leg by leg; and one pose at a time in floats. The same
+    joint values and leg rates, bit for bit, whichever way (FloatMath as the reference)."""
+    from pmwm_pin import kinematics as kin
+
+    g = robots["II"].geometry
+    rng = np.random.default_rng(8)
+    n = kin.STACKED + 200
+    pts = np.column_stack([rng.uniform(-0.3, 0.3, n), rng.uniform(-0.3, 0.3, n),
+                           rng.uniform(1.2, 1.7, n)]).T.copy()
+    r = tuple(np.eye(3).ravel())
+    whole = np.array(kin.platform_joints(kin.ArrayMath, g, pts, r))  # leg by leg
+    parts = np.hstack([np.array(kin.platform_joints(kin.ArrayMath, g, pts[:, s:s + 100], r))
+                       for s in range(0, n, 100)])  # three legs at once
+    floats = np.array([kin.platform_joints(kin.FloatMath, g, pts[:, i], r)
+                       for i in range(0, n, 97)]).T
+    assert np.array_equal(whole, parts)
+    np.testing.assert_allclose(floats, whole[:, ::97], rtol=0, atol=1e-12)
+
+    def rates(p):
+        _, _, axes = kin.axis_frame(kin.ArrayMath, *p)
+        return np.array(kin.leg_rates(kin.ArrayMath, g, *axes, np.linalg.norm(p, axis=0)))
+
+    assert np.array_equal(rates(pts), np.hstack([rates(pts[:, s:s + 100])
+                                                 for s in range(0, n, 100)]))

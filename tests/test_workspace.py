@@ -416,6 +416,36 @@ def test_several_cylinders_checked_at_once_are_each_checked_alone(robots, fits):
         assert np.array_equal(got.worst_point, alone.worst_point)
 
 
+def test_coarse_cells_sample_self_collision_every_40_mm(robots, fits, monkeypatch):
+    """A check from 80 mm cells (the band search's) gives coal the samples of 40 mm
+    sub-cells of the cells it accepts: every point of the cylinder lies within a 40 mm
+    cell's half-diagonal of a self-collision sample, as from 40 mm cells (the 80 mm cells'
+    own samples alone leave points 60 mm away)."""
+    robot = robots["II"]
+    prob = ws.Problem.from_robot(robot)
+    depth = sum(fits["II"].depth_band) / 2
+    seen = []
+    real = ws.cylinder.platform_configurations
+
+    def record(model, points, **kw):
+        seen.append(np.asarray(points).copy())
+        return real(model, points, **kw)
+
+    monkeypatch.setattr(ws.cylinder, "platform_configurations", record)
+    rng = np.random.default_rng(3)
+    r, phi = 0.3 * np.sqrt(rng.uniform(0, 1, 3000)), rng.uniform(0, 2 * np.pi, 3000)
+    probe = np.column_stack([r * np.cos(phi), r * np.sin(phi),
+                             depth + rng.uniform(-0.2, 0.2, 3000)])
+    reach = {}
+    for coarse in (0.04, 0.08):
+        seen.clear()
+        assert ws.cylinder.check_cylinders(robot, prob, [(depth, 0.4)], coarse=coarse)[0].fits
+        samples = np.vstack(seen)
+        reach[coarse] = np.sqrt(((probe[:, None] - samples[None]) ** 2).sum(-1)).min(1).max()
+    assert reach[0.08] <= 0.5 * np.sqrt(3) * 0.04 + 1e-9
+    assert reach[0.04] <= 0.5 * np.sqrt(3) * 0.04 + 1e-9
+
+
 def test_a_dive_decides_a_check_as_the_full_refinement_does(robots, fits):
     """A dive (the few most nearly crossed cells a level) fails a cylinder only where the
     full refinement fails it too; where it does not fail, the full check is the result, so

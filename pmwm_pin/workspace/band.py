@@ -168,7 +168,8 @@ def search(check: Check, runs: list[Run], *, height: float, resolution: float,
     The band ends are rounded inward to ``resolution`` (:func:`round_inward`). ``bar``: a
     tqdm bar counting the runs tested. The two ends of a band grow side by side: each
     round's two slabs go to ``check_many`` in one call when it is given (the same checks,
-    fewer calls), else to ``check`` one by one.
+    fewer calls), else to ``check`` one by one; their first slabs go with the run's middle
+    cylinder (wasted when it does not fit).
     """
     if check_many is None:
         def check_many(cylinders):

@@ -88,7 +88,9 @@ def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRE
     (:func:`split_cells`), down to ``finest``.
     Self-collision is checked by coal at the samples of every cell of at least 5 mm
     (:data:`COLLISION_CELL`; in one batch, once the joint ranges and singularity thresholds
-    hold everywhere).
+    hold everywhere); a cell accepted while longer than 40 mm gives coal the samples of its
+    sub-cells of at most 40 mm instead (:data:`COLLISION_SPACING`), so coarse cells sample
+    self-collision as densely as 40 mm ones.
     """
     return check_cylinders(robot, prob, [(depth, height)], radius=radius, coarse=coarse,
                            finest=finest, collision=collision)[0]

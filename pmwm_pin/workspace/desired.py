@@ -138,7 +138,9 @@ def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
     two, 10 mm -> 8 mm); the violating discs cut the heights into runs, searched by
     :func:`pmwm_pin.workspace.band.search` with :func:`check_cylinder` as its checker. So
     every band wider than ``resolution`` is found whatever its width. Every check refines its
-    cells to ``resolution`` and samples self-collision with coal (``collision``). A band end
+    cells to ``resolution`` from cells of about :data:`BAND_CELL` (80 mm) and samples
+    self-collision with coal (``collision``) at least every 40 mm; the thin slabs of a band
+    end's last steps, which mostly fail, are first dived into (:data:`DIVE`). A band end
     moves only over slabs *verified* to fit (every cell certified, none merely unresolved),
     and the ends are rounded inward to ``resolution``: every centre depth of a reported band
     is verified. The widest band is reported, with the checks beyond its ends (a violation,

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .exceptions import SingularConfiguration
-from .jacobian import SINGULAR_TOL, characteristic_length, paper_matrices, scaled
+from .jacobian import SINGULAR_TOL, Chains, characteristic_length, paper_matrices, scaled
 from .kinematics import Geometry
 from .validation import finite_result, real_array
 
@@ -35,7 +35,7 @@ def _as_batch(wrench: np.ndarray, n: int, name: str) -> np.ndarray:
 
 
 def effort_matrix(g: Geometry, joints: np.ndarray, *, length: float | None = None,
-                  tol: float = SINGULAR_TOL, chains=None) -> np.ndarray:
+                  tol: float = SINGULAR_TOL, chains: Chains | None = None) -> np.ndarray:
     """E (N, 6, 6) with τ = E w, eq. (12): ``[K⁻ᵀ (J_cᵀ)_{1:3}; (J_cᵀ)_{4:6}]``.
 
     ``chains``: the configurations' :func:`jacobian.chains`, when known.
@@ -125,7 +125,8 @@ class CentralAxisWrench:
         return self.moment[:, 2]
 
 
-def central_axis_matrix(g: Geometry, joints: np.ndarray, *, chains=None) -> np.ndarray:
+def central_axis_matrix(g: Geometry, joints: np.ndarray, *,
+                        chains: Chains | None = None) -> np.ndarray:
     """X (N, 6, 6): (τ_1, τ_2, τ_3, α, β, μ) = X w, the equilibrium of :func:`central_axis_wrench`.
 
     Unknowns: the leg forces τ_i and the central-axis wrench ``[α x3 + β y3; μ n]`` at O0,

@@ -147,7 +147,7 @@ def check_cylinders(robot, prob: Problem, cylinders, *, radius: float = DESIRED_
 
     Their cells are refined level by level together, in one evaluation a level (a level's
     fixed cost is paid once), and their self-collision samples go to coal in one batch;
-    each result is the one :func:`check_cylinder` gives alone.
+    each result is the one :func:`check_cylinder` gives alone (but for a dive's, below).
 
     ``dive`` (an int, or one per cylinder): a cylinder with dive k > 0 is first refined
     through only the k open cells of smallest box ratio a level. A dive that meets a

@@ -313,7 +313,7 @@ def _violation(depth: float, sample: np.ndarray, ev, total: int,
 
 #: The prescreen samples every FIRST_PASS-th sample of each disc first: a disc that violates
 #: there is bad whatever its other samples hold (they are evaluated when its check is asked)
-FIRST_PASS = 4
+FIRST_PASS = 8
 
 
 class Screen:

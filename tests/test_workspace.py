@@ -543,3 +543,9 @@ def test_leg_one_spherical_x_angle_is_the_central_axis_angle(robots):
     j = robot.joints_from_q(platform_configurations(robot, pts))
     assert np.allclose(j[:, JOINT_NAMES.index("leg1_sx")],
                        j[:, JOINT_NAMES.index("central_ux")], atol=1e-12)
+
+
+def test_band_search_without_a_checker_is_refused():
+    """band.search is given check_many, or check, or it says that it has neither."""
+    with pytest.raises(TypeError, match="check or check_many"):
+        band.search(None, [], height=0.4, resolution=0.001)

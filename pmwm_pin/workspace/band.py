@@ -154,7 +154,7 @@ def _explore(check_many: CheckMany, run: Run, out: Bands, height: float,
     return left
 
 
-def search(check: Check, runs: list[Run], *, height: float, resolution: float,
+def search(check: Check | None, runs: list[Run], *, height: float, resolution: float,
            bar=None, check_many: CheckMany | None = None) -> Bands:
     """Every band of centre depths wider than ``resolution`` within ``runs``.
 
@@ -168,10 +168,13 @@ def search(check: Check, runs: list[Run], *, height: float, resolution: float,
     The band ends are rounded inward to ``resolution`` (:func:`round_inward`). ``bar``: a
     tqdm bar counting the runs tested. The two ends of a band grow side by side: each
     round's two slabs go to ``check_many`` in one call when it is given (the same checks,
-    fewer calls), else to ``check`` one by one; their first slabs go with the run's middle
-    cylinder (wasted when it does not fit).
+    fewer calls), else to ``check`` one by one (None when ``check_many`` is given); their first
+    slabs go with the run's middle cylinder (wasted when it does not fit).
     """
     if check_many is None:
+        if check is None:
+            raise TypeError("band.search needs check or check_many")
+
         def check_many(cylinders):
             return [check(depth, h) for depth, h in cylinders]
     out = Bands()

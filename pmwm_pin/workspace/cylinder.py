@@ -199,6 +199,10 @@ def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> N
     else:
         measures = point_measures_batch(prob, pts)
     raw, _ = smallest_margin(prob, measures)  # cheap: no gradients
+
+    def moved_of(idx: np.ndarray) -> np.ndarray | None:  # the moved copies of samples idx
+        return None if moved is None else moved[:, np.concatenate([idx, idx + n, idx + 2 * n])]
+
     ends = np.cumsum([0] + [len(p) for p in parts])
     keep, bad = [], []
     for c, a, b in zip(live, ends[:-1], ends[1:], strict=True):
@@ -208,8 +212,7 @@ def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> N
             keep.append((c, a, b))
     if bad:  # their violating samples evaluated together, from the measures known
         k = np.array([j for _, j, _ in bad])
-        ev = evaluate_serial(prob, samples[k], True, measures[:, k], moved=None if moved is None
-                             else moved[:, np.concatenate([k, k + n, k + 2 * n])])
+        ev = evaluate_serial(prob, samples[k], True, measures[:, k], moved=moved_of(k))
         for j, (c, _, count) in enumerate(bad):
             c.result = _violation(c.depth, samples[k[j]], ev.part(j), c.total + count,
                                   c.unresolved)
@@ -220,8 +223,7 @@ def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> N
     # sample's offset from the centre, of the sample along each axis
     half = np.vstack([c.size / 2 + np.abs(c.centres - samples[a:b]) for c, a, b in keep])
     ev = evaluate_serial(prob, samples[idx], True, measures[:, idx], half=half,
-                         moved=None if moved is None else
-                         moved[:, np.concatenate([idx, idx + n, idx + 2 * n])])
+                         moved=moved_of(idx))
     start = 0
     for c, a, b in keep:
         c.take(samples[a:b], ev.part(slice(start, start + b - a)), finest, radius)

@@ -162,8 +162,7 @@ def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
 
     with tqdm(total=len(runs), desc=f"desired fit {model.design.name}", unit="run",
               leave=False, disable=not progress) as bar:
-        found = band.search(lambda depth, h: check_many([(depth, h)])[0], runs,
-                            height=height, resolution=resolution, bar=bar,
+        found = band.search(None, runs, height=height, resolution=resolution, bar=bar,
                             check_many=check_many)
     if not found.found:
         if not explain:

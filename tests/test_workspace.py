@@ -361,11 +361,13 @@ def test_band_search_finds_the_bands_of_a_known_set(ends, screened, data):
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.floats(0.07, 1.93), min_size=2, max_size=8, unique=True))
-def test_band_ends_grown_side_by_side_give_the_same_bands(ends):
-    """The two ends of a band grow side by side, their slabs checked two at a time (the
-    first two with the run's middle cylinder): the same bands, limits and failures as one
-    check at a time, in fewer calls."""
+@given(st.lists(st.floats(0.07, 1.93), min_size=2, max_size=8, unique=True),
+       st.integers(0, 3))
+def test_band_ends_grown_side_by_side_give_the_same_bands(ends, ahead):
+    """The two ends of a band grow side by side, each round's slabs checked in one call
+    (the first ones with the run's middle cylinder), each end also checking the ``ahead``
+    slabs its bisection asks for next if every check fits: the same bands, limits and
+    failures as one check at a time without looking ahead, in no more calls."""
     ends = sorted(ends)
     good = list(zip(ends[::2], ends[1::2], strict=False))
     h, res, step = 0.4, 0.001, 0.008
@@ -377,24 +379,33 @@ def test_band_ends_grown_side_by_side_give_the_same_bands(ends):
         zeta = 0.5 * sum(gaps[0])
         return ws.CylinderCheck(depth, False, -0.001, np.array([0.3, 0.0, zeta]), "x", 1, 0)
 
-    calls = []
-
-    def check_many(cylinders):
-        calls.append(len(cylinders))
-        return [check(*c) for c in cylinders]
+    def counted(calls):
+        def check_many(cylinders):
+            calls.append(len(cylinders))
+            return [check(*c) for c in cylinders]
+        return check_many
 
     levels = np.arange(0.0, 2.0 + 1e-9, step)
     edges = [(levels[0] - step, check(0.0, 0.0)), (levels[-1] + step, check(0.0, 0.0))]
     runs = band.initial_runs(edges, step, h, res)
-    one = band.search(check, runs, height=h, resolution=res)
-    two = band.search(check, runs, height=h, resolution=res, check_many=check_many)
-    assert list(one.found) == list(two.found)
-    for a, b in zip(one.found.values(), two.found.values(), strict=True):
-        assert [(c.depth, c.worst_point.tolist()) for c in a] == \
-            [(c.depth, c.worst_point.tolist()) for c in b]
-    assert [c.depth for c in one.failed] == [c.depth for c in two.failed]
+    single, paired, ahead_calls = [], [], []
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(band, "AHEAD", 0)
+        one = band.search(None, runs, height=h, resolution=res, check_many=counted(single))
+        two = band.search(None, runs, height=h, resolution=res, check_many=counted(paired))
+        mp.setattr(band, "AHEAD", ahead)
+        more = band.search(None, runs, height=h, resolution=res,
+                           check_many=counted(ahead_calls))
+    for other in (two, more):
+        assert list(one.found) == list(other.found)
+        for a, b in zip(one.found.values(), other.found.values(), strict=True):
+            assert [(c.depth, c.worst_point.tolist()) for c in a] == \
+                [(c.depth, c.worst_point.tolist()) for c in b]
+        assert [c.depth for c in one.failed] == [c.depth for c in other.failed]
+    assert len(ahead_calls) <= len(paired) <= len(single)
+    assert max(ahead_calls) <= 1 + 2 * (ahead + 1)
     if one.found:
-        assert max(calls) == 3
+        assert max(paired) == 3
 
 
 def test_several_cylinders_checked_at_once_are_each_checked_alone(robots, fits):
@@ -472,6 +483,14 @@ def test_a_dive_decides_a_check_as_the_full_refinement_does(robots, fits):
         failed = [(g.samples, w.samples) for g, w in zip(dived, full, strict=True)
                   if not w.fits]
         assert sum(g for g, _ in failed) < sum(w for _, w in failed)  # what a dive is for
+    # dives and full checks in one call go level by level together, each as it goes alone
+    dives = [4 * (k % 2) for k in range(len(cylinders))]
+    mixed = ws.cylinder.check_cylinders(robot, prob, cylinders, dive=dives)
+    for cylinder, k, got in zip(cylinders, dives, mixed, strict=True):
+        alone = ws.cylinder.check_cylinders(robot, prob, [cylinder], dive=k)[0]
+        assert (got.fits, got.clearance, got.samples, got.unresolved, got.distances) == \
+            (alone.fits, alone.clearance, alone.samples, alone.unresolved, alone.distances)
+        assert np.array_equal(got.worst_point, alone.worst_point)
 
 
 def test_box_reach_is_the_margin_fall_to_the_box_corners(robots):

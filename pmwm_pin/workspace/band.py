@@ -66,28 +66,49 @@ def initial_runs(edges: Sequence[tuple[float, CylinderCheck]], step: float, heig
             if b - a > height + resolution]
 
 
+#: slabs a band end checks ahead of its bisection: each round also checks the slabs the
+#: next AHEAD rounds would ask for if every check fitted (their checks do not depend on it);
+#: those after the first that does not fit are wasted
+AHEAD = 2
+
+
 def _extend(a: float, bad: float, beyond: CylinderCheck, guess: float | None, sign: int,
             height: float, resolution: float):
     """Move the band end a (its cylinder fits) outwards, towards the violation at ``bad``.
 
-    To ``resolution``, over verified slabs only. A generator: it yields the (depth, height)
-    of each slab to check and is sent the check; it returns the end, and the height and
-    check of the violation beyond it.
+    To ``resolution``, over verified slabs only. A generator: it yields the list of
+    (depth, height) slabs to check this round (the bisection's next one, and the
+    :data:`AHEAD` after it were it to fit) and is sent their checks; it returns the end, and
+    the height and check of the violation beyond it. The same ends as one slab a round.
     """
     half = height / 2
     b = bad - sign * half  # the nearest centre depth whose cylinder holds the violation
     mid = None if guess is None else guess - sign * half
-    while abs(b - a) > resolution * (1 + 1e-9):
+
+    def slab(start: float, end: float) -> tuple[float, float]:  # the slab the union gains
+        near, far = start + sign * half, end + sign * half
+        return 0.5 * (near + far), abs(far - near)
+
+    def open_(start: float) -> bool:
+        return abs(b - start) > resolution * (1 + 1e-9)
+
+    while open_(a):
         if mid is None or not 0 < sign * (mid - a) < abs(b - a):
             mid = 0.5 * (a + b)
-        near, far = a + sign * half, mid + sign * half
-        res = yield 0.5 * (near + far), abs(far - near)  # the slab the union gains
-        if res.fits:
-            a = mid
-        else:  # the sample ζ lies in every cylinder centred between ζ ∓ h/2 and b
-            b = a + sign * min(max(sign * (float(res.worst_point[2]) - sign * half - a), 0.0),
-                               abs(mid - a))
+        steps = [mid]  # the ends the bisection reaches while every check fits
+        while len(steps) <= AHEAD and open_(steps[-1]):
+            steps.append(0.5 * (steps[-1] + b))
+        starts = [a, *steps[:-1]]
+        results = yield [slab(s, e) for s, e in zip(starts, steps, strict=True)]
+        for start, end, res in zip(starts, steps, results, strict=True):
+            if res.fits:
+                a = end
+                continue
+            # the sample ζ lies in every cylinder centred between ζ ∓ h/2 and b
+            b = start + sign * min(max(sign * (float(res.worst_point[2]) - sign * half - start),
+                                       0.0), abs(end - start))
             bad, beyond = b + sign * half, res
+            break
         mid = None
     return a, bad, beyond
 
@@ -95,12 +116,12 @@ def _extend(a: float, bad: float, beyond: CylinderCheck, guess: float | None, si
 def _together(check_many: CheckMany, ends: list, first: list) -> list:
     """Run the generators ``ends`` of :func:`_extend` side by side.
 
-    Each has asked for its first slab already; ``first`` holds their checks. Each round, the
+    Each has asked for its first slabs already; ``first`` holds their checks. Each round, the
     slabs they ask for next are checked in one call. Returns what each returns, in order.
     """
     asked, done = {}, {}
 
-    def step(i: int, res: CylinderCheck | None) -> None:
+    def step(i: int, res: list[CylinderCheck] | None) -> None:
         try:
             asked[i] = ends[i].send(res)
         except StopIteration as stop:
@@ -111,7 +132,9 @@ def _together(check_many: CheckMany, ends: list, first: list) -> list:
         step(i, res)
     while asked:
         order = list(asked)
-        for i, res in zip(order, check_many([asked[i] for i in order]), strict=True):
+        flat = check_many([s for i in order for s in asked[i]])
+        for i in order:
+            res, flat = flat[:len(asked[i])], flat[len(asked[i]):]
             step(i, res)
     return [done[i] for i in range(len(ends))]
 
@@ -120,7 +143,7 @@ def _explore(check_many: CheckMany, run: Run, out: Bands, height: float,
              resolution: float) -> list[Run]:
     """Test a run by its middle cylinder; record the band it holds; return the runs left.
 
-    The first slab of each end (which does not depend on the middle cylinder's check) is
+    The first slabs of each end (which do not depend on the middle cylinder's check) are
     checked with it, in the same call: wasted when the middle cylinder does not fit.
     """
     centre = 0.5 * (run.lo + run.hi)
@@ -133,7 +156,11 @@ def _explore(check_many: CheckMany, run: Run, out: Bands, height: float,
             asks.append(next(end))
         except StopIteration as stop:  # already within resolution of its violation
             done[i] = stop.value
-    res, *first = check_many([(centre, height)] + asks)
+    res, *flat = check_many([(centre, height)] + [s for ask in asks for s in ask])
+    first = []
+    for ask in asks:
+        first.append(flat[:len(ask)])
+        flat = flat[len(ask):]
     if not res.fits:
         zeta = float(res.worst_point[2])
         out.failed.append(res)
@@ -167,9 +194,11 @@ def search(check: Check | None, runs: list[Run], *, height: float, resolution: f
 
     The band ends are rounded inward to ``resolution`` (:func:`round_inward`). ``bar``: a
     tqdm bar counting the runs tested. The two ends of a band grow side by side: each
-    round's two slabs go to ``check_many`` in one call when it is given (the same checks,
-    fewer calls), else to ``check`` one by one (None when ``check_many`` is given); their first
-    slabs go with the run's middle cylinder (wasted when it does not fit).
+    round's slabs go to ``check_many`` in one call when it is given (the same checks, fewer
+    calls), else to ``check`` one by one (None when ``check_many`` is given); their first
+    slabs go with the run's middle cylinder (wasted when it does not fit). Each end's round
+    also checks the :data:`AHEAD` slabs its bisection would ask for next were every check
+    to fit (wasted after the first that does not): the same bands in fewer rounds.
     """
     if check_many is None:
         if check is None:

@@ -153,34 +153,30 @@ def check_cylinders(robot, prob: Problem, cylinders, *, radius: float = DESIRED_
     through only the k open cells of smallest box ratio a level. A dive that meets a
     violation, or a cell of the finest size it cannot certify, is the check: the full
     refinement would split the same cells down to it, so the cylinder does not fit (its
-    worst sample is the dive's). Otherwise the cylinder is checked in full. Cheap where a
-    check is likely to fail (a band end's last slabs), wasted where it fits.
+    worst sample is the dive's). Otherwise the cylinder is checked in full, from the level
+    after its dive ended, in step with the others. Cheap where a check is likely to fail (a
+    band end's last slabs), wasted where it fits.
     """
-    def refine(dives) -> list[_Cells]:
-        states = [_Cells(float(d), *cylinder_cells(d, radius, h, coarse), dive=k)
-                  for (d, h), k in zip(cylinders, dives, strict=True)]
-        while live := [c for c in states if c.result is None and len(c.centres)]:
-            _level(prob, live, radius, finest)
-        for c in states:
-            if c.result is None and c.unresolved:  # not verified: the worst cell may violate
-                c.finish(False)
-        return states
+    def cells(depth: float, height: float, k: int = 0) -> _Cells:
+        return _Cells(float(depth), *cylinder_cells(depth, radius, height, coarse), dive=k)
 
     dives = [dive] * len(cylinders) if isinstance(dive, int) else list(dive)
-    if any(dives):
-        dived = refine(dives)
-        keep = [i for i, c in enumerate(dived) if c.result is None]
-        cylinders = [cylinders[i] for i in keep]
-    states = refine([0] * len(cylinders))
+    states = [cells(d, h, k) for (d, h), k in zip(cylinders, dives, strict=True)]
+    # the dives and the full refinements go level by level together; a dive that ends
+    # undecided starts its cylinder's full refinement at the next level
+    while live := [c for c in states if c.result is None and len(c.centres)]:
+        _level(prob, live, radius, finest)
+        for i, c in enumerate(states):
+            if c.dive and c.result is None and not len(c.centres) and not c.unresolved:
+                states[i] = cells(*cylinders[i])
+    for c in states:
+        if c.result is None and c.unresolved:  # not verified: the worst cell may violate
+            c.finish(False)
     if collision:
         _collide(robot, prob, [c for c in states if c.result is None and c.checked])
     for c in states:
         if c.result is None:
             c.finish(True)
-    if any(dives):
-        for i, c in zip(keep, states, strict=True):
-            dived[i] = c
-        states = dived
     return [c.result for c in states]
 
 

@@ -192,12 +192,6 @@ class Evaluation:
         return np.array(CONSTRAINTS)[self.binding]
 
 
-def _per_constraint(per_measure: np.ndarray) -> np.ndarray:
-    """Rows of :func:`point_measures` repeated into the rows of :func:`raw_margins`."""
-    return np.concatenate([np.repeat(per_measure[:N_JOINTS], 2, axis=0),
-                           per_measure[[PARALLEL, WRIST]]])
-
-
 def moved_points(pts: np.ndarray) -> np.ndarray:
     """Points (3, n) moved by FD_STEP along x, then y, then z: (3, 3n), for one call."""
     n = pts.shape[1]
@@ -219,11 +213,11 @@ def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool,
         diff[_ROLL_ROWS] = kin.wrap(diff[_ROLL_ROWS])  # a jump of 2π is not motion
         norm = np.sqrt(np.einsum("mkn,mkn->mn", diff, diff)) / FD_STEP
         m0 = raw_margins(prob, v0)
-        dist = _first_order(m0, _per_constraint(norm))
+        dist = _first_order(m0, norm)
         box = None
         if half is not None:  # Σ_i |∂v/∂x_i| h_i per measure: how far the box's corners go
             reach = np.einsum("mkn,kn->mn", np.abs(diff), half) / FD_STEP
-            box = _first_order(m0, _per_constraint(reach)).min(axis=0, initial=np.inf)
+            box = _first_order(m0, reach).min(axis=0, initial=np.inf)
     clearance, binding = column_min(dist)
     reachable = (m0[JOINT_ROWS] >= 0).all(axis=0)
     return (clearance, binding.astype(np.int16), reachable,
@@ -232,8 +226,17 @@ def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool,
 
 
 def _first_order(margins: np.ndarray, rate: np.ndarray) -> np.ndarray:
-    """First-order distances margins / rate (NaN margins -inf, 0/0 +inf)."""
-    out = margins / rate
+    """First-order distances margins / rate (NaN margins -inf, 0/0 +inf).
+
+    ``margins``: rows of :func:`raw_margins`; ``rate``: rows of :func:`point_measures` (a
+    joint's two bounds share its rate).
+    """
+    n = margins.shape[1]
+    out = np.empty(margins.shape)  # C order: the views below write into it
+    np.divide(margins[JOINT_ROWS].reshape(N_JOINTS, 2, n), rate[:N_JOINTS, None],
+              out=out[JOINT_ROWS].reshape(N_JOINTS, 2, n))
+    np.divide(margins[PARALLEL_ROW:WRIST_ROW + 1], rate[PARALLEL:WRIST + 1],
+              out=out[PARALLEL_ROW:WRIST_ROW + 1])
     out[~np.isfinite(margins)] = -np.inf  # NaN joint values: outside every range
     out[np.isnan(out)] = np.inf  # 0/0: a constraint the point does not move
     return out

@@ -22,6 +22,7 @@ coordinates, with the legs held).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -68,16 +69,19 @@ class Compliance:
 
     Attributes:
         C: (N, 6, 6) Cartesian compliance [m/N, m/(N·m), rad/N, rad/(N·m)].
-        K: (N, 6, 6) Cartesian stiffness C⁻¹.
         parts: the compliance of each element family ("legs", "wrist", "central"), (N, 6, 6).
         loads: the element loads per unit wrench B (N, 9, 6): 3 leg forces, 3 wrist torques,
             (α, β, μ) of the central axis.
     """
 
     C: np.ndarray
-    K: np.ndarray
     parts: dict[str, np.ndarray]
     loads: np.ndarray
+
+    @functools.cached_property
+    def K(self) -> np.ndarray:
+        """(N, 6, 6) Cartesian stiffness C⁻¹ (computed when first asked for)."""
+        return np.linalg.inv(self.C)
 
     def deflection(self, wrench: np.ndarray) -> np.ndarray:
         """Tool deflection δξ = C w (N, 6): TCP displacement [m] and rotation [rad]."""
@@ -130,7 +134,7 @@ def compliance(g: Geometry, joints: np.ndarray, materials: Materials) -> Complia
     for name, sl in (("legs", slice(0, 3)), ("wrist", slice(3, 6)), ("central", slice(6, 9))):
         parts[name] = np.swapaxes(b[:, sl], 1, 2) @ ce[:, sl, sl] @ b[:, sl]  # B_eᵀ C_e B_e
     c = parts["legs"] + parts["wrist"] + parts["central"]
-    return Compliance(c, np.linalg.inv(c), parts, b)
+    return Compliance(c, parts, b)
 
 
 def deformed_tool_pose(g: Geometry, joints: np.ndarray, deformation: np.ndarray,

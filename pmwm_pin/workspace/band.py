@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from itertools import accumulate
 
 from .cylinder import CylinderCheck
 
@@ -132,11 +133,20 @@ def _together(check_many: CheckMany, ends: list, first: list) -> list:
         step(i, res)
     while asked:
         order = list(asked)
-        flat = check_many([s for i in order for s in asked[i]])
-        for i in order:
-            res, flat = flat[:len(asked[i])], flat[len(asked[i]):]
+        _, results = _check_asks(check_many, [asked[i] for i in order])
+        for i, res in zip(order, results, strict=True):
             step(i, res)
     return [done[i] for i in range(len(ends))]
+
+
+def _check_asks(check_many: CheckMany, asks: list[list], head: tuple = ()) -> tuple:
+    """Check the cylinders ``head`` and every slab of ``asks`` (lists) in one call.
+
+    Returns the checks of ``head``, and those of ``asks`` as lists of the same lengths.
+    """
+    flat = check_many([*head, *(slab for ask in asks for slab in ask)])
+    cut = list(accumulate([len(head)] + [len(ask) for ask in asks]))
+    return flat[:len(head)], [flat[a:b] for a, b in zip(cut[:-1], cut[1:], strict=True)]
 
 
 def _explore(check_many: CheckMany, run: Run, out: Bands, height: float,
@@ -156,11 +166,7 @@ def _explore(check_many: CheckMany, run: Run, out: Bands, height: float,
             asks.append(next(end))
         except StopIteration as stop:  # already within resolution of its violation
             done[i] = stop.value
-    res, *flat = check_many([(centre, height)] + [s for ask in asks for s in ask])
-    first = []
-    for ask in asks:
-        first.append(flat[:len(ask)])
-        flat = flat[len(ask):]
+    (res,), first = _check_asks(check_many, asks, ((centre, height),))
     if not res.fits:
         zeta = float(res.worst_point[2])
         out.failed.append(res)

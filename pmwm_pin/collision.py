@@ -8,6 +8,7 @@ closure) are removed. Distances are in metres.
 
 from __future__ import annotations
 
+import math
 import os
 import weakref
 from dataclasses import dataclass
@@ -138,7 +139,8 @@ def _pool(robot, threads: int):
 BOUND_GUARD = 1e-9
 
 
-def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
+def min_distance(robot, q: np.ndarray, *,
+                 below: float = math.inf) -> tuple[float, tuple[str, str] | None]:
     """Smallest distance between active pairs over configurations q (N, nq) [m], and its pair.
 
     coal's distance of every pair at every configuration, but for what cannot be the
@@ -147,6 +149,11 @@ def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
     above that distance and above zero at every configuration is left out, and the others
     are measured configuration by configuration in the order of their smallest bound, until
     that bound passes the nearest distance found (ties go to the first configuration).
+
+    ``below`` [m]: only a distance below it is wanted (the design search, whose margin is
+    the smallest of several): bounds at or above it clear pairs and configurations too. The
+    answer is the same wherever the nearest distance is below ``below``; elsewhere it is
+    ``(inf, None)``: no pair comes nearer than ``below``.
     """
     from .proximity import bodies_of
 
@@ -157,7 +164,7 @@ def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
     order, bound = range(len(q)), None
     if bodies is not None and len(q) > 1:
         k = pin.computeDistances(model, data, geom, gdata, q[0])
-        upper = max(float(gdata.distanceResults[k].min_distance), 0.0) + BOUND_GUARD
+        upper = max(min(float(gdata.distanceResults[k].min_distance), below), 0.0) + BOUND_GUARD
         placed = bodies.placements(q)
         # a pair stays unless a bound clears it everywhere (a NaN bound clears nothing)
         keep = ~(bodies.sphere_bounds(placed).min(axis=1) >= upper)
@@ -172,9 +179,9 @@ def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
         bound = lower[keep[near]].min(axis=0) if k in near else np.full(len(q), -np.inf)
         bound[np.isnan(bound)] = -np.inf
         order = np.argsort(bound, kind="stable")
-    best, at, pair = np.inf, -1, ("", "")
+    best, at, pair = np.inf, -1, None
     for n in order:
-        if bound is not None and bound[n] >= max(best, 0.0) + BOUND_GUARD:
+        if bound is not None and bound[n] >= max(min(best, below), 0.0) + BOUND_GUARD:
             break  # every configuration left is farther apart than the nearest found
         k = pin.computeDistances(model, data, geom, gdata, q[n])  # the closest pair's index
         d = gdata.distanceResults[k].min_distance
@@ -182,4 +189,4 @@ def min_distance(robot, q: np.ndarray) -> tuple[float, tuple[str, str]]:
             cp = geom.collisionPairs[k]
             best, at, pair = float(d), int(n), (link_of(model, geom, cp.first),
                                                 link_of(model, geom, cp.second))
-    return best, pair
+    return (best, pair) if best < below else (math.inf, None)

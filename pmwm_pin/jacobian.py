@@ -13,7 +13,8 @@ axis s through r, [s; 0] for a prismatic joint along s (:func:`motor_vectors`, g
 - ``O4J_c`` (eq. 6-7): the motor vectors of θ1, θ2, θ3 at O4 (platform twist at O4).
 - ``O4J_i`` (eq. 8): the motor vectors of the six joints of leg i at O4; the platform twist is
   also ``O4J_i`` times the leg's joint rates, so the slide rate is ``S_i3 · V_O4`` with
-  ``S_i3`` the slide row of ``O4J_i⁻¹`` (eq. 9).
+  ``S_i3`` the slide row of ``O4J_i⁻¹`` (eq. 9): the leg's line ``[u_i; (P_i - O4) × u_i]``
+  (:func:`slide_rows`; the tests check it against the inverse).
 - ``A`` (6×21) places the ``S_i3`` rows and the wrist identity, ``B`` (21×6) stacks ``O4J_c``
   three times beside the wrist identity, and ``J = A B J_c⁻¹`` (eq. 10-11).
 
@@ -37,6 +38,7 @@ smallest singular values and condition numbers are dimensionless.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -64,6 +66,39 @@ def rot(axis: int, t: np.ndarray) -> np.ndarray:
     out[..., i, j] = -s
     out[..., j, i] = s
     return out
+
+
+def sigma_min_3x3(k: Sequence) -> np.ndarray:
+    """Smallest singular value of 3×3 matrices given by their 9 entries (row-major arrays).
+
+    The largest eigenvalue λ1 of the Gram matrix A = KᵀK comes from the trigonometric solution
+    of its characteristic cubic (accurate to rounding relative to λ1); the other two solve
+    λ2 + λ3 = tr A - λ1, λ2 λ3 = det(K)² / λ1, and σ_min = |det K| / √(λ1 λ2). Vectorised,
+    no SVD. Error: rounding of σ_max, of σ_min times (σ_max / σ_mid)², and a relative 3e-8
+    when σ_mid ≈ σ_min; so it stays accurate when K is nearly singular.
+    """
+    k00, k01, k02, k10, k11, k12, k20, k21, k22 = k
+    a00 = k00 * k00 + k10 * k10 + k20 * k20
+    a11 = k01 * k01 + k11 * k11 + k21 * k21
+    a22 = k02 * k02 + k12 * k12 + k22 * k22
+    a01 = k00 * k01 + k10 * k11 + k20 * k21
+    a02 = k00 * k02 + k10 * k12 + k20 * k22
+    a12 = k01 * k02 + k11 * k12 + k21 * k22
+    q = (a00 + a11 + a22) / 3.0
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)
+    p = np.sqrt(p2 / 6.0)
+    det_b = (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+             + a02 * (a01 * a12 - b11 * a02))
+    det_k = (k00 * (k11 * k22 - k12 * k21) - k01 * (k10 * k22 - k12 * k20)
+             + k02 * (k10 * k21 - k11 * k20))
+    with np.errstate(all="ignore"):
+        r = np.where(p > 0, np.clip(det_b / (2.0 * p * p * p), -1.0, 1.0), 0.0)
+        l1 = q + 2.0 * p * np.cos(np.arccos(r) / 3.0)
+        rest = np.maximum(3.0 * q - l1, 0.0)  # λ2 + λ3
+        prod = det_k * det_k / l1  # λ2 λ3
+        l2 = 0.5 * (rest + np.sqrt(np.maximum(rest * rest - 4.0 * prod, 0.0)))
+        return np.where(l1 * l2 > 0, np.abs(det_k) / np.sqrt(l1 * l2), 0.0)
 
 
 # ---------------------------------------------------------------------------- motor vectors
@@ -161,23 +196,63 @@ class PaperJacobian:
     Attributes:
         J_c: (N, 6, 6) central axis and wrist motor vectors at O6, ξ = J_c ṡ.
         O4J_c: (N, 6, 3) motor vectors of θ1, θ2, θ3 at O4.
-        O4J_legs: (N, 3, 6, 6) motor vectors of each leg's joints at O4.
-        S: (N, 3, 6) slide rows S_i3 of O4J_i⁻¹.
-        A: (N, 6, 21) and B: (N, 21, 6) as in eq. (10).
+        S: (N, 3, 6) slide rows S_i3 of O4J_i⁻¹ (:func:`slide_rows`).
         K: (N, 3, 3) = [S_i3 O4J_c]: leg rates from central-axis rates.
+        chains: the configurations' :func:`chains`.
+
+    ``O4J_legs`` (N, 3, 6, 6), the motor vectors of each leg's joints at O4, and ``A``
+    (N, 6, 21) and ``B`` (N, 21, 6) of eq. (10) are computed when first asked for (statics
+    and stiffness need only J_c and K).
     """
 
     J_c: np.ndarray
     O4J_c: np.ndarray
-    O4J_legs: np.ndarray
     S: np.ndarray
-    A: np.ndarray
-    B: np.ndarray
     K: np.ndarray
+    chains: Chains
+
+    @functools.cached_property
+    def O4J_legs(self) -> np.ndarray:
+        """(N, 3, 6, 6) motor vectors of each leg's joints at O4, eq. (8)."""
+        c = self.chains
+        return np.stack([motor_vectors(LEG_KINDS, c.leg_axes[:, i], c.leg_points[:, i], c.o4)
+                         for i in range(3)], axis=1)
+
+    @functools.cached_property
+    def A(self) -> np.ndarray:
+        """(N, 6, 21): the slide rows S_i3 and the wrist identity, eq. (10)."""
+        a = np.zeros((len(self.S), 6, 21))
+        for i in range(3):
+            a[:, i, 6 * i: 6 * i + 6] = self.S[:, i]
+        a[:, 3:, 18:] = np.eye(3)
+        return a
+
+    @functools.cached_property
+    def B(self) -> np.ndarray:
+        """(N, 21, 6): O4J_c three times beside the wrist identity, eq. (10)."""
+        b = np.zeros((len(self.S), 21, 6))
+        for i in range(3):
+            b[:, 6 * i: 6 * i + 6, :3] = self.O4J_c
+        b[:, 18:, 3:] = np.eye(3)
+        return b
 
 
 CENTRAL_KINDS = ("R", "R", "P", "R", "R", "R")
 LEG_KINDS = ("R", "R", "R", "P", "R", "R")
+
+
+def slide_rows(c: Chains) -> np.ndarray:
+    """S_i3 (N, 3, 6): the slide rows of O4J_i⁻¹, eq. (9), in closed form.
+
+    ``S_i3 = [u_i; (P_i - O4) × u_i]`` with P_i = B_i + l_i u_i, so that ``S_i3 · [v_O4; ω] = u_i · v_Pi``: the
+    slide rate is the speed of P_i along the leg. It is the row of O4J_i⁻¹ because it
+    annihilates the motor vectors of the five other joints of the leg (the spherical
+    joint's axes pass through B_i and the universal joint's through P_i, so each moves
+    P_i across u_i or not at all) and gives u_i · u_i = 1 for the slide; it stays finite
+    where O4J_i itself is singular (a spherical joint at its gimbal lock).
+    """
+    u, p = c.leg_dirs, c.leg_points[:, :, 4]  # P_i = B_i + l_i u_i, the leg's own
+    return np.concatenate([u, np.cross(p - c.o4[:, None, :], u)], axis=2)
 
 
 def paper_matrices(g: Geometry, joints: np.ndarray, c: Chains | None = None) -> PaperJacobian:
@@ -186,25 +261,10 @@ def paper_matrices(g: Geometry, joints: np.ndarray, c: Chains | None = None) -> 
     ``c``: their :func:`chains`, when known.
     """
     c = chains(g, joints) if c is None else c
-    n = len(c.o3)
     j_c = motor_vectors(CENTRAL_KINDS, c.central_axes, c.central_points, c.o6)
     o4j_c = motor_vectors(CENTRAL_KINDS[:3], c.central_axes[:, :3], c.central_points[:, :3], c.o4)
-    legs = np.stack([motor_vectors(LEG_KINDS, c.leg_axes[:, i], c.leg_points[:, i], c.o4)
-                     for i in range(3)], axis=1)
-    # S_i3 = row SLIDE_ROW of O4J_i⁻¹:  O4J_iᵀ S_i3ᵀ = e_slide
-    e = np.zeros((n, 3, 6, 1))
-    e[:, :, SLIDE_ROW, 0] = 1.0
-    with np.errstate(all="ignore"):
-        s = np.linalg.solve(np.swapaxes(legs, -1, -2), e)[..., 0]
-    a = np.zeros((n, 6, 21))
-    b = np.zeros((n, 21, 6))
-    for i in range(3):
-        a[:, i, 6 * i: 6 * i + 6] = s[:, i]
-        b[:, 6 * i: 6 * i + 6, :3] = o4j_c
-    a[:, 3:, 18:] = np.eye(3)
-    b[:, 18:, 3:] = np.eye(3)
-    k = np.einsum("nik,nkj->nij", s, o4j_c)
-    return PaperJacobian(j_c, o4j_c, legs, s, a, b, k)
+    s = slide_rows(c)
+    return PaperJacobian(j_c, o4j_c, s, np.einsum("nik,nkj->nij", s, o4j_c), c)
 
 
 def paper_jacobian(g: Geometry, joints: np.ndarray, *, length: float | None = None,

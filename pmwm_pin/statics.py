@@ -23,7 +23,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .exceptions import SingularConfiguration
-from .jacobian import SINGULAR_TOL, Chains, characteristic_length, paper_matrices, scaled
+from .jacobian import (
+    SINGULAR_TOL,
+    Chains,
+    characteristic_length,
+    paper_matrices,
+    scaled,
+    sigma_min_3x3,
+)
 from .kinematics import Geometry
 from .validation import finite_result, real_array
 
@@ -81,8 +88,15 @@ def tool_wrench(g: Geometry, joints: np.ndarray, tau: np.ndarray, *,
 
 
 def _require_regular(matrices: np.ndarray, kind: str, tol: float) -> None:
-    """Raise :class:`SingularConfiguration` for the first scaled matrix with σ_min < ``tol``."""
-    smin = np.linalg.svd(matrices, compute_uv=False)[:, -1]
+    """Raise :class:`SingularConfiguration` for the first scaled matrix with σ_min < ``tol``.
+
+    σ_min of 3×3 matrices in closed form (:func:`~pmwm_pin.jacobian.sigma_min_3x3`), of
+    others by SVD.
+    """
+    if matrices.shape[1:] == (3, 3):
+        smin = sigma_min_3x3([matrices[:, i, j] for i in range(3) for j in range(3)])
+    else:
+        smin = np.linalg.svd(matrices, compute_uv=False)[:, -1]
     bad = ~(smin >= tol)
     if bad.any():
         raise SingularConfiguration(float(smin[int(np.argmax(bad))]), kind)

@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pmwm_pin import InvalidInput, SingularConfiguration
-from pmwm_pin.jacobian import motor_vectors, paper_matrices
+from pmwm_pin.jacobian import chains, motor_vectors, paper_matrices, slide_rows
 from pmwm_pin.kinematics import COLUMN
 
 SETTINGS = settings(max_examples=25, deadline=None,
@@ -82,6 +82,28 @@ def test_the_paper_matrices_have_the_shapes_of_eq_10(robots):
         assert np.allclose(m.S[0, i], np.linalg.inv(m.O4J_legs[0, i])[3], atol=1e-12)
     # J = A B J_c⁻¹
     assert np.allclose(robot.jacobian(robot.q0), ab @ np.linalg.inv(m.J_c[0]), atol=1e-12)
+
+
+def test_slide_rows_are_the_slide_rows_of_the_leg_inverses(robots, random_configurations):
+    """S_i3 O4J_i = e_slide at random configurations (the closed form is the inverse's row);
+    at a spherical joint's gimbal lock, where O4J_i is singular, S_i3 still gives the
+    slide rate of the platform twist."""
+    robot = robots["III"]
+    q = np.array(random_configurations(robot, np.random.default_rng(8), 40))
+    m = paper_matrices(robot.geometry, robot.joints_from_q(q))
+    unit = np.zeros(6)
+    unit[3] = 1.0
+    got = np.einsum("nik,nikj->nij", m.S, m.O4J_legs)
+    assert np.abs(got - unit).max() < 1e-12
+    # a leg along its sy = 90° lock: the slide rate is still u · v_P
+    j = robot.joints_from_q(q[:1]).copy()
+    j[0, COLUMN["leg1_sy"]] = math.pi / 2
+    c = chains(robot.geometry, j)
+    legs = paper_matrices(robot.geometry, j, c).O4J_legs[0, 0]
+    assert np.linalg.matrix_rank(legs, tol=1e-9) < 6
+    rates = np.random.default_rng(2).normal(size=6)
+    twist = legs @ rates  # the platform twist at O4 the leg's joint rates give
+    assert slide_rows(c)[0, 0] @ twist == pytest.approx(rates[3], abs=1e-12)
 
 
 @SETTINGS

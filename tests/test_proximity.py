@@ -1,5 +1,7 @@
 """Distance bounds of the collision bodies: numpy placements vs Pinocchio, bounds vs coal."""
 
+import math
+
 import coal
 import numpy as np
 import pinocchio as pin
@@ -95,6 +97,17 @@ def test_min_distance_equals_every_pair_by_coal(robots, case, random_configurati
     extreme = extreme_configurations(robot, 60, 2)
     for q in (apart, extreme, np.vstack([apart[:30], extreme[:5]]), apart[:1]):
         assert collision.min_distance(robot, q) == exhaustive_min_distance(robot, q)
+
+
+def test_min_distance_below_a_cap_is_exact_or_nothing(robots, random_configurations):
+    """``below``: the nearest distance when it is below the cap, else (inf, None)."""
+    robot = robots["II"]
+    q = np.array(random_configurations(robot, np.random.default_rng(5), 60))
+    exact = exhaustive_min_distance(robot, q)
+    for below in (exact[0] * (1 + 1e-9), exact[0] + 0.01, 1.0, math.inf):
+        assert collision.min_distance(robot, q, below=below) == exact
+    for below in (exact[0], exact[0] * (1 - 1e-9), exact[0] / 2, 0.0, -1.0):
+        assert collision.min_distance(robot, q, below=below) == (math.inf, None)
 
 
 def test_unbounded_bodies_fall_back_to_every_pair(robots):

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pmwm_pin import InvalidInput, SingularConfiguration
+from pmwm_pin import InvalidInput, SingularConfiguration, statics
 from pmwm_pin.kinematics import ACTUATED_COLUMNS
 from pmwm_pin.task import WORKING_FORCE, working_wrench
 
@@ -96,6 +96,19 @@ def test_singular_configurations_are_reported(robots):
     assert np.isfinite(tau).all()
     with pytest.raises(SingularConfiguration, match="serial"):
         robot.tool_wrench(home, tau)
+
+
+def test_singular_leg_rate_matrices_are_reported_with_their_sigma_min():
+    """The 3×3 check (closed-form σ_min) names the first singular matrix, as SVD would."""
+    rng = np.random.default_rng(6)
+    k = rng.normal(size=(5, 3, 3))
+    k[3, :, 2] = k[3, :, 0] - 2 * k[3, :, 1] + 1e-11 * rng.normal(size=3)  # nearly rank 2
+    k[4, :, 2] = k[4, :, 0] + k[4, :, 1]  # rank 2, later
+    with pytest.raises(SingularConfiguration, match="parallel") as err:
+        statics._require_regular(k, "parallel", 1e-9)
+    assert err.value.sigma_min == pytest.approx(np.linalg.svd(k[3], compute_uv=False)[-1],
+                                                rel=1e-3)
+    statics._require_regular(k[:3], "parallel", 1e-9)  # regular ones: nothing raised
 
 
 def test_bad_wrench_is_rejected(robots):

@@ -185,6 +185,19 @@ def test_desired_fit_matches_the_paper(fits, robots):
 
 
 @pytest.mark.parametrize("case", ["II", "III"])
+def test_smallest_margin_only_keeps_the_smallest_margin(robots, fits, case):
+    """The design search's fit: the same smallest margin and binding constraint; the
+    self-collision entry only where it is that smallest margin."""
+    full = fits[case].margins()
+    fit = ws.desired_fit(robots[case], smallest_margin=True)
+    smallest = fit.margins()
+    assert (fit.depth_band, fit.working_depth) == (fits[case].depth_band, fits[case].working_depth)
+    assert next(iter(smallest.items())) == next(iter(full.items()))
+    assert smallest == {k: v for k, v in full.items()
+                        if k != "self-collision" or k == next(iter(full))}
+
+
+@pytest.mark.parametrize("case", ["II", "III"])
 def test_band_ends_are_confirmed_by_brute_force(robots, fits, case):
     """The band is conservative: at its very ends a dense fixed grid finds no violation (the
     old band's end for II, 1360.0 mm, held one of 0.17 mm on the rim); 3 mm outside it finds

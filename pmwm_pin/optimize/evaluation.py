@@ -98,7 +98,7 @@ def _evaluate(design: Design, settings: EvaluationSettings, reference: bool) -> 
     robot = Robot(design, q0="reference") if reference else \
         Robot(design, q0="reference", template=_template())
     fit = desired_fit(robot, resolution=settings.resolution, scan_step=settings.scan_step,
-                      collision=settings.collision, explain=False)
+                      collision=settings.collision, explain=False, smallest_margin=True)
     if not fit.meets:
         best = fit.limits[0]
         miss = -best.clearance if math.isfinite(best.clearance) else NO_DISTANCE

@@ -43,7 +43,8 @@ class DesiredFit:
         resolution: resolution of the band ends [m].
         working: the check at the working depth (margins per constraint), or None; its
             self-collision entry is the smallest body distance there (coal's collision test
-            is not repeated on its samples: the band's checks sampled that volume).
+            is not repeated on its samples: the band's checks sampled that volume; with
+            ``smallest_margin``, only where it is the smallest margin).
         limits: the checks just outside the band ends (what stops it), or the best failing
             check when the cylinder never fits.
         radius, height: the cylinder [m].
@@ -129,7 +130,7 @@ def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
                 height: float = DESIRED_HEIGHT, resolution: float = 0.001,
                 scan_step: float = 0.01, sigma_threshold: float = SIGMA_THRESHOLD,
                 collision: bool = True, progress: bool = False,
-                explain: bool = True) -> DesiredFit:
+                explain: bool = True, smallest_margin: bool = False) -> DesiredFit:
     """Find the bands of centre depths at which the desired cylinder fits.
 
     ``design_or_model``: a :class:`~pmwm_pin.model.PmwmModel`, a :class:`Design` or a case
@@ -147,6 +148,9 @@ def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
     or a cell of the finest size within reach of a boundary). When the cylinder fits
     nowhere, ``explain`` finds the depth where it misses least on fixed grids (otherwise the
     least violated depth among the checks is reported, which is cheaper).
+    ``smallest_margin``: only the smallest of the working margins is wanted (the design
+    search): self-collision's distance is then found only where it is below every other
+    margin, and left out of ``working.distances`` elsewhere (it is at least their smallest).
     """
     from tqdm import tqdm
 
@@ -180,21 +184,29 @@ def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
     working = check_cylinder(model, prob, mid, radius=radius, height=height,
                              finest=resolution, collision=False)
     if collision:
-        working.distances["self-collision"], working.collision_pair = \
-            _collision_distance(model, prob, mid, radius, height)
+        below = min(working.distances.values(), default=math.inf) if smallest_margin \
+            else math.inf
+        distance, pair = _collision_distance(model, prob, mid, radius, height, below)
+        if pair is not None:
+            working.distances["self-collision"], working.collision_pair = distance, pair
     return DesiredFit(True, widest, bands, mid, resolution, working, found.found[widest],
                       radius, height)
 
 
-def _collision_distance(model, prob: Problem, depth: float, radius: float,
-                        height: float) -> tuple[float, tuple[str, str]]:
-    """The smallest distance between active collision pairs over the cylinder, 40 mm samples."""
+def _collision_distance(model, prob: Problem, depth: float, radius: float, height: float,
+                        below: float) -> tuple[float, tuple[str, str] | None]:
+    """The smallest distance between active collision pairs over the cylinder, 40 mm samples.
+
+    ``(inf, None)`` when no pair comes nearer than ``below`` [m]
+    (:func:`~pmwm_pin.collision.min_distance`).
+    """
     from ..collision import min_distance
 
     cells, size = cylinder_cells(depth, radius, height, 0.04)
     _, samples = project_cells(cells, size, radius)
     return min_distance(model, platform_configurations(model, samples,
-                                                       tool_rotation=prob.tool_rotation))
+                                                       tool_rotation=prob.tool_rotation),
+                        below=below)
 
 
 def _model(design_or_model):

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import kinematics as kin
+from ..jacobian import sigma_min_3x3
 from ..kinematics import CHUNK, JOINT_NAMES, ArrayMath, Geometry
 from ..task import working_rotation
 
@@ -83,39 +84,6 @@ class Problem:
         rot = working_rotation() if tool_rotation is None else np.asarray(tool_rotation, float)
         return cls(robot.geometry, robot.lower.copy(), robot.upper.copy(), rot,
                    float(sigma_threshold))
-
-
-def sigma_min_3x3(k: Sequence) -> np.ndarray:
-    """Smallest singular value of 3×3 matrices given by their 9 entries (row-major arrays).
-
-    The largest eigenvalue λ1 of the Gram matrix A = KᵀK comes from the trigonometric solution
-    of its characteristic cubic (accurate to rounding relative to λ1); the other two solve
-    λ2 + λ3 = tr A - λ1, λ2 λ3 = det(K)² / λ1, and σ_min = |det K| / √(λ1 λ2). Vectorised,
-    no SVD. Error: rounding of σ_max, of σ_min times (σ_max / σ_mid)², and a relative 3e-8
-    when σ_mid ≈ σ_min; so it stays accurate when K is nearly singular.
-    """
-    k00, k01, k02, k10, k11, k12, k20, k21, k22 = k
-    a00 = k00 * k00 + k10 * k10 + k20 * k20
-    a11 = k01 * k01 + k11 * k11 + k21 * k21
-    a22 = k02 * k02 + k12 * k12 + k22 * k22
-    a01 = k00 * k01 + k10 * k11 + k20 * k21
-    a02 = k00 * k02 + k10 * k12 + k20 * k22
-    a12 = k01 * k02 + k11 * k12 + k21 * k22
-    q = (a00 + a11 + a22) / 3.0
-    b00, b11, b22 = a00 - q, a11 - q, a22 - q
-    p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)
-    p = np.sqrt(p2 / 6.0)
-    det_b = (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
-             + a02 * (a01 * a12 - b11 * a02))
-    det_k = (k00 * (k11 * k22 - k12 * k21) - k01 * (k10 * k22 - k12 * k20)
-             + k02 * (k10 * k21 - k11 * k20))
-    with np.errstate(all="ignore"):
-        r = np.where(p > 0, np.clip(det_b / (2.0 * p * p * p), -1.0, 1.0), 0.0)
-        l1 = q + 2.0 * p * np.cos(np.arccos(r) / 3.0)
-        rest = np.maximum(3.0 * q - l1, 0.0)  # λ2 + λ3
-        prod = det_k * det_k / l1  # λ2 λ3
-        l2 = 0.5 * (rest + np.sqrt(np.maximum(rest * rest - 4.0 * prod, 0.0)))
-        return np.where(l1 * l2 > 0, np.abs(det_k) / np.sqrt(l1 * l2), 0.0)
 
 
 def point_measures(prob: Problem, pts: np.ndarray) -> np.ndarray:

@@ -244,12 +244,13 @@ LEG_KINDS = ("R", "R", "R", "P", "R", "R")
 def slide_rows(c: Chains) -> np.ndarray:
     """S_i3 (N, 3, 6): the slide rows of O4J_i⁻¹, eq. (9), in closed form.
 
-    ``S_i3 = [u_i; (P_i - O4) × u_i]`` with P_i = B_i + l_i u_i, so that ``S_i3 · [v_O4; ω] = u_i · v_Pi``: the
-    slide rate is the speed of P_i along the leg. It is the row of O4J_i⁻¹ because it
-    annihilates the motor vectors of the five other joints of the leg (the spherical
-    joint's axes pass through B_i and the universal joint's through P_i, so each moves
-    P_i across u_i or not at all) and gives u_i · u_i = 1 for the slide; it stays finite
-    where O4J_i itself is singular (a spherical joint at its gimbal lock).
+    ``S_i3 = [u_i; (P_i - O4) × u_i]`` with P_i = B_i + l_i u_i, so that
+    ``S_i3 · [v_O4; ω] = u_i · v_Pi``: the slide rate is the speed of P_i along the leg.
+    It is the row of O4J_i⁻¹ because it annihilates the motor vectors of the five other
+    joints of the leg (the spherical joint's axes pass through B_i and the universal
+    joint's through P_i, so each moves P_i across u_i or not at all) and gives
+    u_i · u_i = 1 for the slide; it stays finite where O4J_i itself is singular (a
+    spherical joint at its gimbal lock).
     """
     u, p = c.leg_dirs, c.leg_points[:, :, 4]  # P_i = B_i + l_i u_i, the leg's own
     return np.concatenate([u, np.cross(p - c.o4[:, None, :], u)], axis=2)

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -129,8 +129,14 @@ class Chains:
     Attributes:
         r03: (N, 3, 3) platform rotations; o3, o4, o5, o6: (N, 3) points of the central axis.
         central_axes, central_points: (N, 6, 3) axes and points of θ1 … θ6.
-        leg_axes, leg_points: (N, 3 legs, 6, 3) axes and points of each leg's joints.
-        leg_dirs: (N, 3, 3) unit leg directions u_i; platform_points: (N, 3, 3) P_i in {0}.
+        leg_dirs: (N, 3, 3) unit leg directions u_i = Rz(φ_i) Rx(sx) Ry(sy) e_z;
+        leg_ends: (N, 3, 3) P_i = B_i + l_i u_i, the legs' own platform points;
+        platform_points: (N, 3, 3) P_i = O3 + R03 p_i in {0} (the same points when the
+            configuration is closed).
+        joints: (N, 24) the configurations.
+
+    ``leg_axes`` and ``leg_points`` (N, 3 legs, 6, 3), the axes and points of each leg's
+    joints, are computed when first asked for (only the leg motor vectors need them).
     """
 
     r03: np.ndarray
@@ -140,10 +146,37 @@ class Chains:
     o6: np.ndarray
     central_axes: np.ndarray
     central_points: np.ndarray
-    leg_axes: np.ndarray
-    leg_points: np.ndarray
     leg_dirs: np.ndarray
+    leg_ends: np.ndarray
     platform_points: np.ndarray
+    joints: np.ndarray = field(repr=False)
+    geometry: Geometry = field(repr=False)
+
+    @functools.cached_property
+    def _leg_frames(self) -> tuple[np.ndarray, np.ndarray]:
+        n, base = len(self.joints), self.geometry.base_points
+        leg_axes, leg_points = np.empty((n, 3, 6, 3)), np.empty((n, 3, 6, 3))
+        for i in range(3):
+            sx, sy, sz, _, ux, _ = (self.joints[:, COLUMN[f"leg{i + 1}_{k}"]] for k in LEG_JOINTS)
+            mount = rot(2, np.full(n, np.arctan2(self.geometry.sin_phi[i],
+                                                 self.geometry.cos_phi[i])))
+            a1 = mount @ rot(0, sx)
+            a3 = a1 @ rot(1, sy) @ rot(2, sz)
+            u, b, p = self.leg_dirs[:, i], np.broadcast_to(base[i], (n, 3)), self.leg_ends[:, i]
+            leg_axes[:, i] = np.stack([mount[:, :, 0], a1[:, :, 1], u, u, a3[:, :, 0],
+                                       (a3 @ rot(0, ux))[:, :, 1]], axis=1)
+            leg_points[:, i] = np.stack([b, b, b, b, p, p], axis=1)
+        return leg_axes, leg_points
+
+    @property
+    def leg_axes(self) -> np.ndarray:
+        """(N, 3, 6, 3) the axes of each leg's joints (sx, sy, sz, slide, ux, uy) in {0}."""
+        return self._leg_frames[0]
+
+    @property
+    def leg_points(self) -> np.ndarray:
+        """(N, 3, 6, 3) a point on each of those axes: B_i for the first four, P_i after."""
+        return self._leg_frames[1]
 
 
 def chains(g: Geometry, joints: np.ndarray) -> Chains:
@@ -165,27 +198,17 @@ def chains(g: Geometry, joints: np.ndarray) -> Chains:
     ex = np.broadcast_to([1.0, 0.0, 0.0], (n, 3))
     central_axes = np.stack([ex, rx1[:, :, 1], z3, z3, r04[:, :, 1], r06[:, :, 2]], axis=1)
     central_points = np.stack([zero, zero, o3, o4, o5, o5], axis=1)
-    leg_axes = np.empty((n, 3, 6, 3))
-    leg_points = np.empty((n, 3, 6, 3))
     dirs = np.empty((n, 3, 3))
-    base = g.base_points
-    for i in range(3):
-        sx, sy, sz, length, ux, uy = (j[:, COLUMN[f"leg{i + 1}_{k}"]] for k in LEG_JOINTS)
-        mount = rot(2, np.full(n, np.arctan2(g.sin_phi[i], g.cos_phi[i])))
-        a1 = mount @ rot(0, sx)
-        a2 = a1 @ rot(1, sy)
-        a3 = a2 @ rot(2, sz)
-        a4 = a3 @ rot(0, ux)
-        u = a2[:, :, 2]
-        dirs[:, i] = u
-        b = np.broadcast_to(base[i], (n, 3))
-        p = b + length[:, None] * u
-        leg_axes[:, i] = np.stack([mount[:, :, 0], a1[:, :, 1], u, u, a3[:, :, 0], a4[:, :, 1]],
-                                  axis=1)
-        leg_points[:, i] = np.stack([b, b, b, b, p, p], axis=1)
+    for i in range(3):  # Rx(sx) Ry(sy) e_z = (sin sy, -sin sx cos sy, cos sx cos sy), turned by φ_i
+        sx, sy = j[:, COLUMN[f"leg{i + 1}_sx"]], j[:, COLUMN[f"leg{i + 1}_sy"]]
+        a, b = np.sin(sy), -np.sin(sx) * np.cos(sy)
+        dirs[:, i, 0] = g.cos_phi[i] * a - g.sin_phi[i] * b
+        dirs[:, i, 1] = g.sin_phi[i] * a + g.cos_phi[i] * b
+        dirs[:, i, 2] = np.cos(sx) * np.cos(sy)
+    lengths = j[:, [COLUMN[f"leg{i}_slide"] for i in (1, 2, 3)]]
+    ends = g.base_points[None] + lengths[:, :, None] * dirs
     platform = o3[:, None, :] + np.einsum("nij,kj->nki", r03, g.platform_points)
-    return Chains(r03, o3, o4, o5, o6, central_axes, central_points, leg_axes, leg_points,
-                  dirs, platform)
+    return Chains(r03, o3, o4, o5, o6, central_axes, central_points, dirs, ends, platform, j, g)
 
 
 # ---------------------------------------------------------------------------- paper route
@@ -252,8 +275,8 @@ def slide_rows(c: Chains) -> np.ndarray:
     u_i · u_i = 1 for the slide; it stays finite where O4J_i itself is singular (a
     spherical joint at its gimbal lock).
     """
-    u, p = c.leg_dirs, c.leg_points[:, :, 4]  # P_i = B_i + l_i u_i, the leg's own
-    return np.concatenate([u, np.cross(p - c.o4[:, None, :], u)], axis=2)
+    u = c.leg_dirs
+    return np.concatenate([u, np.cross(c.leg_ends - c.o4[:, None, :], u)], axis=2)
 
 
 def paper_matrices(g: Geometry, joints: np.ndarray, c: Chains | None = None) -> PaperJacobian:

@@ -204,25 +204,27 @@ def _per_leg(rows: list) -> list:
     return [v for leg in rows for v in leg]
 
 
-def _legs(xp, g: Geometry, x3, y3, z3, t3) -> list:
+def _legs(xp, g: Geometry, x3, y3, z3, t3, rates: bool = False) -> list:
     """The 18 leg joint values (sx, sy, sz, slide, ux, uy per leg) of a platform placement.
 
     ``x3, y3, z3`` are the columns of R03 and ``t3 = |O0 O3|``, so ``O3 = t3 z3``.
+    ``rates``: also the 9 entries (row-major) of K = ∂(l1, l2, l3)/∂(θ1, θ2, θ3) from the
+    same leg vectors (:func:`_leg_gradients`' formulas, the same values bit for bit):
+    returns (joints, K).
     """
     rp, rb = g.r_P, g.r_B
     x0, x1, x2 = x3
     y0, y1, y2 = y3
     z0, z1, z2 = z3
     o0, o1, o2 = t3 * z0, t3 * z1, t3 * z2
-    out = []
+    out, k = [], []
     for cf, sf in _mounts(g, t3):
         # g0, g1: first two columns of R03 Rz(φ) (the platform frame at P_i); z3 is the third
         g00, g01, g02 = cf * x0 + sf * y0, cf * x1 + sf * y1, cf * x2 + sf * y2
         g10, g11, g12 = cf * y0 - sf * x0, cf * y1 - sf * x1, cf * y2 - sf * x2
         # leg vector B_i -> P_i in {0}, eq. (2)
-        vx = o0 + rp * g00 - rb * cf
-        vy = o1 + rp * g01 - rb * sf
-        vz = o2 + rp * g02
+        wx, wy, vz = o0 + rp * g00, o1 + rp * g01, o2 + rp * g02  # P_i
+        vx, vy = wx - rb * cf, wy - rb * sf
         length = xp.sqrt(vx * vx + vy * vy + vz * vz)
         inv = 1.0 / length
         # unit leg direction u in the mount frame Rz(φ_i)
@@ -240,7 +242,10 @@ def _legs(xp, g: Geometry, x3, y3, z3, t3) -> list:
         m22 = (vx * z0 + vy * z1 + vz * z2) * inv
         out.append([sx, sy, xp.arctan2(-m01, m11), length, xp.arcsin(m21),
                     xp.arctan2(-m20, m22)])
-    return _per_leg(out)
+        if rates:  # c·(e_x × P), c·((Rx e_y) × P), c·z3 over l, c = v
+            k.append([(vz * wy - vy * vz) * inv,
+                      (vx * (y1 * vz - y2 * wy) + vy * y2 * wx - vz * y1 * wx) * inv, m22])
+    return (_per_leg(out), _per_leg(k)) if rates else _per_leg(out)
 
 
 def _wrist(xp, r00, r01, r10, r11, r02, r12, r22, previous):
@@ -282,11 +287,13 @@ def axis_frame(xp, ax, ay, az):
             _axes(az / ryz, -ay / ryz, ryz / dist, ax / dist))
 
 
-def _along_axis(xp, g: Geometry, ax, ay, az, reach, r, previous) -> tuple[list, object]:
+def _along_axis(xp, g: Geometry, ax, ay, az, reach, r, previous,
+                rates: bool = False) -> tuple[list, object, list | None]:
     """All 24 joint values when the central axis points along (ax, ay, az) (any length).
 
     ``reach`` is |O0 O3| = θ3; ``r`` the 9 entries of R06 (row-major). Also returns whether
-    the wrist is singular (θ4 kept by the branch rule).
+    the wrist is singular (θ4 kept by the branch rule), and the entries of K when ``rates``
+    (else None; see :func:`_legs`).
     """
     t1, t2, (x3, y3, z3) = axis_frame(xp, ax, ay, az)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
@@ -298,7 +305,9 @@ def _along_axis(xp, g: Geometry, ax, ay, az, reach, r, previous) -> tuple[list, 
 
     *wrist, singular = _wrist(xp, dot(x3, c0), dot(x3, c1), dot(y3, c0), dot(y3, c1),
                               dot(x3, c2), dot(y3, c2), dot(z3, c2), previous)
-    return _legs(xp, g, x3, y3, z3, reach) + [t1, t2, reach, *wrist], singular
+    legs, k = _legs(xp, g, x3, y3, z3, reach, True) if rates else \
+        (_legs(xp, g, x3, y3, z3, reach), None)
+    return legs + [t1, t2, reach, *wrist], singular, k
 
 
 def _inverse(xp, g: Geometry, p, r, previous) -> tuple[list, object]:
@@ -309,13 +318,18 @@ def _inverse(xp, g: Geometry, p, r, previous) -> tuple[list, object]:
     o5x, o5y, o5z = p[0] - g.d6 * r[2], p[1] - g.d6 * r[5], p[2] - g.d6 * r[8]
     # θ3 < 0 when the wrist centre is too close to O0: the central_slide range flags it
     reach = xp.sqrt(o5x * o5x + o5y * o5y + o5z * o5z) - (g.d4 + g.d5)
-    return _along_axis(xp, g, o5x, o5y, o5z, reach, r, previous)
+    return _along_axis(xp, g, o5x, o5y, o5z, reach, r, previous)[:2]
 
 
-def platform_joints(xp, g: Geometry, o3, r) -> list:
-    """All 24 joint values with the platform centre at ``o3`` and the tool at R06 = ``r``."""
+def platform_joints(xp, g: Geometry, o3, r, *, rates: bool = False):
+    """All 24 joint values with the platform centre at ``o3`` and the tool at R06 = ``r``.
+
+    ``rates``: also the 9 entries (row-major) of K = ∂(l1, l2, l3)/∂(θ1, θ2, θ3) there,
+    units m/rad and 1, computed from the same leg vectors: returns (joints, K).
+    """
     reach = xp.sqrt(o3[0] * o3[0] + o3[1] * o3[1] + o3[2] * o3[2])
-    return _along_axis(xp, g, o3[0], o3[1], o3[2], reach, r, None)[0]
+    joints, _, k = _along_axis(xp, g, o3[0], o3[1], o3[2], reach, r, None, rates)
+    return (joints, k) if rates else joints
 
 
 def _leg_gradients(xp, g: Geometry, x3, y3, z3, t3) -> list:
@@ -338,15 +352,6 @@ def _leg_gradients(xp, g: Geometry, x3, y3, z3, t3) -> list:
                     cx * cx + cy * cy + cz * cz])
     flat = _per_leg(out)
     return [tuple(flat[4 * i:4 * i + 4]) for i in range(3)]
-
-
-def leg_rates(xp, g: Geometry, x3, y3, z3, t3) -> list:
-    """The 9 entries (row-major) of K = ∂(l1, l2, l3)/∂(θ1, θ2, θ3), units m/rad and 1."""
-    out = []
-    for a, b, c, sq in _leg_gradients(xp, g, x3, y3, z3, t3):
-        inv = 1.0 / xp.sqrt(sq)
-        out += [a * inv, b * inv, c * inv]
-    return out
 
 
 def _central_axis(xp, g: Geometry, lengths, theta, tol: float, max_iter: int):

@@ -9,7 +9,8 @@ axis (+z6), no moment. Efforts follow eq. (12) (:meth:`pmwm_pin.Robot.actuator_e
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -39,7 +40,10 @@ class ScrewMotion:
         joints: (N, 24) joint values in ``JOINT_NAMES`` order.
         wrench: (6,) the tool wrench on the work [N, N·m] at O6 in base axes.
         efforts: (N, 6) leg forces [N] (positive pushing) and wrist torques [N·m].
-        central: the wrench the central axis applies to the platform along the path.
+        robot: the robot it was computed for.
+
+    ``central``, the wrench the central axis applies to the platform along the path, is
+    computed when first asked for (the design search never asks).
     """
 
     points: np.ndarray
@@ -47,7 +51,12 @@ class ScrewMotion:
     joints: np.ndarray
     wrench: np.ndarray
     efforts: np.ndarray
-    central: CentralAxisWrench
+    robot: object = field(repr=False)
+
+    @functools.cached_property
+    def central(self) -> CentralAxisWrench:
+        """The wrench the central axis applies to the platform along the path."""
+        return self.robot.central_axis_wrench(self.q, self.wrench)
 
     @property
     def peak_leg_force(self) -> float:
@@ -96,8 +105,7 @@ def screw_motion(robot, depth: float, *, force: float = WORKING_FORCE,
     _require_reachable(robot, joints,
                        lambda k: f"screw motion sample {k} at O3 = {np.round(pts[k], 4).tolist()}")
     w = working_wrench(rot, force)
-    return ScrewMotion(pts, q, joints, w, robot.actuator_efforts(q, w),
-                       robot.central_axis_wrench(q, w))
+    return ScrewMotion(pts, q, joints, w, robot.actuator_efforts(q, w), robot)
 
 
 # ---------------------------------------------------------------------------- dynamics

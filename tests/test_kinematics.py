@@ -387,8 +387,12 @@ def test_three_legs_in_one_call_give_the_same_values_bit_for_bit(robots):
     np.testing.assert_allclose(floats, whole[:, ::97], rtol=0, atol=1e-12)
 
     def rates(p):
-        _, _, axes = kin.axis_frame(kin.ArrayMath, *p)
-        return np.array(kin.leg_rates(kin.ArrayMath, g, *axes, np.linalg.norm(p, axis=0)))
+        return np.array(kin.platform_joints(kin.ArrayMath, g, p, r, rates=True)[1])
 
     assert np.array_equal(rates(pts), np.hstack([rates(pts[:, s:s + 100])
                                                  for s in range(0, n, 100)]))
+    # the same K as the formulas of the central axis' Newton solver (_leg_gradients)
+    _, _, axes = kin.axis_frame(kin.ArrayMath, *pts)
+    newton = [v * (1.0 / np.sqrt(sq)) for *abc, sq in kin._leg_gradients(
+        kin.ArrayMath, g, *axes, np.sqrt((pts * pts).sum(axis=0))) for v in abc]
+    assert np.array_equal(rates(pts), np.array(newton))

@@ -91,9 +91,7 @@ def point_measures(prob: Problem, pts: np.ndarray) -> np.ndarray:
     g = prob.geometry
     r = tuple(float(x) for x in prob.tool_rotation.ravel())
     out = np.empty((N_MEASURES, pts.shape[1]))
-    out[:N_JOINTS] = kin.platform_joints(ArrayMath, g, pts, r)
-    _, _, axes = kin.axis_frame(ArrayMath, pts[0], pts[1], pts[2])
-    k = kin.leg_rates(ArrayMath, g, *axes, out[kin.COLUMN["central_slide"]])
+    out[:N_JOINTS], k = kin.platform_joints(ArrayMath, g, pts, r, rates=True)
     t3 = out[kin.COLUMN["central_slide"]]
     # σ_min of ∂l/∂O3 (dimensionless): K's θ1 column over θ3 cos θ2, its θ2 column over θ3
     scale = (t3 * np.cos(out[kin.COLUMN["central_uy"]]), t3, 1.0)

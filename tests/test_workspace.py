@@ -254,6 +254,30 @@ def test_every_depth_inside_a_band_fits_on_its_own(fits, robots):
         assert check.fits or check.clearance > -f.resolution
 
 
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_violations_are_where_the_smallest_margin_is_negative(robots, seed):
+    """By comparisons alone, the same points as the margins: values at their bounds,
+    beyond them, NaN and infinities included."""
+    from pmwm_pin.workspace import measures
+
+    prob = ws.Problem.from_robot(robots["II"])
+    rng = np.random.default_rng(seed)
+    n = 64
+    lo, hi = prob.lower[:, None], prob.upper[:, None]
+    m = np.empty((measures.N_MEASURES, n))
+    m[:measures.N_JOINTS] = lo + rng.uniform(-0.02, 1.02, (measures.N_JOINTS, n)) * (hi - lo)
+    m[measures.N_JOINTS:] = rng.uniform(0.0, 0.2, (2, n))
+    for value in (lo, hi):  # exactly at a bound
+        at = rng.random((measures.N_JOINTS, n)) < 0.05
+        m[:measures.N_JOINTS][at] = np.broadcast_to(value, at.shape)[at]
+    m[measures.N_JOINTS:][rng.random((2, n)) < 0.05] = prob.sigma_threshold
+    m[rng.random(m.shape) < 0.005] = rng.choice([np.nan, np.inf, -np.inf])
+    raw = ws.measures.smallest_margin(prob, m)[0]
+    assert np.array_equal(measures.violated(prob, m), raw < 0)
+    assert np.array_equal(measures.violations(prob, m), np.where(raw < 0, raw, np.inf))
+
+
 def test_prescreen_rules_out_only_real_violations(robots):
     robot = robots["I"]
     prob = ws.Problem.from_robot(robot)

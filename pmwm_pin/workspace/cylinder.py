@@ -16,10 +16,11 @@ from .measures import (
     Problem,
     evaluate,
     evaluate_serial,
-    feasibility,
     moved_points,
     point_measures_batch,
     smallest_margin,
+    violated,
+    violations,
 )
 from .sweep import grid_points
 
@@ -194,7 +195,7 @@ def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> N
         measures, moved = both[:, :n], both[:, n:]
     else:
         measures = point_measures_batch(prob, pts)
-    raw, _ = smallest_margin(prob, measures)  # cheap: no gradients
+    bad_samples = violated(prob, measures)  # cheap: comparisons, no gradients
 
     def moved_of(idx: np.ndarray) -> np.ndarray | None:  # the moved copies of samples idx
         return None if moved is None else moved[:, np.concatenate([idx, idx + n, idx + 2 * n])]
@@ -202,8 +203,10 @@ def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> N
     ends = np.cumsum([0] + [len(p) for p in parts])
     keep, bad = [], []
     for c, a, b in zip(live, ends[:-1], ends[1:], strict=True):
-        if (raw[a:b] < 0).any():  # a violating sample: no need to refine
-            bad.append((c, a + int(np.argmin(raw[a:b])), b - a))
+        hit = a + np.flatnonzero(bad_samples[a:b])
+        if len(hit):  # a violating sample: no need to refine; the most violated one
+            bad.append((c, int(hit[np.argmin(smallest_margin(prob, measures[:, hit])[0])]),
+                        b - a))
         elif b > a:
             keep.append((c, a, b))
     if bad:  # their violating samples evaluated together, from the measures known
@@ -326,6 +329,11 @@ class Screen:
     """
 
     def __init__(self, prob: Problem, pts: np.ndarray, raw: np.ndarray):
+        """The discs' samples ``pts`` (L, M, 3) and what :func:`prescreen` found of them.
+
+        ``raw`` (L, M): a sample's raw margin where violated, +inf where not, NaN where not
+        yet sampled.
+        """
         self.levels = pts[:, 0, 2].copy()
         self.bad = (raw < 0).any(axis=1)  # NaN (not yet sampled) is not a violation
         self._prob, self._pts, self._raw = prob, pts, raw
@@ -343,9 +351,8 @@ class Screen:
             rest = [k for k in want if np.isnan(self._raw[k]).any()]
             if rest:  # the samples the first pass left out (the same ones on every disc)
                 cols = np.isnan(self._raw[rest[0]])
-                self._raw[np.ix_(rest, cols)] = feasibility(
-                    self._prob, self._pts[rest][:, cols].reshape(-1, 3).T.copy()
-                )[0].reshape(len(rest), -1)
+                self._raw[np.ix_(rest, cols)] = _violations(
+                    self._prob, self._pts[rest][:, cols]).reshape(len(rest), -1)
             worst = np.argmin(self._raw[want], axis=1)
             checks = violation_checks(self._prob, self.levels[want], self._pts[want, worst],
                                       self._pts.shape[1], 0)
@@ -355,7 +362,7 @@ class Screen:
 
 def prescreen(prob: Problem, levels: np.ndarray, radius: float,
               coarse: float = 0.06) -> Screen:
-    """Sample the discs at heights ``levels`` [m], all at once, with raw margins.
+    """Sample the discs at heights ``levels`` [m], all at once, for their violations.
 
     At the projected centres of ``coarse`` [m] cells, without gradients: a violating sample
     is a real violation; a clean disc may still hold one between its samples. Every
@@ -370,13 +377,17 @@ def prescreen(prob: Problem, levels: np.ndarray, radius: float,
     raw = np.full((len(levels), len(disc)), np.nan)
     first = np.zeros(len(disc), dtype=bool)
     first[::FIRST_PASS] = True
-    raw[:, first] = feasibility(prob, pts[:, first].reshape(-1, 3).T.copy())[0].reshape(
-        len(levels), -1)
+    raw[:, first] = _violations(prob, pts[:, first]).reshape(len(levels), -1)
     clean = ~(raw[:, first] < 0).any(axis=1)
     if clean.any():
-        raw[np.ix_(clean, ~first)] = feasibility(
-            prob, pts[clean][:, ~first].reshape(-1, 3).T.copy())[0].reshape(clean.sum(), -1)
+        raw[np.ix_(clean, ~first)] = _violations(prob, pts[clean][:, ~first]).reshape(
+            clean.sum(), -1)
     return Screen(prob, pts, raw)
+
+
+def _violations(prob: Problem, pts: np.ndarray) -> np.ndarray:
+    """:func:`~pmwm_pin.workspace.measures.violations` of points (..., 3), flattened."""
+    return violations(prob, point_measures_batch(prob, pts.reshape(-1, 3).T.copy()))
 
 
 def best_attempt(prob: Problem, depths: np.ndarray, radius: float,

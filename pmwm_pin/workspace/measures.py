@@ -286,6 +286,32 @@ def feasibility(prob: Problem, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return smallest_margin(prob, point_measures_batch(prob, pts))
 
 
+def violated(prob: Problem, measures: np.ndarray) -> np.ndarray:
+    """(n,) bools from :func:`point_measures`: a constraint but self-collision is violated.
+
+    Exactly where :func:`smallest_margin` is negative (a joint outside its range, a
+    singularity measure below its threshold, or a value that is not finite), by comparisons
+    alone: the joint ranges are finite (a design's validation), so no margin is formed.
+    """
+    j = measures[:N_JOINTS]
+    ok = ((j >= prob.lower[:, None]) & (j <= prob.upper[:, None])).all(axis=0)
+    s = measures[PARALLEL:WRIST + 1]
+    return ~(ok & ((s >= prob.sigma_threshold) & (s < np.inf)).all(axis=0))
+
+
+def violations(prob: Problem, measures: np.ndarray) -> np.ndarray:
+    """(n,) the smallest raw margin where a constraint is violated (< 0), +inf elsewhere.
+
+    :func:`smallest_margin` of the violating points only (the others are never compared:
+    a violation is looked for, and the most violated point).
+    """
+    bad = violated(prob, measures)
+    out = np.full(measures.shape[1], np.inf)
+    if bad.any():
+        out[bad] = smallest_margin(prob, measures[:, bad])[0]
+    return out
+
+
 def smallest_margin(prob: Problem, measures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`feasibility` from the :func:`point_measures` of the points."""
     m = raw_margins(prob, measures)

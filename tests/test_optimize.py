@@ -11,6 +11,8 @@ from itertools import product
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pmwm_pin import InvalidInput
 from pmwm_pin import optimize as opt
@@ -225,6 +227,17 @@ def test_pareto_front():
             rec(3, 0.01, 10, 0.5, 5), rec(4, 0.001, 9, 3, 7), {"id": "r0-00005",
                                                                 "status": "failed"}]
     assert [r["id"] for r in opt.pareto(recs)] == ["r0-00001", "r0-00003", "r0-00004"]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 60), st.integers(1, 4))
+def test_nondominated_is_the_definition(seed, n, levels):
+    """Against every pair compared, with many ties (a few levels a coordinate)."""
+    from pmwm_pin.optimize.front import nondominated
+
+    pts = np.random.default_rng(seed).integers(0, levels + 1, (n, 4)).astype(float)
+    dominated = [any((q <= p).all() and (q < p).any() for q in pts) for p in pts]
+    assert nondominated(pts).tolist() == [not d for d in dominated]
 
 
 def test_the_hypervolume_against_a_grid_count():

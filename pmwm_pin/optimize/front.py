@@ -17,12 +17,22 @@ def minimized(records: Sequence[dict]) -> np.ndarray:
 
 
 def nondominated(points: np.ndarray) -> np.ndarray:
-    """Mask of the rows of ``points`` (N, k) that no other row dominates (minimisation)."""
-    keep = np.ones(len(points), bool)
-    for i, p in enumerate(points):
-        if keep[i]:
-            dominated = np.all(p <= points, axis=1) & np.any(p < points, axis=1)
-            keep &= ~dominated
+    """Mask of the rows of ``points`` (N, k) that no other row dominates (minimisation).
+
+    In lexicographic order a row can be dominated only by rows before it, and a row
+    dominated by a dominated row is dominated by what dominates that one: so each row is
+    compared with the front kept so far alone (N × front comparisons, not N²).
+    """
+    points = np.asarray(points, float)
+    keep = np.zeros(len(points), bool)
+    front = np.empty_like(points)
+    size = 0
+    for i in np.lexsort(points.T[::-1]):
+        p, f = points[i], front[:size]
+        if not (np.all(f <= p, axis=1) & np.any(f < p, axis=1)).any():
+            keep[i] = True
+            front[size] = p
+            size += 1
     return keep
 
 

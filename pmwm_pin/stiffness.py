@@ -30,7 +30,7 @@ import numpy as np
 
 from .jacobian import chains
 from .kinematics import COLUMN, Geometry
-from .statics import central_axis_matrix, effort_matrix
+from .statics import effort_matrix
 from .task import DESIRED_HEIGHT, DESIRED_RADIUS
 
 
@@ -120,10 +120,30 @@ def element_compliances(g: Geometry, joints: np.ndarray, materials: Materials) -
 
 
 def element_loads(g: Geometry, joints: np.ndarray) -> np.ndarray:
-    """B (N, 9, 6): the element loads per unit tool wrench (legs, wrist, central α β μ)."""
-    c = chains(g, joints)  # shared by both
-    return np.concatenate([effort_matrix(g, joints, chains=c),
-                           central_axis_matrix(g, joints, chains=c)[:, 3:]], axis=1)
+    """B (N, 9, 6): the element loads per unit tool wrench (legs, wrist, central α β μ).
+
+    The legs' and the wrist's rows are eq. (12)'s (:func:`~pmwm_pin.statics.effort_matrix`).
+    The central axis' coordinates follow from the platform's equilibrium once the leg
+    forces τ are known (:func:`~pmwm_pin.statics.central_axis_matrix` solves the same six
+    equations for all six unknowns at once): with the tool wrench at O0, [f; m + o6 × f],
+    ``α x3 + β y3 = f - Σ τ_i u_i`` and ``μ n = m + o6 × f - Σ τ_i P_i × u_i``, so α, β and
+    μ are the projections on x3, y3 and n (orthogonal: n = e_x × y3 and x3, y3 ⟂ z3).
+    """
+    c = chains(g, joints)
+    e = effort_matrix(g, joints, chains=c)
+    legs = e[:, :3]  # (N, 3 legs, 6): τ per unit wrench
+    x3, y3 = c.r03[:, :, 0], c.r03[:, :, 1]
+    axis = np.cross(np.broadcast_to([1.0, 0.0, 0.0], y3.shape), y3)
+    moments = np.cross(c.platform_points, c.leg_dirs)  # P_i × u_i
+    central = np.zeros((len(e), 3, 6))
+    # per unit wrench, e · f is e's j-th entry (j < 3); axis · (m + o6 × f) is the j-th
+    # entry of axis × o6 (j < 3) or of axis (j ≥ 3)
+    central[:, 0, :3], central[:, 1, :3] = x3, y3
+    central[:, 2, :3], central[:, 2, 3:] = np.cross(axis, c.o6), axis
+    for row, e_dir, arms in ((0, x3, c.leg_dirs), (1, y3, c.leg_dirs), (2, axis, moments)):
+        central[:, row] -= ((arms @ e_dir[:, :, None]) * legs).sum(axis=1)  # Σ τ_i (e · a_i)
+    central[:, 2] /= (axis * axis).sum(axis=1)[:, None]
+    return np.concatenate([e, central], axis=1)
 
 
 def compliance(g: Geometry, joints: np.ndarray, materials: Materials) -> Compliance:

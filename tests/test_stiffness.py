@@ -22,6 +22,18 @@ def setup(robots):
     return robot, q, joints, mat, st.compliance(robot.geometry, joints, mat)
 
 
+def test_element_loads_are_the_six_equation_equilibrium(setup):
+    """The central axis' (α, β, μ) projected from the leg forces equal the 6×6 solve of
+    statics.central_axis_matrix, and the leg rows its leg forces."""
+    from pmwm_pin.statics import central_axis_matrix
+
+    robot, joints = setup[0], setup[2]
+    b = st.element_loads(robot.geometry, joints)
+    x = central_axis_matrix(robot.geometry, joints)
+    assert np.abs(b[:, 6:] - x[:, 3:]).max() < 1e-12 * max(1.0, np.abs(x[:, 3:]).max())
+    assert np.abs(b[:, :3] - x[:, :3]).max() < 1e-12 * max(1.0, np.abs(x[:, :3]).max())
+
+
 def test_compliance_is_symmetric_positive_and_inverts(setup):
     *_, comp = setup
     for c, k in zip(comp.C, comp.K, strict=True):

@@ -155,10 +155,14 @@ def parallel_figure(config: SearchConfig, result: SearchResult, path: Path) -> P
     data = np.column_stack(columns)
     colour = _shown(front, config.objective)
     fig, ax = plt.subplots(figsize=(max(8, 1.3 * data.shape[1]), 5))
+    from matplotlib.collections import LineCollection
+
     cmap = plt.get_cmap("viridis")
     span = np.ptp(colour) or 1.0
-    for row, c in zip(data, colour, strict=True):
-        ax.plot(range(data.shape[1]), row, color=cmap((c - colour.min()) / span), alpha=0.7)
+    x = np.broadcast_to(np.arange(data.shape[1], dtype=float), data.shape)
+    ax.add_collection(LineCollection(np.stack([x, data], axis=2),  # one polyline a design
+                                     colors=cmap((colour - colour.min()) / span), alpha=0.7))
+    ax.autoscale_view()
     ax.set_xticks(range(data.shape[1]), labels, fontsize=8)
     ax.set_ylabel("within bounds (parameters), within the front (objectives)")
     ax.set_title(f"{len(front)} Pareto designs, coloured by {_SHOWN[config.objective][0]}")

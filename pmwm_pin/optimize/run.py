@@ -36,9 +36,11 @@ def dask_runner(config: SearchConfig, client) -> Runner:
     tag = hashlib.sha1(config.fingerprint().encode()).hexdigest()[:12]
 
     def run(candidates, done):
-        futures = [client.submit(evaluate_candidate, cid, params, config.base, config.settings,
-                                 key=f"pmwm-candidate-{tag}-{cid}", pure=False, retries=3)
-                   for cid, params in candidates]
+        futures = client.map(evaluate_candidate, [cid for cid, _ in candidates],
+                             [params for _, params in candidates], base=config.base,
+                             settings=config.settings,
+                             key=[f"pmwm-candidate-{tag}-{cid}" for cid, _ in candidates],
+                             pure=False, retries=3)
         for fut in as_completed(futures):
             done(fut.result())
     return run

@@ -294,6 +294,14 @@ def test_a_dask_cluster_that_loses_a_worker_gives_the_serial_results(serial, tmp
         threads = client.run(lambda: {k: os.environ.get(k) for k in opt.run.WORKER_THREADS})
         assert list(threads.values()) == [opt.run.WORKER_THREADS] * 2
         assert opt.run.workers_without_malloc(client) == []
+        # and without the dashboard's diagnostics (no profiler thread sampling the work)
+        def diagnostics(dask_worker):
+            import dask
+
+            return ({k: dask.config.get(k) for k in opt.run.QUIET_DIAGNOSTICS},
+                    "profile" in dask_worker.periodic_callbacks)
+        assert list(client.run(diagnostics).values()) == [
+            (opt.run.QUIET_DIAGNOSTICS, False)] * 2
     finally:
         cluster = client.cluster
         client.close()

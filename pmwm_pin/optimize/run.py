@@ -53,6 +53,12 @@ def dask_runner(config: SearchConfig, client) -> Runner:
 WORKER_MALLOC = {"MALLOC_TRIM_THRESHOLD_": str(256 << 20), "MALLOC_MMAP_THRESHOLD_": str(32 << 20)}
 #: one thread a worker: coal's batches, OpenMP and OpenBLAS
 WORKER_THREADS = {"PMWM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+#: Dask's diagnostics for its dashboard, which the local cluster does not start: the
+#: workers' statistical profiler (a stack sample every 10 ms), the GIL monitor and the 20 ms
+#: event-loop tick. Off, a candidate takes ~2-3 % less time in a worker (measured).
+QUIET_DIAGNOSTICS = {"distributed.worker.profile.enabled": False,
+                     "distributed.admin.system-monitor.gil.enabled": False,
+                     "distributed.admin.tick.interval": "1s"}
 
 
 def local_client(workers: int = 2):
@@ -60,15 +66,19 @@ def local_client(workers: int = 2):
 
     The workers' environment (:data:`WORKER_THREADS`, :data:`WORKER_MALLOC`) is set before
     they spawn (Dask's ``pre-spawn-environ``): glibc reads its malloc settings at start.
+    Dask's dashboard diagnostics are off (:data:`QUIET_DIAGNOSTICS`).
     """
     import dask
     from distributed import Client, LocalCluster
 
     environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}),
                **WORKER_THREADS, **WORKER_MALLOC}
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ, **QUIET_DIAGNOSTICS}):
+        # the nannies' own copy of the whole configuration (merge copies the nested
+        # dicts): a worker they restart gets it too, after this block has restored Dask's
+        config = dask.config.merge(dask.config.config)
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=None, config=config)
     return Client(cluster)
 
 

@@ -138,6 +138,7 @@ def parallel_figure(config: SearchConfig, result: SearchResult, path: Path) -> P
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
 
     from ..figures import save_figure
 
@@ -155,8 +156,6 @@ def parallel_figure(config: SearchConfig, result: SearchResult, path: Path) -> P
     data = np.column_stack(columns)
     colour = _shown(front, config.objective)
     fig, ax = plt.subplots(figsize=(max(8, 1.3 * data.shape[1]), 5))
-    from matplotlib.collections import LineCollection
-
     cmap = plt.get_cmap("viridis")
     span = np.ptp(colour) or 1.0
     x = np.broadcast_to(np.arange(data.shape[1], dtype=float), data.shape)

@@ -74,8 +74,8 @@ def local_client(workers: int = 2):
     environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}),
                **WORKER_THREADS, **WORKER_MALLOC}
     with dask.config.set({"distributed.nanny.pre-spawn-environ": environ, **QUIET_DIAGNOSTICS}):
-        # the nannies' own copy of the whole configuration (merge copies the nested
-        # dicts): a worker they restart gets it too, after this block has restored Dask's
+        # the nannies' own copy of the whole configuration (merge copies the nested dicts):
+        # a worker they restart gets it too, after this block has restored Dask's settings
         config = dask.config.merge(dask.config.config)
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=None, config=config)

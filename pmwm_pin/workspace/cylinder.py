@@ -18,8 +18,6 @@ from .measures import (
     evaluate_serial,
     moved_points,
     point_measures_batch,
-    smallest_margin,
-    violated,
     violations,
 )
 from .sweep import grid_points
@@ -195,7 +193,7 @@ def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> N
         measures, moved = both[:, :n], both[:, n:]
     else:
         measures = point_measures_batch(prob, pts)
-    bad_samples = violated(prob, measures)  # cheap: comparisons, no gradients
+    raw = violations(prob, measures)  # cheap: no gradients, margins only where violated
 
     def moved_of(idx: np.ndarray) -> np.ndarray | None:  # the moved copies of samples idx
         return None if moved is None else moved[:, np.concatenate([idx, idx + n, idx + 2 * n])]
@@ -203,10 +201,8 @@ def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> N
     ends = np.cumsum([0] + [len(p) for p in parts])
     keep, bad = [], []
     for c, a, b in zip(live, ends[:-1], ends[1:], strict=True):
-        hit = a + np.flatnonzero(bad_samples[a:b])
-        if len(hit):  # a violating sample: no need to refine; the most violated one
-            bad.append((c, int(hit[np.argmin(smallest_margin(prob, measures[:, hit])[0])]),
-                        b - a))
+        if (raw[a:b] < 0).any():  # a violating sample: no need to refine
+            bad.append((c, a + int(np.argmin(raw[a:b])), b - a))
         elif b > a:
             keep.append((c, a, b))
     if bad:  # their violating samples evaluated together, from the measures known

@@ -9,8 +9,8 @@ Quick start::
 Units are SI (m, rad, N, N·m, kg, s); frames follow ``docs/conventions.md``.
 """
 
-from .description import urdf, write_urdf
-from .design import CASES, Design
+import importlib
+
 from .exceptions import (
     DescriptionError,
     InvalidDesign,
@@ -20,9 +20,26 @@ from .exceptions import (
     SingularConfiguration,
     Unreachable,
 )
-from .export import export, load_bundle
-from .registry import register_with_example_robot_data
-from .robot import Robot, load
+
+#: The public names that come from modules importing Pinocchio, coal and numpy: imported on
+#: first use, so that ``import pmwm_pin`` (and the ``pmwm`` command's start, where a Ctrl-C
+#: must already be handled) costs nothing.
+_LAZY = {"urdf": "description", "write_urdf": "description", "CASES": "design",
+         "Design": "design", "export": "bundle", "load_bundle": "bundle",
+         "register_with_example_robot_data": "registry", "Robot": "robot", "load": "robot"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "CASES",

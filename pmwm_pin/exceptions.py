@@ -73,6 +73,10 @@ class InvalidInput(PmwmError, ValueError):
         super().__init__(f"{argument}: {reason}")
 
 
+class UsageError(PmwmError):
+    """A command line that argparse rejects (the CLI prints it as one line, exit 2)."""
+
+
 class DescriptionError(PmwmError):
     """The robot description could not be rendered, parsed or written."""
 

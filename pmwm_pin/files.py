@@ -21,6 +21,7 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import shutil
 import socket
 import stat
@@ -127,6 +128,38 @@ def figure_target(path: str | os.PathLike) -> Path:
     """Check a figure destination before the work: its type and :func:`file_target`."""
     figure_format(path)
     return file_target(path, "figure")
+
+
+# ---------------------------------------------------------------------------- names
+#: A name that becomes part of a file name (a design's, in a study): a letter or digit, then
+#: letters, digits, ``_``, ``-`` or ``.``; at most 64 characters. No separator, no ``..``.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+
+
+def file_name_part(name: object, what: str) -> str:
+    """``name`` when it can be part of a file name (:data:`NAME_PATTERN`), else an error.
+
+    Raises:
+        InvalidInput: naming ``what``, the name and the rule.
+    """
+    if not isinstance(name, str) or NAME_PATTERN.fullmatch(name) is None or ".." in name:
+        raise InvalidInput(what, f"{name!r} is not a usable name: 1-64 letters, digits, '_', "
+                           "'-' or '.', starting with a letter or digit, no '..'")
+    return name
+
+
+def inside(folder: str | os.PathLike, *parts: str) -> Path:
+    """``folder/parts...``, checked to stay inside ``folder`` once links are followed.
+
+    Raises:
+        OutputError: the path would leave ``folder``.
+    """
+    root = Path(os.path.realpath(folder))
+    path = Path(folder).joinpath(*parts)
+    real = Path(os.path.realpath(path))
+    if real != root and root not in real.parents:
+        raise OutputError(path, f"leaves the output folder {folder}; refusing to write it")
+    return path
 
 
 # ---------------------------------------------------------------------------- cache
@@ -237,19 +270,42 @@ def _listed(manifest: dict) -> set[str]:
     return out
 
 
+def _refuse_working_folder(path: str | os.PathLike, command: str) -> Path:
+    """The resolved output folder; ``""``, ``.``, the working folder or one above it refused."""
+    user = Path(path)
+    if str(path).strip() == "":
+        raise OutputError(repr(str(path)), f"the {command} output: empty folder name; give a "
+                          "folder with --output")
+    out = Path(os.path.realpath(user))
+    here = Path(os.path.realpath(os.getcwd()))
+    if out == here or out in here.parents:
+        raise OutputError(user, f"is the working folder or one above it; the {command} output "
+                          "needs a folder of its own: choose another --output")
+    return out
+
+
+def owner(manifest: dict) -> str:
+    """The command that made a folder, from its manifest (``"pmwm study"``, ...)."""
+    return str(manifest.get("made_by", "an unknown command"))
+
+
 def check_output_folder(path: str | os.PathLike, command: str, *,
-                        replace: bool) -> Path:
+                        replace: bool, writes: tuple[str, ...] = ()) -> Path:
     """Check an output folder before any work; returns its resolved path.
 
     A missing folder is fine (its parent must exist). An existing one must be empty or carry
-    a manifest; with ``replace`` (the whole folder will be swapped for a new one) every entry
+    a manifest written by the same ``command`` (another command's folder is refused, naming
+    its owner); with ``replace`` (the whole folder will be swapped for a new one) every entry
     in it must be listed in the manifest, so that nothing the user put there is lost.
+    Without ``replace``, each of ``writes`` (the entries the command will write) that exists
+    must be listed in the manifest. ``""``, ``.``, the working folder and the folders above
+    it are refused for every command.
 
     Raises:
         OutputError: naming the path and what is wrong.
     """
     user = Path(path)
-    out = Path(os.path.realpath(user))
+    out = _refuse_working_folder(path, command)
     if not out.parent.is_dir():
         raise OutputError(user, f"cannot write the {command} output: folder {user.parent} "
                           "does not exist")
@@ -265,11 +321,19 @@ def check_output_folder(path: str | os.PathLike, command: str, *,
             raise OutputError(user, f"is a folder that pmwm did not make (no {MANIFEST}) and "
                               "is not empty: choose another --output, or an empty folder")
         return out
+    if owner(manifest) != f"pmwm {command}":
+        raise OutputError(user, f"was made by {owner(manifest)}, not pmwm {command}; "
+                          "choose another --output")
+    listed = _listed(manifest)
     if replace:
-        foreign = sorted(entries - _listed(manifest))
+        foreign = sorted(entries - listed)
         if foreign:
             raise OutputError(user, f"holds {foreign[0]!r}, which pmwm did not make; the "
                               f"{command} would replace this folder: move it first")
+    foreign = sorted(name for name in writes if name in entries and name not in listed)
+    if foreign:
+        raise OutputError(user, f"holds {foreign[0]!r}, which pmwm did not make; the "
+                          f"{command} would overwrite it: move it first")
     return out
 
 

@@ -123,6 +123,7 @@ def finite_result(quantity: str, value: np.ndarray) -> np.ndarray:
 #: input is a typing error, and the results would overflow or mean nothing.
 MAX_FORCE = 1e6  #: process push or payload weight [N]
 MAX_FEED = 10.0  #: tool or platform speed [m/s]
+MIN_FEED = 1e-6  #: the slowest programmed feed [m/s] (0.06 mm/min; a slower one is a typo)
 MAX_MASS = 1000.0  #: payload [kg]
 MAX_LENGTH = 10.0  #: any length or offset [m]
 MAX_SAMPLES = 1_000_000  #: samples of a path

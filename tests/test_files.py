@@ -133,7 +133,8 @@ def test_output_folder_rules(tmp_path):
     (own / "figures" / "notes.txt").write_text("added by the user")
     with pytest.raises(OutputError, match="notes.txt"):
         files.check_output_folder(own, "study", replace=True)
-    assert files.check_output_folder(own, "optimize", replace=False)  # it replaces nothing
+    with pytest.raises(OutputError, match="was made by pmwm study, not pmwm optimize"):
+        files.check_output_folder(own, "optimize", replace=False)  # another command's
 
 
 def test_built_folder_swaps_in_and_replaces_only_its_own(tmp_path):
@@ -155,8 +156,10 @@ def test_built_folder_swaps_in_and_replaces_only_its_own(tmp_path):
 def test_the_working_directory_is_never_emptied(tmp_path, monkeypatch):
     (tmp_path / "keep.txt").write_text("mine")
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(OutputError, match="did not make"), files.built_folder(".", "study"):
-        pass
+    for name in (".", "./", str(tmp_path), "..", "", " "):
+        with pytest.raises(OutputError, match="working folder|empty folder name"), \
+                files.built_folder(name, "study"):
+            pass
     assert listing(tmp_path) == ["keep.txt"]
 
 

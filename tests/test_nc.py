@@ -232,11 +232,15 @@ def test_cam_points_name_the_row_and_column_of_a_bad_value(tmp_path, rows, messa
     assert not (tmp_path / "o").exists()
 
 
-def test_a_cam_feed_must_be_positive(tmp_path):
+@pytest.mark.parametrize("feed", ["-5", "0", "1e-300", "0.0599", "600001", "1e308"])
+def test_a_cam_feed_must_be_within_its_range(tmp_path, feed):
     csv = tmp_path / "cam.csv"
-    csv.write_text("x,y,z,feed\n0,0,0,600\n1,2,3,-5\n")
-    with pytest.raises(pmwm_pin.InvalidInput, match="row 3, column feed: -5 must be > 0"):
+    csv.write_text(f"x,y,z,feed\n0,0,0,600\n1,2,3,{feed}\n")
+    with pytest.raises(pmwm_pin.InvalidInput, match=r"row 3, column feed: feed .* is outside "
+                                                     r"\[0\.06, 600000\] mm/min"):
         nc.from_csv(csv)
+    csv.write_text("x,y,z,feed\n0,0,0,0.06\n1,2,3,600000\n")  # both ends are feeds
+    assert np.allclose(nc.from_csv(csv).speed[[0, -1]], [1e-6, 10.0])
 
 
 def _feed(line, x, y=0.0, z=0.0):
@@ -255,7 +259,7 @@ def test_a_path_too_long_to_sample_is_refused_before_it_is_built():
         nc.from_calls([*start, _feed(2, 1e7)], source="p.ngc")
     moves = [_feed(k + 2, 9000.0 if k % 2 == 0 else -9000.0) for k in range(120)]
     path = nc.from_calls([*start, *moves[:100]], source="p.ngc")  # 1,791 m: 895,500 points
-    assert len(path.points) == 4500 + 99 * 9000
+    assert len(path.points) == 1 + 4500 + 99 * 9000  # program zero, then the moves
     with pytest.raises(pmwm_pin.InvalidInput, match=r"^p\.ngc: line 113: a move of 18 m: the "
                                                     r"path would need more than 1,000,000 "
                                                     r"points \(2 mm apart\)$"):

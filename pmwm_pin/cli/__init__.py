@@ -13,9 +13,15 @@ import sys
 from collections.abc import Sequence
 
 from ..exceptions import InvalidInput, PmwmError
-from .parser import UsageError, build_parser
 
 __all__ = ["build_parser", "main"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``pmwm`` argument parser (see :mod:`.parser`)."""
+    from .parser import build_parser as build
+
+    return build()
 
 
 class _Terminated(BaseException):
@@ -37,13 +43,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     import signal
     import threading
 
-    parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
     previous = None
-    if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    if threading.current_thread() is threading.main_thread():  # before any heavy import
+        previous = (signal.signal(signal.SIGTERM, _on_sigterm),
+                    signal.signal(signal.SIGINT, signal.default_int_handler))
     flags: dict[str, str] = {}
     try:
+        parser = build_parser()
         args = parser.parse_args(argv)
         flags = _given_flags(parser, args.command, argv)
         return args.func(args)
@@ -59,7 +66,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InvalidInput as exc:  # named by the flag the user typed, where it came from one
         name = flags.get(exc.argument, exc.argument)
         print(f"pmwm: error: {_one_line(f'{name}: {exc.reason}')}", file=sys.stderr)
-    except (UsageError, PmwmError) as exc:
+    except PmwmError as exc:  # UsageError among them
         print(f"pmwm: error: {_one_line(exc)}", file=sys.stderr)
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
@@ -70,7 +77,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"pmwm: error: {_one_line(InvalidInput('input', str(exc)))}", file=sys.stderr)
     finally:
         if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+            signal.signal(signal.SIGTERM, previous[0])
+            signal.signal(signal.SIGINT, previous[1])
     return 2
 
 

@@ -186,7 +186,7 @@ def workspace(args: argparse.Namespace) -> int:
 
 def export(args: argparse.Namespace) -> int:
     """``pmwm export``: the relocatable description bundle of a design."""
-    from ..export import export as write_bundle
+    from ..bundle import export as write_bundle
 
     design = design_from(args)  # the bundle's folder is checked before anything is written
     folder = write_bundle(design, args.output, mjcf=not args.no_mjcf)
@@ -416,21 +416,20 @@ def optimize(args: argparse.Namespace) -> int:
     config = _search_config(args)
     workers = integer("--workers", args.workers, 1, 256)  # checked before any work
     out = Path(args.output)
-    check_output_folder(out, "optimize", replace=False)
+    check_output_folder(out, "optimize", replace=False, writes=opt.report.WRITES)
     opt.ResultsFile.check(out / "results.jsonl", config.fingerprint())
     runner, client = _runner(args, config, workers)
     bar = tqdm(total=config.evaluations, desc=f"{config.method} candidates", unit="design",
                disable=args.quiet)
+    stopped = True
     try:
         result = opt.search(config, out / "results.jsonl", runner,
                             progress=lambda rec: bar.update(1))
+        stopped = False
     finally:
         bar.close()
         if client is not None:
-            cluster = client.cluster
-            client.close()
-            if cluster is not None and not args.scheduler:
-                cluster.close()
+            opt.close_client(client, stopped=stopped, own_cluster=not args.scheduler)
     path = opt.write_outputs(config, result, out, study=not args.no_study,
                              progress=not args.quiet)
     summary = json.loads(path.read_text())

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..design import CASES
+from ..exceptions import UsageError
 from ..optimize.space import (
     DEFAULT_BOUNDS,
     DEFAULT_PARAMETERS,
@@ -26,10 +27,6 @@ class Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-class UsageError(Exception):
-    """A command line argparse rejects (one line, exit 2)."""
-
-    pass
 
 
 def build_parser() -> argparse.ArgumentParser:

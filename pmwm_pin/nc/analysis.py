@@ -46,16 +46,32 @@ def workpiece_rotation(design, rotate: float = 0.0) -> np.ndarray:
     return ry @ np.diag([1.0, -1.0, -1.0]) @ rz
 
 
+#: 1 + cos of the angle under which two axes count as opposite in :func:`_onto`
+ANTIPARALLEL = 1e-9
+
+
 def _onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Smallest rotations (N, 3, 3) taking unit vectors a (3,) onto b (N, 3) (Rodrigues)."""
+    """Smallest rotations (N, 3, 3) taking unit vectors a (3,) onto b (N, 3) (Rodrigues).
+
+    Where b is opposite a (within :data:`ANTIPARALLEL`) no rotation is the smallest: a half
+    turn about a fixed axis perpendicular to a, then the small rotation from -a onto b.
+    """
     v = np.cross(a, b)
     c = b @ a
     vx = np.zeros((len(b), 3, 3))
     vx[:, 0, 1], vx[:, 0, 2], vx[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
     vx[:, 1, 0], vx[:, 2, 0], vx[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = np.where(c > -1 + 1e-12, 1.0 / (1.0 + c), 0.0)
-    return np.eye(3)[None] + vx + vx @ vx * k[:, None, None]
+        k = np.where(c > -1 + ANTIPARALLEL, 1.0 / (1.0 + c), 0.0)
+    out = np.eye(3)[None] + vx + vx @ vx * k[:, None, None]
+    opposite = c <= -1 + ANTIPARALLEL  # no unique smallest rotation: a half turn
+    if opposite.any():
+        e = np.eye(3)[int(np.argmin(np.abs(a)))]  # the base axis least along a
+        u = np.cross(a, e)
+        u /= np.linalg.norm(u)
+        turn = 2 * np.outer(u, u) - np.eye(3)  # half turn about u, perpendicular to a
+        out[opposite] = _onto(-a, b[opposite]) @ turn
+    return out
 
 
 @dataclass
@@ -280,7 +296,8 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
         part = slice(s, s + LOAD_CHUNK)
         comp = compliance(robot.geometry, res.joints[part], materials)
         defl[part] = np.einsum("nij,nj->ni", comp.C, w[part])[:, :3]
-    tangent = np.gradient(res.positions, axis=0)
+    tangent = (np.gradient(res.positions, axis=0) if len(res.positions) > 1
+               else np.zeros_like(res.positions))
     norm = np.linalg.norm(tangent, axis=1)
     tangent = np.divide(tangent, norm[:, None], out=np.zeros_like(tangent),
                         where=norm[:, None] > 0)
@@ -307,6 +324,8 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
 
 
 FORCE_GRID = 1500  #: gridpoints of the time parameterisation when it bounds the efforts
+#: the fewest gridpoints: one interval between two rests would have no speed at all
+MIN_GRID = 16
 
 
 def _efforts_along(robot, s: np.ndarray, rapid: np.ndarray, wrench_tool: np.ndarray):
@@ -368,10 +387,12 @@ def _time(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray) -> 
                 [-np.append(acc, 1e6), np.append(acc, 1e6)])),
             constraint.SecondOrderConstraint.joint_torque_constraint(
                 _efforts_along(robot, s, path.rapid[keep], wrench_tool), taulim, np.zeros(7))]
-    grid = s if len(s) <= FORCE_GRID else np.linspace(s[0], s[-1], FORCE_GRID)
+    grid = s if MIN_GRID <= len(s) <= FORCE_GRID else np.linspace(
+        s[0], s[-1], min(max(len(s), MIN_GRID), FORCE_GRID))
     solver = algo.TOPPRA(cons, spline, gridpoints=grid, parametrizer="ParametrizeConstAccel")
-    traj = solver.compute_trajectory()
-    if traj is None:
+    with np.errstate(all="ignore"):
+        traj = solver.compute_trajectory()
+    if traj is None or not math.isfinite(traj.duration):
         return False
     tt = np.linspace(0, traj.duration, max(2, len(grid)))
     s_t = traj(tt)[:, -1]

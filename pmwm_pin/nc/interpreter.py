@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import stat
 import subprocess
 import tempfile
 from dataclasses import dataclass
@@ -85,62 +86,147 @@ def marked(text: str) -> str:
     return "\n".join(out) + "\n"
 
 
-def canonical(program: str | os.PathLike, *, timeout: float = 120.0) -> list[Call]:
-    """The canonical calls of an RS274NGC program, each with its source line.
+#: The bounds of one interpretation: a program that would pass any is stopped, and named.
+TIMEOUT = 120.0  #: seconds of rs274
+MAX_OUTPUT = 200 * 2**20  #: bytes of canonical calls (read from a pipe: nothing on disk)
+MAX_MOTIONS = 1_000_000  #: motion calls (each gives the path a point at least)
+MAX_PROGRAM = 64 * 2**20  #: bytes of the program file
+_MOTIONS = (b"STRAIGHT_TRAVERSE(", b"STRAIGHT_FEED(", b"ARC_FEED(", b"STRAIGHT_PROBE(",
+            b"RIGID_TAP(", b"NURBS_FEED(")
+
+
+def read_program(path: Path, what: str = "program") -> str:
+    """The text of a program or points file: a regular file, UTF-8 (or Latin-1), bounded.
 
     Raises:
-        InvalidInput: the program cannot be read, or rs274 reports an error (its message and
-            the line are named), or does not finish within ``timeout`` seconds.
+        InvalidInput: not a regular file (a FIFO or a device would block), too large, or
+            unreadable.
+    """
+    try:
+        info = os.stat(path)
+        if not stat.S_ISREG(info.st_mode):
+            raise InvalidInput(what, f"{path} is not a regular file")
+        if info.st_size > MAX_PROGRAM:
+            raise InvalidInput(what, f"{path} is {info.st_size:,} bytes, more than "
+                               f"{MAX_PROGRAM:,}")
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InvalidInput(what, f"cannot read {path}: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return data.decode("latin-1")  # comments of older CAM posts; G-code itself is ASCII
+
+
+def canonical(program: str | os.PathLike, *, timeout: float = TIMEOUT) -> list[Call]:
+    """The canonical calls of an RS274NGC program, each with its source line.
+
+    rs274 runs in its own session (a Ctrl-C reaches pmwm only, which then stops it), dies
+    with pmwm, and writes into a pipe: a program that does not end is stopped after
+    ``timeout`` seconds, :data:`MAX_OUTPUT` bytes or :data:`MAX_MOTIONS` motions, whichever
+    comes first, and nothing is left in the temporary folder.
+
+    Raises:
+        InvalidInput: the program cannot be read or is not a regular file, rs274 reports an
+            error (its message and the line are named), or a bound is passed (named).
         InterpreterMissing: rs274 is not installed.
     """
     path = Path(program)
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidInput("program", f"cannot read {path}: {exc}") from None
+    text = read_program(path)
     exe, env = find_rs274()
     with tempfile.TemporaryDirectory(prefix="pmwm-nc-") as tmp:
         work = Path(tmp)
         (work / "tool.tbl").write_text("T1 P1 D0.5 Z0\n")
         (work / "program.ngc").write_text(marked(text))
-        error = _run(exe, env, work, timeout)
-        if error:
-            raise InvalidInput(str(path), error)
-        calls_text = (work / "calls.txt").read_text() if (work / "calls.txt").exists() else ""
-    return parse_calls(calls_text)
+        error, output = _run(exe, env, work, timeout)
+    if error:
+        raise InvalidInput(str(path), error)
+    return parse_calls(output)
 
 
-def _run(exe: str, env: dict, work: Path, timeout: float) -> str | None:
-    """Run rs274 in ``work``; its first error (with the line it names), or None.
+class _Output:
+    """What rs274 has written so far, and the first bound it passed (None: none yet)."""
+
+    def __init__(self):
+        self.chunks: list[bytes] = []
+        self.size = self.motions = 0
+        self.errors = b""
+        self.bound: str | None = None
+
+    def calls(self, data: bytes) -> None:
+        self.chunks.append(data)
+        self.size += len(data)
+        self.motions += sum(data.count(m) for m in _MOTIONS)
+        if self.size > MAX_OUTPUT:
+            self.bound = (f"the program makes more than {MAX_OUTPUT // 2**20} MB of canonical "
+                          "calls (an endless loop?)")
+        elif self.motions > MAX_MOTIONS:
+            self.bound = (f"the program makes more than {MAX_MOTIONS:,} motions, the most a "
+                          "path may have (an endless loop?)")
+
+    def error(self, data: bytes) -> None:
+        self.errors += data
+        if len(_messages(self.errors)) >= 2:  # the message and the block it names
+            self.bound = ""
+
+
+def _run(exe: str, env: dict, work: Path, timeout: float) -> tuple[str | None, str]:
+    """Run rs274 in ``work``: (its first error with the line it names, or None; the calls).
 
     rs274 reports an error on stderr and goes on, and a program without an end makes it
-    repeat that error forever: it is stopped at the first error (or at ``timeout``).
+    repeat that error forever: it is stopped at the first error, or at a bound.
     """
-    import threading
+    import selectors
+    import time
 
-    proc = subprocess.Popen([exe, "-t", "tool.tbl", "-n", "0", "-g", "program.ngc",
-                             "calls.txt"], cwd=work, env=env, stdin=subprocess.DEVNULL,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    timer = threading.Timer(timeout, proc.kill)
-    timer.start()
-    lines: list[str] = []
+    from ..processes import die_with_parent
+
+    proc = subprocess.Popen([exe, "-t", "tool.tbl", "-n", "0", "-g", "program.ngc"],
+                            cwd=work, env=env, stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True, preexec_fn=die_with_parent)
+    out = _Output()
+    deadline = time.monotonic() + timeout
     try:
-        for raw in proc.stderr:
-            text = raw.strip()
-            if text and text != "executing":
-                lines.append(text)
-            if len(lines) >= 2:  # the message and the block it names
-                proc.kill()
-                break
-    finally:
-        timer.cancel()
+        with selectors.DefaultSelector() as sel:
+            sel.register(proc.stdout, selectors.EVENT_READ, out.calls)
+            sel.register(proc.stderr, selectors.EVENT_READ, out.error)
+            while sel.get_map() and out.bound is None:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    out.bound = f"the interpreter ran past {timeout:g} s (an endless loop?)"
+                    break
+                for key, _ in sel.select(min(left, 1.0)):
+                    _take(sel, key)
+    finally:  # on a bound, an error, Ctrl-C or SIGTERM alike: rs274 ends now
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+        proc.stdout.close()
         proc.stderr.close()
-        returncode = proc.wait()
+    lines = _messages(out.errors)
     if lines:
-        return _error(lines)
-    if returncode != 0:
-        return f"the interpreter stopped (exit {returncode}; timeout {timeout:g} s)"
-    return None
+        return _error(lines), ""
+    if out.bound:
+        return out.bound, ""
+    if proc.returncode != 0:
+        return f"the interpreter stopped (exit {proc.returncode})", ""
+    return None, b"".join(out.chunks).decode("latin-1")
+
+
+def _take(sel, key) -> None:
+    """Read what a pipe of rs274 holds into its handler; unregister it at its end."""
+    data = os.read(key.fd, 1 << 20)
+    if data:
+        key.data(data)
+    else:
+        sel.unregister(key.fileobj)
+
+
+def _messages(errors: bytes) -> list[str]:
+    """rs274's stderr lines that say something (not its ``executing``)."""
+    text = errors.decode("latin-1")
+    return [ln.strip() for ln in text.splitlines() if ln.strip() and ln.strip() != "executing"]
 
 
 def _error(lines: list[str]) -> str:

@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import InvalidInput
-from ..validation import MAX_LENGTH, MAX_SAMPLES
-from .interpreter import Call, canonical
+from ..validation import MAX_FEED, MAX_LENGTH, MAX_SAMPLES, MIN_FEED
+from .interpreter import Call, canonical, read_program
 
 UNITS = {"CANON_UNITS_MM": 1e-3, "CANON_UNITS_INCHES": 0.0254, "CANON_UNITS_CM": 1e-2}
 #: plane -> indices (in x, y, z) of its first, second and normal axes
@@ -65,6 +65,17 @@ class ToolPath:
         with np.errstate(divide="ignore", invalid="ignore"):
             dt = np.where(self.lengths > 0, self.lengths / speed, 0.0)
         return float(dt.sum())
+
+
+#: The largest |i|, |j|, |k| of a CAM tool axis (it is normalised; beyond this, a typo).
+MAX_AXIS_COMPONENT = 1e3
+
+
+def _check_feed(feed: float, where: str, given: str) -> None:
+    """A feed [m/s] within [MIN_FEED, MAX_FEED]; ``given`` is the value as written."""
+    if not MIN_FEED <= feed <= MAX_FEED:
+        raise InvalidInput(where, f"feed {given} is outside [{MIN_FEED * 6e4:g}, "
+                           f"{MAX_FEED * 6e4:g}] mm/min")
 
 
 def _within_reach(pts: np.ndarray, where: str, first_row: int | None = None) -> np.ndarray:
@@ -154,6 +165,8 @@ class _Builder:
                 self.scale = UNITS.get(call.args[0], self.scale)
             elif call.name == "SET_FEED_RATE":
                 self.feed = float(call.args[0]) * self.scale / 60.0
+                if self.feed != 0.0:
+                    _check_feed(self.feed, self.where(call), f"F{call.args[0]}")
             elif call.name == "SELECT_PLANE":
                 self.plane = PLANES.get(call.args[0], self.plane)
             elif call.name in ("STRAIGHT_TRAVERSE", "STRAIGHT_FEED"):
@@ -170,11 +183,17 @@ class _Builder:
 
 def from_calls(calls: list[Call], *, tolerance: float = 1e-5, step: float = 0.002,
                source: str = "") -> ToolPath:
-    """The tool path of canonical calls (3-axis: the tool along -z_P), starting at zero."""
+    """The tool path of canonical calls (3-axis: the tool along -z_P), starting at zero.
+
+    The first point is program zero itself (where the interpreter starts), so the first
+    move's length and time count like every other's.
+    """
     b = _Builder(tolerance, step, source)
     b.run(calls)
     if not b.out:
         raise InvalidInput(source or "program", "no motion: nothing to analyse")
+    _, line, n, rapid, speed = b.out[0]  # the path starts at program zero, in its first move
+    b.out.insert(0, (np.zeros(3), line, n, rapid, speed))
     pts = np.array([o[0] for o in b.out])
     axes = np.tile([0.0, 0.0, -1.0], (len(pts), 1))
     return ToolPath(pts, axes, np.array([o[1] for o in b.out]), np.array([o[2] for o in b.out]),
@@ -201,9 +220,10 @@ def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:
     axis is interpolated between rows.
     """
     p = Path(path)
+    text = read_program(p, str(p))  # a regular file; a byte-order mark is not the header's
     try:
-        rows = list(csv.DictReader(p.read_text().splitlines()))
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        rows = list(csv.DictReader(text.splitlines()))
+    except csv.Error as exc:
         raise InvalidInput(str(p), f"cannot read the CSV: {exc}") from None
     if not rows or not {"x", "y", "z"} <= set(rows[0]):
         raise InvalidInput(str(p), "expected a header with x, y, z [mm] (optional i, j, k, feed)")
@@ -214,9 +234,14 @@ def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:
     xyz = _within_reach(table[:, :3] * 1e-3, str(p), first_row=2)
     ijk = table[:, 3:6] if "i" in rows[0] else np.tile([0.0, 0.0, 1.0], (len(rows), 1))
     feed = table[:, -1] * 1e-3 / 60 if "feed" in rows[0] else np.full(len(rows), 0.05)
-    if not (feed > 0).all():
-        k = int(np.argmin(feed > 0))
-        raise InvalidInput(str(p), f"row {k + 2}, column feed: {table[k, -1]:g} must be > 0")
+    for k in np.flatnonzero(~((feed >= MIN_FEED) & (feed <= MAX_FEED)))[:1]:
+        _check_feed(feed[k], f"{p}: row {k + 2}, column feed", f"{table[k, -1]:g}")
+    huge = np.argwhere(~(np.abs(ijk) <= MAX_AXIS_COMPONENT))
+    if len(huge):
+        k, j = huge[0]
+        raise InvalidInput(f"{p}: row {k + 2}, column {'ijk'[j]}",
+                           f"{ijk[k, j]:g} is beyond {MAX_AXIS_COMPONENT:g} (the tool axis "
+                           "is a direction; give its components of a unit vector)")
     norm = np.linalg.norm(ijk, axis=1)
     if (norm < 1e-9).any():
         raise InvalidInput(str(p), f"row {int(np.argmin(norm)) + 2}: the tool axis is zero")

@@ -22,7 +22,15 @@ from .front import hypervolume, pareto
 from .methods import lhs_candidates
 from .report import write_outputs
 from .results import ResultsFile, order
-from .run import SearchResult, dask_runner, local_client, score, search, serial_runner
+from .run import (
+    SearchResult,
+    close_client,
+    dask_runner,
+    local_client,
+    score,
+    search,
+    serial_runner,
+)
 from .space import (
     DEFAULT_BOUNDS,
     DEFAULT_PARAMETERS,
@@ -38,6 +46,7 @@ from .space import (
 
 __all__ = ["DEFAULT_BOUNDS", "DEFAULT_PARAMETERS", "IDEAL_POINT", "METHODS", "OBJECTIVES",
            "PARAMETERS", "REFERENCE_POINT", "UNITS", "EvaluationSettings", "ResultsFile",
-           "SearchConfig", "SearchResult", "dask_runner", "design_of", "evaluate_candidate",
+           "SearchConfig", "SearchResult", "close_client",
+           "dask_runner", "design_of", "evaluate_candidate",
            "hypervolume", "lhs_candidates", "local_client", "order", "pareto", "read_bounds",
            "score", "search", "serial_runner", "write_outputs"]

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..files import add_to_manifest, write_atomic
+from ..files import add_to_manifest, check_output_folder, write_atomic
 from .evaluation import design_of
 from .front import history_marks, hypervolumes
 from .results import order
@@ -19,6 +19,8 @@ from .space import OBJECTIVE_UNITS, OBJECTIVES, UNITS, SearchConfig
 _SHOWN = {"margin": ("margin [mm]", 1e3), "force": ("peak leg force [kN]", 1e-3),
           "deflection": ("deflection [mm]", 1e3), "torque": ("peak motor torque [N·m]", 1.0)}
 FIGURES = ("pareto.png", "hypervolume.png", "parallel.png")
+#: Every entry a search writes in its folder (none of them is overwritten unless it made it).
+WRITES = ("results.jsonl", "summary.json", "winner.urdf", "study", *FIGURES)
 
 
 def generation_ends(records: list[dict]) -> list[tuple[int, int]]:
@@ -56,9 +58,10 @@ def write_outputs(config: SearchConfig, result: SearchResult, folder: Path, *,
     """``summary.json``, the figures, the winner's URDF and its study; returns the summary."""
     from ..description import write_urdf
 
+    check_output_folder(folder, "optimize", replace=False, writes=WRITES)
     folder.mkdir(exist_ok=True)
     content = summary(config, result)
-    add_to_manifest(folder, "optimize", "summary.json", "winner.urdf", "study", *FIGURES)
+    add_to_manifest(folder, "optimize", *WRITES[1:])
     hypervolume_figure(content["hypervolume"], folder / "hypervolume.png")
     if result.front:
         pareto_figure(result, folder / "pareto.png")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 from pathlib import Path
@@ -20,13 +21,39 @@ def order(record: dict) -> tuple[int, int]:
     return int(g), int(k)
 
 
-def _is_record(rec: object) -> bool:
-    """A candidate record as :func:`evaluate_candidate` writes it."""
-    return (isinstance(rec, dict) and isinstance(rec.get("id"), str)
-            and _ID.fullmatch(rec["id"]) is not None
-            and rec.get("status") in ("ok", "failed") and isinstance(rec.get("params"), dict)
-            and (rec["status"] != "ok" or (isinstance(rec.get("objectives"), dict)
-                                           and set(rec["objectives"]) == set(OBJECTIVES))))
+def _number(value: object) -> bool:
+    """A finite real number as JSON gives it (a bool is not one)."""
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
+def record_problem(rec: object) -> str | None:
+    """What keeps ``rec`` from being a record as :func:`evaluate_candidate` writes it, or None."""
+    if not isinstance(rec, dict):
+        return "not a JSON object"
+    if not isinstance(rec.get("id"), str) or _ID.fullmatch(rec["id"]) is None:
+        return f"id {rec.get('id')!r} is not r<generation>-<index>"
+    if rec.get("status") not in ("ok", "failed"):
+        return f"status {rec.get('status')!r} is not 'ok' or 'failed'"
+    params = rec.get("params")
+    if not isinstance(params, dict) or not all(isinstance(k, str) and _number(v)
+                                               for k, v in params.items()):
+        return "params is not a table of finite numbers"
+    if not isinstance(rec.get("reason", ""), str):
+        return f"reason {rec['reason']!r} is not text"
+    if "seconds" in rec and not _number(rec["seconds"]):
+        return f"seconds {rec['seconds']!r} is not a finite number"
+    if rec["status"] == "failed":
+        if not _number(rec.get("violation")) or rec["violation"] < 0:
+            return f"violation {rec.get('violation')!r} is not a finite number >= 0"
+        return None
+    objectives = rec.get("objectives")
+    if not isinstance(objectives, dict) or set(objectives) != set(OBJECTIVES):
+        return f"objectives are not the four of {', '.join(OBJECTIVES)}"
+    for key in OBJECTIVES:
+        if not _number(objectives[key]):
+            return f"objective {key!r} is {objectives[key]!r}, not a finite number"
+    return None
 
 
 class ResultsFile:
@@ -41,9 +68,7 @@ class ResultsFile:
     def __init__(self, path: Path, fingerprint: str):
         self.path = Path(path)
         self.records = self.check(self.path, fingerprint)
-        if self.path.exists():
-            self._drop_cut_line()
-        else:
+        if not (self.path.exists() and self._drop_cut_line()):  # new, or nothing whole yet
             self.path.parent.mkdir(exist_ok=True)
             self._append({"search": fingerprint})
             add_to_manifest(self.path.parent, "optimize", self.path.name)
@@ -60,6 +85,8 @@ class ResultsFile:
             raise InvalidInput("results", f"cannot read {path}: {exc}") from None
         lines = text.split("\n")
         lines.pop()  # "" after a final newline; else a line cut by an interruption
+        if not lines:  # empty, or only a cut first line: a search that wrote nothing yet
+            return {}
         try:
             head = json.loads(lines[0]) if lines else None
         except json.JSONDecodeError:
@@ -73,17 +100,20 @@ class ResultsFile:
                 rec = json.loads(line)
             except json.JSONDecodeError:
                 rec = None
-            if not _is_record(rec):
+            problem = record_problem(rec) if rec is not None else "not JSON"
+            if problem:
                 raise InvalidInput("results", f"{path} line {number} is not a candidate "
-                                   f"record: {line[:60]!r}")
+                                   f"record ({problem}): {line[:60]!r}")
             records[rec["id"]] = rec
         return records
 
-    def _drop_cut_line(self) -> None:
+    def _drop_cut_line(self) -> bool:
+        """Drop a last line cut by an interruption; whether a complete line is left."""
         data = self.path.read_bytes()
         if data and not data.endswith(b"\n"):
             with self.path.open("r+b") as fh:
                 fh.truncate(data.rfind(b"\n") + 1)
+        return b"\n" in data
 
     def _append(self, obj: dict) -> None:
         with self.path.open("a") as fh:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -77,9 +78,58 @@ def local_client(workers: int = 2):
         # the nannies' own copy of the whole configuration (merge copies the nested dicts):
         # a worker they restart gets it too, after this block has restored Dask's settings
         config = dask.config.merge(dask.config.config)
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, config=config)
+        with _workers_ignore_ctrl_c():
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, config=config)
     return Client(cluster)
+
+
+@contextlib.contextmanager
+def _workers_ignore_ctrl_c():
+    """Start processes that ignore SIGINT (inherited through spawn): Ctrl-C is this one's.
+
+    The terminal sends SIGINT to the whole process group; the workers would each print a
+    traceback. This process alone handles it and closes the cluster.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _quiet_workers() -> None:
+    """In a worker: log only errors (the cancelled tasks of a search that was stopped)."""
+    import logging
+
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+
+
+def close_client(client, *, stopped: bool, own_cluster: bool) -> None:
+    """Close ``client`` (and its local cluster when ``own_cluster``).
+
+    ``stopped``: the search was interrupted, so the workers' notes on the tasks cancelled
+    now are noise; they are silenced first (and this process's Dask logging too).
+    """
+    import logging
+
+    from ..processes import signals_deferred
+
+    cluster = client.cluster
+    with signals_deferred():  # a close cut in the middle hangs Dask's exit hook
+        if stopped:
+            logging.getLogger("distributed").setLevel(logging.CRITICAL)
+            with contextlib.suppress(Exception):
+                client.run(_quiet_workers, wait=True)
+        client.close()
+        if cluster is not None and own_cluster:
+            cluster.close()
 
 
 def _start_environ() -> dict[str, str]:

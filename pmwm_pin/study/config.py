@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..design import CASES, Design
 from ..exceptions import InvalidInput
-from ..files import read_settings
+from ..files import file_name_part, read_settings
 from ..task import DESIRED_HEIGHT, DESIRED_RADIUS, WORKING_FORCE
 from ..validation import MAX_FEED, MAX_FORCE, boolean, integer, real, text_list
 from ..workspace import sweep_axes
@@ -60,9 +60,14 @@ class StudyConfig:
             raise InvalidInput("output", f"must be a folder path, got {self.output!r}")
         if not isinstance(self.designs, Mapping) or not self.designs:
             raise InvalidInput("cases", "no design to study")
+        seen: dict[str, str] = {}
         for name, design in self.designs.items():
-            if not isinstance(design, Design):
-                raise InvalidInput(f"designs.{name}", f"expected a Design, got {design!r}")
+            _check_design_name(name, design)
+            folded = str(name).casefold()
+            if folded in seen:
+                raise InvalidInput(f"designs.{name}", f"differs from design {seen[folded]!r} "
+                                   "only in case; their files would collide: rename one")
+            seen[folded] = name
             sweep_axes(design, self.sweep_spacing, "sweep_spacing")  # its size, before any work
         object.__setattr__(self, "output", Path(self.output))
 
@@ -88,12 +93,21 @@ class StudyConfig:
         kwargs = {k: v for k, v in data.items() if k not in ("cases", "designs")}
         designs: dict[str, Design] = {}
         for name in text_list("config key 'cases'", data.get("cases", [])):
+            if name not in CASES:
+                raise InvalidInput("config key 'cases'", f"{name!r} is not a case of Table I; "
+                                   f"the cases are {', '.join(CASES)}, written so")
+            if name in designs:
+                raise InvalidInput("config key 'cases'", f"{name!r} is given twice")
             designs[name] = Design.case(name)
         table = data.get("designs", {})
         if not isinstance(table, Mapping):
             raise InvalidInput("config key 'designs'", "expected a table of designs (name = "
                                f"{{parameters}}), got {type(table).__name__}")
         for name, params in table.items():
+            if str(name).casefold() in {c.casefold() for c in CASES}:
+                raise InvalidInput(f"designs.{name}", "is the name of a case of Table I; a "
+                                   "design of your own needs its own name (list the case in "
+                                   "'cases' to study it as the paper gives it)")
             if not isinstance(params, Mapping):
                 raise InvalidInput(f"designs.{name}", "expected a table of parameters, got "
                                    f"{type(params).__name__}")
@@ -104,3 +118,23 @@ class StudyConfig:
         if designs:
             kwargs["designs"] = designs
         return cls(**kwargs)
+
+
+def _check_design_name(name: object, design: object) -> None:
+    """A design's name is usable in file names, and a case's name holds that case only.
+
+    Raises:
+        InvalidInput: naming the design and what is wrong.
+    """
+    file_name_part(name, "design name")
+    if not isinstance(design, Design):
+        raise InvalidInput(f"designs.{name}", f"expected a Design, got {design!r}")
+    case = next((c for c in CASES if c.casefold() == name.casefold()), None)
+    if case is None:
+        return
+    if name != case:
+        raise InvalidInput(f"designs.{name}", f"is case {case} of Table I written otherwise; "
+                           f"write {case!r}, or give a design of your own another name")
+    if design != Design.case(case):
+        raise InvalidInput(f"designs.{name}", f"has other parameters than case {case} of "
+                           "Table I; a design of your own needs its own name")

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..design import Design
+from ..design import CASES, Design
 from ..drives import motor_torques
 from . import report as rp
 from .config import StudyConfig
@@ -78,6 +78,7 @@ def summary(results: list[CaseResult]) -> dict:
                                    {**dyn.parts(), "total": dyn.total}.items()},
                 "requirements": dyn.requirements(),
             }
+        entry["case"] = table_i_case(r.name, r.design)
         cases[r.name] = entry
     comparison = {}
     meeting = [r for r in results if r.motion is not None]
@@ -93,6 +94,11 @@ def summary(results: list[CaseResult]) -> dict:
                 comparison[f"{a.name}_vs_{b.name}_peak_motor_torque_percent_less"] = \
                     100.0 * (top_b - top_a) / top_b
     return {"cases": cases, "comparison": comparison}
+
+
+def table_i_case(name: str, design: Design) -> str | None:
+    """The case of Table I that the design named ``name`` is (name and parameters), or None."""
+    return name if name in CASES and design == Design.case(name) else None
 
 
 #: A fit is fragile when its band is narrower, or its smallest margin at the working depth
@@ -314,10 +320,13 @@ def _motor_blocks(s: dict) -> list[rp.Block]:
 def claims(s: dict) -> list[tuple[str, str, str]]:
     """Each statement of the paper's section 4 beside what the study measured."""
     cases = s["cases"]
-    rows = [("Table I: three designs (r_B, r_P, l_min, l_max)",
-             "the same three designs, from Table I", "yes")]
+    rows = []
+    table_one = all(cases.get(c, {}).get("case") == c for c in CASES)
+    if table_one:
+        rows.append(("Table I: three designs (r_B, r_P, l_min, l_max)",
+                     "the same three designs, from Table I", "yes"))
     for name, expected in (("I", False), ("II", True), ("III", True)):
-        if name in cases:
+        if cases.get(name, {}).get("case") == name:
             got = cases[name]["meets_desired_workspace"]
             rows.append((f"Fig. 3: design {name} {'meets' if expected else 'fails'} the desired "
                          "workspace", "meets" if got else "fails", _yes(got == expected)))
@@ -342,9 +351,10 @@ def claims(s: dict) -> list[tuple[str, str, str]]:
                          f"spherical {_deg(a['spherical'])}°, universal "
                          f"{_deg(a['universal'])}°, central {_deg(a['central'])}°",
                          _yes(inside)))
-    chosen = select(s)
-    rows.append(("Table II: design II chosen", f"design {chosen or 'none'} chosen",
-                 _yes(chosen == "II")))
+    if table_one:  # the paper chose among its three cases: so does this row
+        chosen = select({"cases": {c: cases[c] for c in CASES}})
+        rows.append(("Table II: design II chosen", f"design {chosen or 'none'} chosen among "
+                     "the cases of Table I", _yes(chosen == "II")))
     return rows
 
 
@@ -424,7 +434,7 @@ def _agreement(s: dict) -> list[str]:
     out = []
     paper_meets = {"I": False, "II": True, "III": True}
     for name, expected in paper_meets.items():
-        if name in cases:
+        if cases.get(name, {}).get("case") == name:
             got = cases[name]["meets_desired_workspace"]
             verdict = "agrees" if got == expected else "DISAGREES"
             out.append(f"Case {name} {'meets' if got else 'does not meet'} the desired "

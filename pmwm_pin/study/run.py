@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from ..design import Design
-from ..files import built_folder, write_atomic
+from ..files import built_folder, file_name_part, inside, write_atomic
 from . import report as rp
 from .config import StudyConfig
 from .content import CaseResult, report_blocks, summary
@@ -41,6 +41,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     from ..stiffness import stiffness_map
     from ..task import working_wrench
 
+    file_name_part(name, "design name")  # it names files: no separator, no '..'
     done = [0]
 
     def step(text: str) -> None:  # the previous step is complete; name the next
@@ -51,7 +52,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
 
     step("URDF")
     robot = load(design, q0="reference")
-    write_urdf(design, folder / "urdf" / f"pmwm_{name}.urdf")
+    write_urdf(design, inside(folder, "urdf", f"pmwm_{name}.urdf"))
     step("desired workspace")
     fit = ws.desired_fit(robot, radius=config.radius, height=config.height,
                          resolution=config.resolution, collision=config.collision)
@@ -60,7 +61,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     singular = ws.singularity_report(ws.Problem.from_robot(robot), sweep, fit.shown_depth,
                                      radius=config.radius, height=config.height)
     step("Fig. 3")
-    figures.workspace_figure(robot, folder / "figures" / f"workspace_{name}.png",
+    figures.workspace_figure(robot, inside(folder, "figures", f"workspace_{name}.png"),
                              working_depth=fit.shown_depth, spacing=config.figure_spacing,
                              radius=config.radius, height=config.height,
                              meets=fit.meets)
@@ -71,19 +72,21 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
                               radius=config.radius, height=config.height,
                               turns=config.turns, samples=config.samples)
         peaks = _cylinder_peaks(robot, fit.working_depth, config.radius, config.height)
-        figures.joints_figure(motion, folder / "figures" / f"joints_{name}.png", name=name)
+        figures.joints_figure(motion, inside(folder, "figures", f"joints_{name}.png"),
+                              name=name)
         step("dynamics")
         dynamics = screw_dynamics(robot, fit.working_depth, feed=config.feed,
                                   force=config.force, radius=config.radius,
                                   height=config.height, turns=config.turns,
                                   samples=min(config.samples, 201))
-        figures.dynamics_figure(dynamics, folder / "figures" / f"dynamics_{name}.png",
+        figures.dynamics_figure(dynamics, inside(folder, "figures", f"dynamics_{name}.png"),
                                 name=name)
         step("stiffness")
         smap = stiffness_map(robot, fit.working_depth, radius=config.radius,
                              height=config.height,
                              wrench=working_wrench(force=config.force))
-        figures.stiffness_figure(smap, folder / "figures" / f"stiffness_{name}.png", name=name)
+        figures.stiffness_figure(smap, inside(folder, "figures", f"stiffness_{name}.png"),
+                                 name=name)
     if bar is not None:
         bar.total -= len(STAGES) - done[0]  # the steps a design without a band skips
         bar.update(1)

@@ -30,7 +30,6 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +37,7 @@ import numpy as np
 from .. import kinematics as kin
 from ..jacobian import sigma_min_3x3
 from ..kinematics import CHUNK, JOINT_NAMES, ArrayMath, Geometry
+from ..processes import worker_init
 from ..task import working_rotation
 
 #: Names of the constraints, in the order of the ``binding`` indices.
@@ -258,8 +258,10 @@ def evaluate(prob: Problem, points: np.ndarray, *, distances: bool = False,
         return evaluate_serial(prob, pts, distances)
     bounds = np.linspace(0, n, workers + 1).astype(int)
     jobs = [(prob, pts[a:b], distances) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
-        return concatenate(list(pool.map(_worker, jobs)))
+    # workers ignore Ctrl-C and die with this process; leaving the block ends them at once
+    with mp.get_context("fork").Pool(workers, initializer=worker_init,
+                                     initargs=(os.getpid(),)) as pool:
+        return concatenate(pool.map(_worker, jobs))
 
 
 def concatenate(parts: Sequence[Evaluation]) -> Evaluation:

@@ -26,6 +26,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -146,6 +147,7 @@ def load_bundle(folder: str | os.PathLike, *, q0: str = "working"):
     except PmwmError as exc:
         raise DescriptionError(f"{root / DESIGN_NAME}: parameters: {exc}") from None
     urdf_xml, srdf_xml = (_text(root / n, texts[n]) for n in (URDF_NAME, SRDF_NAME))
+    _check_generated(root, design, urdf_xml, srdf_xml)
     from .robot import Robot
 
     try:
@@ -156,6 +158,23 @@ def load_bundle(folder: str | os.PathLike, *, q0: str = "working"):
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
         raise DescriptionError(f"{root}: the bundle does not build a PMWM "
                                f"({type(exc).__name__}: {first})") from None
+
+
+_COMMENT = re.compile(r"<!--.*?-->", re.DOTALL)
+
+
+def _check_generated(root: Path, design: Design, urdf_xml: str, srdf_xml: str) -> None:
+    """The URDF and SRDF are what this version's xacro makes of design.json's parameters.
+
+    Comments aside (xacro's header names the folder it ran in). This catches a design.json
+    edited with its hash redone, which the hashes alone would let through.
+    """
+    for name, given, made in ((URDF_NAME, urdf_xml, description.urdf(design, mesh_dir="meshes")),
+                              (SRDF_NAME, srdf_xml, description.srdf(design))):
+        if _COMMENT.sub("", given).split() != _COMMENT.sub("", made).split():
+            raise DescriptionError(f"{root / name} is not the description of the parameters in "
+                                   f"{DESIGN_NAME} (edited, or exported by another version of "
+                                   "pmwm_pin); export the design again")
 
 
 def _read_meta(root: Path) -> dict:

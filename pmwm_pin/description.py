@@ -54,8 +54,11 @@ def _render(path: Path, design: Design, mesh_dir: str | None = None) -> str:
     mappings = dict(design.xacro_args())
     if mesh_dir is not None:
         mappings["mesh_dir"] = mesh_dir
-    try:
-        doc = xacro.process_file(str(path), mappings=mappings)
+    from .processes import signals_deferred
+
+    try:  # xacro turns a Ctrl-C inside it into an error of its own: the signal waits
+        with signals_deferred():
+            doc = xacro.process_file(str(path), mappings=mappings)
     except Exception as exc:  # xacro raises bare Exceptions and XacroExceptions
         raise DescriptionError(f"xacro failed on {path.name}: {exc}") from exc
     return doc.toprettyxml(indent="  ")

@@ -50,10 +50,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     signal.signal(signal.SIGINT, signal.default_int_handler))
     flags: dict[str, str] = {}
     try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        flags = _given_flags(parser, args.command, argv)
-        return args.func(args)
+        return _run(argv, flags)
     except BrokenPipeError:
         _silence_stdout()
         return 141
@@ -80,6 +77,36 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, previous[0])
             signal.signal(signal.SIGINT, previous[1])
     return 2
+
+
+def _run(argv: list[str], flags: dict[str, str]) -> int:
+    """Parse and run; ``flags`` is filled with the flags given (for error messages)."""
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        flags.update(_given_flags(parser, args.command, argv))
+        return args.func(args)
+    except Exception as exc:  # a signal that a library turned into an error of its own
+        stop = _signal_behind(exc)
+        if stop is None:
+            raise
+        raise stop from None
+
+
+def _signal_behind(exc: BaseException) -> BaseException | None:
+    """The Ctrl-C or SIGTERM that caused ``exc``, if one did.
+
+    A signal can arrive inside code that wraps what it catches: Python turns an exception
+    in a class body's ``__set_name__`` (a dataclass being imported) into a RuntimeError,
+    xacro turns anything into its own error. The signal is in the chain of causes.
+    """
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if isinstance(exc, KeyboardInterrupt | _Terminated):
+            return exc
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 def _given_flags(parser: argparse.ArgumentParser, command: str,

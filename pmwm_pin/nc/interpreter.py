@@ -118,13 +118,14 @@ def read_program(path: Path, what: str = "program") -> str:
         return data.decode("latin-1")  # comments of older CAM posts; G-code itself is ASCII
 
 
-def canonical(program: str | os.PathLike, *, timeout: float = TIMEOUT) -> list[Call]:
+def canonical(program: str | os.PathLike, *, timeout: float | None = None) -> list[Call]:
     """The canonical calls of an RS274NGC program, each with its source line.
 
     rs274 runs in its own session (a Ctrl-C reaches pmwm only, which then stops it), dies
     with pmwm, and writes into a pipe: a program that does not end is stopped after
-    ``timeout`` seconds, :data:`MAX_OUTPUT` bytes or :data:`MAX_MOTIONS` motions, whichever
-    comes first, and nothing is left in the temporary folder.
+    ``timeout`` seconds (default :data:`TIMEOUT`), :data:`MAX_OUTPUT` bytes or
+    :data:`MAX_MOTIONS` motions, whichever comes first, and nothing is left in the
+    temporary folder.
 
     Raises:
         InvalidInput: the program cannot be read or is not a regular file, rs274 reports an
@@ -134,6 +135,7 @@ def canonical(program: str | os.PathLike, *, timeout: float = TIMEOUT) -> list[C
     path = Path(program)
     text = read_program(path)
     exe, env = find_rs274()
+    timeout = TIMEOUT if timeout is None else timeout
     with tempfile.TemporaryDirectory(prefix="pmwm-nc-") as tmp:
         work = Path(tmp)
         (work / "tool.tbl").write_text("T1 P1 D0.5 Z0\n")

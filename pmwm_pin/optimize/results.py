@@ -80,16 +80,16 @@ class ResultsFile:
         if not path.exists():
             return {}
         try:
-            text = path.read_text()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InvalidInput("results", f"cannot read {path}: {exc}") from None
-        lines = text.split("\n")
+            data = path.read_bytes()
+        except OSError as exc:
+            raise InvalidInput("results", f"cannot read {path}: {exc.strerror}") from None
+        lines = data.split(b"\n")
         lines.pop()  # "" after a final newline; else a line cut by an interruption
         if not lines:  # empty, or only a cut first line: a search that wrote nothing yet
             return {}
         try:
-            head = json.loads(lines[0]) if lines else None
-        except json.JSONDecodeError:
+            head = json.loads(lines[0])
+        except ValueError:  # not JSON, or not UTF-8
             head = None
         if not isinstance(head, dict) or head.get("search") != fingerprint:
             raise InvalidInput("results", f"{path} belongs to another search; use another "
@@ -97,13 +97,15 @@ class ResultsFile:
         records: dict[str, dict] = {}
         for number, line in enumerate(lines[1:], start=2):
             try:
-                rec = json.loads(line)
+                rec, problem = json.loads(line), None
+            except UnicodeDecodeError:
+                rec, problem = None, "not UTF-8"
             except json.JSONDecodeError:
-                rec = None
-            problem = record_problem(rec) if rec is not None else "not JSON"
+                rec, problem = None, "not JSON"
+            problem = problem or record_problem(rec)
             if problem:
                 raise InvalidInput("results", f"{path} line {number} is not a candidate "
-                                   f"record ({problem}): {line[:60]!r}")
+                                   f"record ({problem}): {line[:60].decode(errors='replace')!r}")
             records[rec["id"]] = rec
         return records
 

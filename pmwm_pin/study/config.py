@@ -115,7 +115,7 @@ class StudyConfig:
             base = params.pop("case", None)
             start = Design.case(base).parameters() if base is not None else {}
             designs[str(name)] = replace(Design.from_mapping({**start, **params}), name=str(name))
-        if designs:
+        if "cases" in data or "designs" in data:  # exactly these: none is no study
             kwargs["designs"] = designs
         return cls(**kwargs)
 

@@ -1,0 +1,494 @@
+"""Malformed inputs for the surfaces a user brings files to, and the rule each must keep.
+
+Five surfaces, at least 30 cases each: damaged bundles (:func:`load_bundle`), NC programs
+and CAM CSVs (``pmwm nc``), results files (``pmwm optimize`` resuming), study
+configurations (``pmwm study --config``). ``tests/test_edges.py`` runs every case;
+``tools/fuzz.py --surface NAME`` mutates them at random for as long as it is given.
+
+The rule: the library raises :class:`pmwm_pin.PmwmError` subclasses only (a bundle:
+``DescriptionError``); the command line exits 0, 1 (nc: the robot cannot run it) or 2 with
+one line ``pmwm: error: ...`` on stderr, writes nothing on 2 (its output folder is not
+created and the working folder is unchanged), and leaves nothing in the temporary folder.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import json
+import os
+import random
+import shutil
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+# ---------------------------------------------------------------------------- bundles
+
+
+def _sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _meta(folder: Path) -> dict:
+    return json.loads((folder / "design.json").read_text())
+
+
+def _put_meta(folder: Path, meta: dict, *, forge: bool = False) -> None:
+    """Write design.json; ``forge``: redo its own hash, as a careful hand-editor would."""
+    if forge:
+        from pmwm_pin.bundle import _design_hash
+
+        meta["design_sha256"] = _design_hash(meta)
+    (folder / "design.json").write_text(json.dumps(meta))
+
+
+def _rehash(folder: Path, *names: str) -> None:
+    """Redo the hashes of ``names`` and of design.json: a damage that the hashes cannot see."""
+    meta = _meta(folder)
+    for name in names:
+        meta["files"][name] = _sha(folder / name)
+    _put_meta(folder, meta, forge=True)
+
+
+def _param(key: str, value, forge: bool) -> Callable[[Path], None]:
+    def damage(folder: Path) -> None:
+        meta = _meta(folder)
+        meta["parameters"][key] = value
+        _put_meta(folder, meta, forge=forge)
+    return damage
+
+
+def _meta_key(key: str, value) -> Callable[[Path], None]:
+    def damage(folder: Path) -> None:
+        meta = _meta(folder)
+        if value is _DROP:
+            meta.pop(key)
+        else:
+            meta[key] = value
+        _put_meta(folder, meta, forge=key != "design_sha256")
+    return damage
+
+
+_DROP = object()
+
+
+def _write(name: str, data: bytes | str, rehash: bool = False) -> Callable[[Path], None]:
+    def damage(folder: Path) -> None:
+        path = folder / name
+        path.write_bytes(data.encode() if isinstance(data, str) else data)
+        if rehash:
+            _rehash(folder, name)
+    return damage
+
+
+def _cut(name: str, rehash: bool = False) -> Callable[[Path], None]:
+    def damage(folder: Path) -> None:
+        data = (folder / name).read_bytes()
+        (folder / name).write_bytes(data[:len(data) // 2])
+        if rehash:
+            _rehash(folder, name)
+    return damage
+
+
+def _remove(name: str) -> Callable[[Path], None]:
+    return lambda folder: (folder / name).unlink()
+
+
+def _edit(name: str, old: str, new: str, rehash: bool = False) -> Callable[[Path], None]:
+    def damage(folder: Path) -> None:
+        text = (folder / name).read_text()
+        (folder / name).write_text(text.replace(old, new))
+        if rehash:
+            _rehash(folder, name)
+    return damage
+
+
+def _srdf_without_pairs(folder: Path) -> None:
+    import re
+
+    path = folder / "pmwm.srdf"
+    path.write_text(re.sub(r"<disable_collisions[^>]*/>", "", path.read_text()))
+    _rehash(folder, "pmwm.srdf")
+
+
+def _folder_for(name: str) -> Callable[[Path], None]:
+    def damage(folder: Path) -> None:
+        (folder / name).unlink()
+        (folder / name).mkdir()
+    return damage
+
+
+_OTHER_ROBOT = ('<?xml version="1.0"?><robot name="arm"><link name="base_link"/>'
+                '<link name="tool"/><joint name="j" type="revolute"><parent link="base_link"/>'
+                '<child link="tool"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" '
+                'effort="1" velocity="1"/></joint></robot>')
+_MESH = "meshes/platform.stl"
+
+#: (name, damage) pairs: each is applied to a fresh copy of a good bundle.
+BUNDLE_DAMAGES: list[tuple[str, Callable[[Path], None]]] = [
+    ("design.json is a list", _write("design.json", "[1, 2]")),
+    ("design.json is null", _write("design.json", "null")),
+    ("design.json is a number", _write("design.json", "5")),
+    ("design.json is a string", _write("design.json", '"pmwm"')),
+    ("design.json is not JSON", _write("design.json", "{")),
+    ("design.json is empty", _write("design.json", "")),
+    ("design.json is not UTF-8", _write("design.json", b"\xff\xfe{\x00")),
+    ("design.json is missing", _remove("design.json")),
+    ("design.json is a folder", _folder_for("design.json")),
+    ("no parameters", _meta_key("parameters", _DROP)),
+    ("parameters is a list", _meta_key("parameters", [])),
+    ("name is a number", _meta_key("name", 5)),
+    ("files is a list", _meta_key("files", [])),
+    ("a file entry climbs out", _meta_key("files", {"../../x": "0" * 64})),
+    ("a file entry is absolute", _meta_key("files", {"/etc/passwd": "0" * 64})),
+    ("no hash of its own", _meta_key("design_sha256", _DROP)),
+    ("r_B edited", _param("r_B", 0.55, False)),
+    ("r_B edited, hash redone", _param("r_B", 0.55, True)),
+    ("d6 edited, hash redone", _param("d6", 0.3, True)),
+    ("gear ratio edited, hash redone", _param("leg_gear_ratio", 3.0, True)),
+    ("r_B not a number, hash redone", _param("r_B", "abc", True)),
+    ("r_B negative, hash redone", _param("r_B", -1.0, True)),
+    ("an unknown parameter, hash redone", _param("colour", 1.0, True)),
+    ("URDF cut", _cut("pmwm.urdf")),
+    ("URDF cut, hashes redone", _cut("pmwm.urdf", rehash=True)),
+    ("URDF missing", _remove("pmwm.urdf")),
+    ("URDF is a folder", _folder_for("pmwm.urdf")),
+    ("URDF effort edited", _edit("pmwm.urdf", 'effort="20000"', 'effort="1"')),
+    ("URDF of another robot, hashes redone", _write("pmwm.urdf", _OTHER_ROBOT, rehash=True)),
+    ("URDF not UTF-8, hashes redone", _write("pmwm.urdf", b"\xff" * 64, rehash=True)),
+    ("SRDF empty", _write("pmwm.srdf", "")),
+    ("SRDF empty, hashes redone", _write("pmwm.srdf", "", rehash=True)),
+    ("SRDF cut", _cut("pmwm.srdf")),
+    ("SRDF without its disabled pairs, hashes redone", _srdf_without_pairs),
+    ("SRDF missing", _remove("pmwm.srdf")),
+    ("a mesh missing", _remove(_MESH)),
+    ("a mesh of garbage", _write(_MESH, b"garbage")),
+    ("a mesh of garbage, hashes redone", _write(_MESH, b"\x00" * 300, rehash=True)),
+    ("a mesh cut, hashes redone", _cut(_MESH, rehash=True)),
+    ("closures.yaml edited", _edit("closures.yaml", "6d", "3d")),
+    ("MJCF missing", _remove("pmwm.xml")),
+]
+
+
+def check_bundle(folder: Path) -> str | None:
+    """Load a damaged bundle: the reason it breaks the rule, or None (DescriptionError)."""
+    import pmwm_pin
+
+    try:
+        pmwm_pin.load_bundle(folder, q0="reference")
+    except pmwm_pin.DescriptionError as exc:
+        return None if str(exc).strip() else "an empty message"
+    except BaseException as exc:  # noqa: BLE001 - anything else is the finding
+        return f"raised {type(exc).__name__}: {exc}"
+    return "loaded without a word"
+
+
+def mutate_bundle(folder: Path, rng: random.Random) -> str:
+    """A random damage to a random file of a bundle (a byte changed, a cut, a removal)."""
+    files = sorted(p for p in folder.rglob("*") if p.is_file() and p.name != "README.md"
+                   and not p.name.startswith(".pmwm"))
+    path = rng.choice(files)
+    data = path.read_bytes()
+    kind = rng.choice(["flip", "cut", "remove", "empty", "append"])
+    if kind == "flip" and data:
+        k = rng.randrange(len(data))
+        data = data[:k] + bytes([data[k] ^ (1 << rng.randrange(8))]) + data[k + 1:]
+    elif kind == "cut":
+        data = data[:rng.randrange(len(data) + 1)]
+    elif kind == "remove":
+        path.unlink()
+        return f"{kind} {path.relative_to(folder)}"
+    elif kind == "empty":
+        data = b""
+    else:
+        data += rng.choice([b" ", b"\n<x/>", b"\xff", b"{}"])
+    if data == path.read_bytes():  # no change (a flip of an empty file): cut it instead
+        data = data[:-1] if data else b"x"
+    path.write_bytes(data)
+    return f"{kind} {path.relative_to(folder)}"
+
+
+# ---------------------------------------------------------------------------- nc
+#: Programs (text, or bytes where the encoding is the point).
+NC_PROGRAMS: list[tuple[str, str | bytes]] = [
+    ("empty", ""),
+    ("comments only", "(nothing here)\n; nor here\n"),
+    ("percent signs only", "%\n%\n"),
+    ("end only", "M2\n"),
+    ("a feed move without F", "G21\nG1 X10\nM2\n"),
+    ("one short move", "G21 F600\nG1 X1\nM2\n"),
+    ("a zero-length move", "G21 F600\nG1 X0\nM2\n"),
+    ("two points", "G21 F600\nG1 X3\nM2\n"),
+    ("F0", "G21 F0\nG1 X1\nM2\n"),
+    ("a tiny feed", "G21 F0.000001\nG1 X1\nM2\n"),
+    ("a huge feed", "G21 F100000000\nG1 X1\nM2\n"),
+    ("far beyond reach", "G21 F600\nG1 X100000\nM2\n"),
+    ("an exponent (not G-code)", "G21 F600\nG1 X1e7\nM2\n"),
+    ("a semicolon inside a comment", "G21 F600\nG1 X10 (depth; pass 1)\nM2\n"),
+    ("a 250-character line", "G21 F600\nG1 X1 (" + "x" * 240 + ")\nM2\n"),
+    ("Latin-1 in a comment", b"G21 F600\nG1 X1 (Fr\xe4sen)\nM2\n"),
+    ("a byte-order mark", "\ufeffG21 F600\nG1 X1\nM2\n"),
+    ("binary", b"\x00\x01\x02\xff\xfe"),
+    ("an arc", "G21 F600\nG2 X10 Y0 R5\nM2\n"),
+    ("an arc whose radius does not fit", "G21 F600\nG2 X10 Y0 I1 J0\nM2\n"),
+    ("a division by zero", "G21 F600\nG1 X[1/0]\nM2\n"),
+    ("an unknown word", "G21 F600\nG1 X1 Q\nM2\n"),
+    ("two rapids to one point", "G21\nG0 X1\nG0 X1\nM2\n"),
+    ("a subroutine", "G21 F600\no100 sub\nG1 X1\no100 endsub\no100 call\nM2\n"),
+    ("inches", "G20 F10\nG1 X0.1\nM2\n"),
+    ("incremental", "G21 F600\nG91\nG1 X1\nG1 X1\nM2\n"),
+    ("an A word", "G21 F600\nG1 X1 A10\nM2\n"),
+    ("a drilling cycle", "G21 F600\nG83 X0 Y0 Z-5 R1 Q1\nG80\nM2\n"),
+    ("a dwell", "G21 F600\nG4 P0.5\nG1 X1\nM2\n"),
+    ("parameters", "G21 F600\n#1=2\nG1 X#1\nM2\n"),
+    ("moves after the end", "G21 F600\nG1 X1\nM30\nG1 X5\n"),
+    ("a finite loop", "G21 F600\n#1=0\no1 while [#1 lt 3]\n#1=[#1+1]\nG1 X#1\n"
+                      "o1 endwhile\nM2\n"),
+    ("deep", "G21 F600\nG1 X-0.5 Y-0.5 Z-300\nM2\n"),
+    ("no end", "G21 F600\nG1 X1\n"),
+]
+
+#: CAM point files.
+CSV_FILES: list[tuple[str, str | bytes]] = [
+    ("empty", ""),
+    ("header only", "x,y,z\n"),
+    ("a column missing", "x,y\n1,2\n"),
+    ("one row", "x,y,z\n0,0,0\n"),
+    ("two rows", "x,y,z\n0,0,0\n1,0,0\n"),
+    ("a byte-order mark", "\ufeffx,y,z\n0,0,0\n1,0,0\n"),
+    ("nan", "x,y,z\n0,0,0\nnan,0,0\n"),
+    ("inf", "x,y,z\n0,0,0\n0,inf,0\n"),
+    ("far beyond reach", "x,y,z\n0,0,0\n1e308,0,0\n"),
+    ("not a number", "x,y,z\n0,0,0\nabc,0,0\n"),
+    ("a cell missing", "x,y,z\n0,0,0\n1,,0\n"),
+    ("a row short", "x,y,z\n0,0,0\n1,2\n"),
+    ("a row long", "x,y,z\n0,0,0\n1,2,3,4\n"),
+    ("extra columns", "x,y,z,colour\n0,0,0,red\n1,0,0,blue\n"),
+    ("a zero tool axis", "x,y,z,i,j,k\n0,0,0,0,0,1\n1,0,0,0,0,0\n"),
+    ("a huge tool axis", "x,y,z,i,j,k\n0,0,0,0,0,1\n1,0,0,1e308,1e308,1e308\n"),
+    ("a nan tool axis", "x,y,z,i,j,k\n0,0,0,0,0,1\n1,0,0,nan,0,1\n"),
+    ("the tool axis opposite the working one", "x,y,z,i,j,k\n0,0,0,0,0,-1\n1,0,0,0,0,-1\n"),
+    ("a tool axis nearly opposite", "x,y,z,i,j,k\n0,0,0,1e-13,0,-1\n1,0,0,0,1e-13,-1\n"),
+    ("a tilted tool axis", "x,y,z,i,j,k\n0,0,0,0.1,0,1\n1,0,0,0,0.1,1\n"),
+    ("a partial tool axis", "x,y,z,i,j\n0,0,0,0,0\n"),
+    ("feed 0", "x,y,z,feed\n0,0,0,600\n1,0,0,0\n"),
+    ("a negative feed", "x,y,z,feed\n0,0,0,600\n1,0,0,-5\n"),
+    ("a tiny feed", "x,y,z,feed\n0,0,0,1e-300\n1,0,0,1e-300\n"),
+    ("a huge feed", "x,y,z,feed\n0,0,0,1e308\n1,0,0,1e308\n"),
+    ("a nan feed", "x,y,z,feed\n0,0,0,nan\n1,0,0,nan\n"),
+    ("repeated rows", "x,y,z\n0,0,0\n0,0,0\n0,0,0\n"),
+    ("semicolons", "x;y;z\n0;0;0\n1;0;0\n"),
+    ("quoted numbers", 'x,y,z\n"0","0","0"\n"1","0","0"\n'),
+    ("spaces around numbers", "x,y,z\n 0 , 0 , 0 \n 1 , 0 , 0 \n"),
+    ("upper-case header", "X,Y,Z\n0,0,0\n1,0,0\n"),
+    ("Latin-1 bytes", b"x,y,z\n0,0,0\n1,0,0 \xe4\n"),
+    ("binary", b"\x00\x01\x02\xff"),
+]
+
+
+def run_cli(argv: list[str]) -> tuple[int | None, str, str]:
+    """``pmwm argv`` in this process: (exit code, or None if it raised; stdout; stderr)."""
+    from pmwm_pin.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main(argv)
+    except BaseException as exc:  # noqa: BLE001 - anything escaping main is the finding
+        return None, out.getvalue(), f"raised {type(exc).__name__}: {exc}"
+    return code, out.getvalue(), err.getvalue()
+
+
+def _temporaries() -> set[str]:
+    return {p.name for p in Path(tempfile.gettempdir()).glob("pmwm-nc-*")}
+
+
+def _listing(folder: Path) -> list[str]:
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
+
+
+def check_command(argv: list[str], folder: Path, output: Path | None, *,
+                  codes: tuple[int, ...] = (0, 1, 2), owner: str | None = None) -> str | None:
+    """Run a command line in ``folder``: the reason it breaks the rule, or None.
+
+    ``output``: the output folder it names (on exit 2 it must not have been made or
+    changed); ``owner``: the command whose manifest it must carry on success.
+    """
+    temps, before = _temporaries(), _listing(folder)
+    code, _, err = run_cli(argv)
+    lines = err.strip().splitlines()
+    if code not in codes:
+        return f"exit {code}: {err.strip()[:300]}"
+    if code == 2:
+        if len(lines) != 1 or not lines[0].startswith("pmwm: error: "):
+            return f"stderr {err!r}"
+        if _listing(folder) != before:
+            return "wrote something while failing"
+    elif owner and output is not None:
+        manifest = json.loads((output / ".pmwm-manifest.json").read_text())
+        if manifest.get("made_by") != f"pmwm {owner}":
+            return f"its folder is not marked as {owner}'s"
+    if _temporaries() - temps:
+        return "left a temporary folder"
+    return None
+
+
+def write_input(path: Path, content: str | bytes) -> Path:
+    """Write a case's content (text as UTF-8)."""
+    path.write_bytes(content.encode() if isinstance(content, str) else content)
+    return path
+
+
+def mutate_text(content: str | bytes, rng: random.Random, pool: list) -> bytes:
+    """A random change of a program or CSV: lines of other cases spliced in, bytes changed."""
+    data = content.encode() if isinstance(content, str) else content
+    lines = data.split(b"\n")
+    for _ in range(rng.randint(1, 3)):
+        kind = rng.choice(["splice", "drop", "flip", "duplicate"])
+        if kind == "splice":
+            other = rng.choice(pool)[1]
+            other = (other.encode() if isinstance(other, str) else other).split(b"\n")
+            lines.insert(rng.randrange(len(lines) + 1), rng.choice(other))
+        elif kind == "drop" and len(lines) > 1:
+            lines.pop(rng.randrange(len(lines)))
+        elif kind == "flip" and any(lines):
+            k = rng.choice([i for i, ln in enumerate(lines) if ln])
+            j = rng.randrange(len(lines[k]))
+            lines[k] = lines[k][:j] + rng.choice([b"0", b"-", b".", b"9", b"(", b";", b"e",
+                                                  b",", b"X", b"\xff"]) + lines[k][j + 1:]
+        elif lines:
+            k = rng.randrange(len(lines))
+            lines.insert(k, lines[k])
+    return b"\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- results
+def _record(line: dict, **changes) -> dict:
+    out = json.loads(json.dumps(line))
+    for key, value in changes.items():
+        target, _, sub = key.partition(".")
+        if sub:
+            if value is _DROP:
+                out[target].pop(sub)
+            else:
+                out[target][sub] = value
+        elif value is _DROP:
+            out.pop(target)
+        else:
+            out[target] = value
+    return out
+
+
+def results_damages(header: str, ok: dict, failed: dict) -> list[tuple[str, bytes, bool]]:
+    """Damaged results files from a good header line and records: (name, bytes, refused).
+
+    ``refused``: the search must refuse the file, naming its line; otherwise it resumes.
+    """
+    def lines(*recs, raw: bytes = b"") -> bytes:
+        return (header.encode() + b"\n" + b"".join(
+            (r if isinstance(r, bytes) else json.dumps(r).encode()) + b"\n" for r in recs)
+            + raw)
+
+    bad = [
+        ("margin is text", _record(ok, **{"objectives.margin": "a"})),
+        ("margin is null", _record(ok, **{"objectives.margin": None})),
+        ("margin is true", _record(ok, **{"objectives.margin": True})),
+        ("an objective missing", _record(ok, **{"objectives.force": _DROP})),
+        ("an objective too many", _record(ok, **{"objectives.cost": 1.0})),
+        ("objectives is a list", _record(ok, objectives=[1, 2, 3, 4])),
+        ("no objectives", _record(ok, objectives=_DROP)),
+        ("status unknown", _record(ok, status="maybe")),
+        ("id is a number", _record(ok, id=5)),
+        ("id is not r<g>-<k>", _record(ok, id="x")),
+        ("params is a list", _record(ok, params=[])),
+        ("a parameter is text", _record(ok, **{"params.r_B": "a"})),
+        ("a parameter is true", _record(ok, **{"params.r_B": True})),
+        ("a failure's violation negative", _record(failed, violation=-1.0)),
+        ("a failure without its violation", _record(failed, violation=_DROP)),
+        ("a failure's violation is text", _record(failed, violation="far")),
+        ("reason is a number", _record(failed, reason=5)),
+        ("seconds is text", _record(ok, seconds="fast")),
+        ("the record is a list", [1, 2]),
+        ("the record is null", None),
+    ]
+    out = [(name, lines(rec), True) for name, rec in bad]
+    nan = json.dumps(ok).replace(json.dumps(ok["objectives"]["force"]), "NaN", 1)
+    inf = json.dumps(ok).replace(json.dumps(ok["objectives"]["force"]), "Infinity", 1)
+    big = json.dumps(ok).replace(json.dumps(ok["objectives"]["force"]), "1e400", 1)
+    out += [
+        ("an objective NaN", lines(nan.encode()), True),
+        ("an objective Infinity", lines(inf.encode()), True),
+        ("an objective 1e400", lines(big.encode()), True),
+        ("a line of garbage", lines(b"garbage"), True),
+        ("a blank line", lines(b"", ok), True),
+        ("the header twice", lines(header.encode(), ok), True),
+        ("Latin-1 bytes", lines(b'{"id": "r0-00000", "x": "\xe4"}'), True),
+        ("a foreign header", b'{"search": "another"}\n', True),
+        ("a header of garbage", b"garbage\n", True),
+        ("empty", b"", False),
+        ("only the header", lines(), False),
+        ("the header cut", header.encode()[:10], False),
+        ("the last line cut", lines(ok, raw=json.dumps(failed).encode()[:20]), False),
+        ("a byte-order mark", b"\xef\xbb\xbf" + lines(ok), False),
+    ]
+    return out
+
+
+# ---------------------------------------------------------------------------- study configs
+#: Study configurations (TOML unless the name ends in '.yaml'), every one to be refused.
+STUDY_CONFIGS: list[tuple[str, str]] = [
+    ("a name that climbs out", 'cases = []\n[designs."x/../../../thesis"]\ncase = "II"\n'),
+    ("an absolute name", 'cases = []\n[designs."/tmp/evil"]\ncase = "II"\n'),
+    ("an empty name", 'cases = []\n[designs.""]\ncase = "II"\n'),
+    ("the name '..'", 'cases = []\n[designs.".."]\ncase = "II"\n'),
+    ("the name '.'", 'cases = []\n[designs."."]\ncase = "II"\n'),
+    ("a backslash", 'cases = []\n[designs."a\\\\b"]\ncase = "II"\n'),
+    ("a hidden name", 'cases = []\n[designs.".x"]\ncase = "II"\n'),
+    ("a space", 'cases = []\n[designs."my design"]\ncase = "II"\n'),
+    ("a NUL", 'cases = []\n[designs."a\\u0000b"]\ncase = "II"\n'),
+    ("a name of 65 characters", f'cases = []\n[designs.{"x" * 65}]\ncase = "II"\n'),
+    ("a case's name for another case", '[designs.II]\ncase = "III"\n'),
+    ("a case's name in lower case", 'cases = []\n[designs.ii]\ncase = "II"\n'),
+    ("two names that differ in case", 'cases = []\n[designs.a]\ncase = "II"\n'
+                                      '[designs.A]\ncase = "III"\n'),
+    ("a case in lower case", 'cases = ["ii"]\n'),
+    ("an unknown case", 'cases = ["IV"]\n'),
+    ("cases as a string", 'cases = "II"\n'),
+    ("a case that is a number", 'cases = [1]\n'),
+    ("a case twice", 'cases = ["II", "II"]\n'),
+    ("nothing to study", 'cases = []\n'),
+    ("designs is a number", 'designs = 5\n'),
+    ("a design that is a number", 'cases = []\n[designs]\nx = 5\n'),
+    ("a design of an unknown case", 'cases = []\n[designs.x]\ncase = "IV"\n'),
+    ("a parameter that is text", 'cases = []\n[designs.x]\ncase = "II"\nr_B = "abc"\n'),
+    ("a negative parameter", 'cases = []\n[designs.x]\ncase = "II"\nr_B = -1\n'),
+    ("an unknown parameter", 'cases = []\n[designs.x]\ncase = "II"\ncolour = 1\n'),
+    ("force is text", 'force = "x"\n'),
+    ("force is nan", 'force = nan\n'),
+    ("one sample", 'samples = 1\n'),
+    ("an empty output", 'output = ""\n'),
+    ("the working folder as output", 'output = "."\n'),
+    ("an unknown key", 'colour = "red"\n'),
+    ("turns inf", 'turns = inf\n'),
+    ("resolution 0", 'resolution = 0\n'),
+    ("a sweep too fine", 'sweep_spacing = 1e-9\n'),
+    ("not TOML", 'cases = [\n'),
+    ("a key that is not text.yaml", '1: 2\n'),
+]
+
+
+def config_path(folder: Path, name: str, text: str) -> Path:
+    """The file of a study-configuration case."""
+    return write_input(folder / ("study.yaml" if name.endswith(".yaml") else "study.toml"),
+                       text)
+
+
+def remove_quietly(path: Path) -> None:
+    """Remove a file or folder a case made (tests and the fuzz clean up between cases)."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(path)

@@ -409,3 +409,10 @@ def test_a_killed_parent_leaves_no_worker(rs274, tmp_path, command):
     while _session_processes(proc.pid, tmp_path) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert _session_processes(proc.pid, tmp_path) == []
+
+
+@pytest.mark.parametrize("surface", ["bundle", "nc", "csv", "results", "config"])
+def test_a_short_fuzz_of_each_surface_finds_nothing(rs274, surface, capsys):
+    fuzz = _tool("fuzz")
+    seed = 3 if os.environ.get("CI") else int(time.time()) % 1000
+    assert fuzz.run(seconds=3, seed=seed, surface=surface) == 0, capsys.readouterr().out

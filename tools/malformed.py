@@ -203,7 +203,7 @@ def mutate_bundle(folder: Path, rng: random.Random) -> str:
     elif kind == "empty":
         data = b""
     else:
-        data += rng.choice([b" ", b"\n<x/>", b"\xff", b"{}"])
+        data += rng.choice([b"\n<x/>", b"\xff", b"{}"])  # whitespace would change nothing
     if data == path.read_bytes():  # no change (a flip of an empty file): cut it instead
         data = data[:-1] if data else b"x"
     path.write_bytes(data)
@@ -305,8 +305,17 @@ def _temporaries() -> set[str]:
     return {p.name for p in Path(tempfile.gettempdir()).glob("pmwm-nc-*")}
 
 
-def _listing(folder: Path) -> list[str]:
-    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
+def snapshot(folder: Path) -> list[tuple[str, object]]:
+    """Every entry below ``folder`` with its content (files), or its kind."""
+    out = []
+    for p in sorted(folder.rglob("*")):
+        if p.is_symlink() or p.is_fifo():
+            out.append((str(p), "special"))
+        elif p.is_file():
+            out.append((str(p), p.read_bytes()))
+        else:
+            out.append((str(p), "dir"))
+    return out
 
 
 def check_command(argv: list[str], folder: Path, output: Path | None, *,
@@ -316,7 +325,7 @@ def check_command(argv: list[str], folder: Path, output: Path | None, *,
     ``output``: the output folder it names (on exit 2 it must not have been made or
     changed); ``owner``: the command whose manifest it must carry on success.
     """
-    temps, before = _temporaries(), _listing(folder)
+    temps, before = _temporaries(), snapshot(folder)
     code, _, err = run_cli(argv)
     lines = err.strip().splitlines()
     if code not in codes:
@@ -324,7 +333,7 @@ def check_command(argv: list[str], folder: Path, output: Path | None, *,
     if code == 2:
         if len(lines) != 1 or not lines[0].startswith("pmwm: error: "):
             return f"stderr {err!r}"
-        if _listing(folder) != before:
+        if snapshot(folder) != before:
             return "wrote something while failing"
     elif owner and output is not None:
         manifest = json.loads((output / ".pmwm-manifest.json").read_text())

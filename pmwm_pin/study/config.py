@@ -94,10 +94,10 @@ class StudyConfig:
         designs: dict[str, Design] = {}
         for name in text_list("config key 'cases'", data.get("cases", [])):
             if name not in CASES:
-                raise InvalidInput("config key 'cases'", f"{name!r} is not a case of Table I; "
+                raise InvalidInput("cases", f"{name!r} is not a case of Table I; "
                                    f"the cases are {', '.join(CASES)}, written so")
             if name in designs:
-                raise InvalidInput("config key 'cases'", f"{name!r} is given twice")
+                raise InvalidInput("cases", f"{name!r} is given twice")
             designs[name] = Design.case(name)
         table = data.get("designs", {})
         if not isinstance(table, Mapping):

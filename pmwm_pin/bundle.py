@@ -33,7 +33,7 @@ from pathlib import Path
 from . import description
 from .design import Design
 from .exceptions import DescriptionError, InvalidInput, PmwmError
-from .files import TEMP_MARKER, built_folder, write_atomic
+from .files import TEMP_MARKER, built_folder, read_input, write_atomic
 from .kinematics import ACTUATED_NAMES
 
 URDF_NAME, SRDF_NAME, MJCF_NAME = "pmwm.urdf", "pmwm.srdf", "pmwm.xml"
@@ -182,12 +182,10 @@ def _read_meta(root: Path) -> dict:
     path = root / DESIGN_NAME
     if not root.is_dir():
         raise DescriptionError(f"{root} is not a folder (a pmwm bundle is one)")
+    if not path.exists():
+        raise DescriptionError(f"{root} is not a pmwm bundle: no {DESIGN_NAME}")
     try:
-        meta = json.loads(path.read_bytes())
-    except FileNotFoundError:
-        raise DescriptionError(f"{root} is not a pmwm bundle: no {DESIGN_NAME}") from None
-    except OSError as exc:
-        raise DescriptionError(f"{path}: cannot read: {exc.strerror or exc}") from None
+        meta = json.loads(_bundle_file(path))
     except ValueError as exc:  # JSON or UTF-8
         raise DescriptionError(f"{path}: not valid JSON ({exc})") from None
     if not isinstance(meta, dict):
@@ -212,16 +210,21 @@ def _read_meta(root: Path) -> dict:
 def _checked_file(root: Path, name: str, digest: str) -> bytes:
     """The bytes of bundle file ``name``, which must hash to ``digest``."""
     path = root / name
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise DescriptionError(f"{path} is missing from the bundle") from None
-    except OSError as exc:
-        raise DescriptionError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if not path.exists():
+        raise DescriptionError(f"{path} is missing from the bundle")
+    data = _bundle_file(path)
     if _sha256(data) != digest:
         raise DescriptionError(f"{path} was changed after export (its hash differs from the "
                                f"one in {DESIGN_NAME}); export the design again")
     return data
+
+
+def _bundle_file(path: Path) -> bytes:
+    """A bundle file's bytes (a regular file); any trouble is the bundle's."""
+    try:
+        return read_input(path, "bundle")
+    except InvalidInput as exc:
+        raise DescriptionError(f"{path}: {exc.reason}") from None
 
 
 def _text(path: Path, data: bytes) -> str:

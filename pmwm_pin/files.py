@@ -190,6 +190,31 @@ def cached_file(folder: Path, stem: str, suffix: str, text: str) -> Path:
     return write_atomic(path, text)
 
 
+# ---------------------------------------------------------------------------- inputs
+MAX_INPUT = 64 * 2**20  #: the largest input file read [bytes] (a program, a table, a config)
+
+
+def read_input(path: str | os.PathLike, what: str, limit: int = MAX_INPUT) -> bytes:
+    """The bytes of an input file, a regular file of at most ``limit`` bytes.
+
+    A FIFO or a device would block, a folder cannot be read: each is refused.
+
+    Raises:
+        InvalidInput: naming ``what`` and the path: missing, not a regular file, too large,
+            or unreadable.
+    """
+    p = Path(path)
+    try:
+        info = os.stat(p)
+        if not stat.S_ISREG(info.st_mode):
+            raise InvalidInput(what, f"{p} is not a regular file")
+        if info.st_size > limit:
+            raise InvalidInput(what, f"{p} is {info.st_size:,} bytes, more than {limit:,}")
+        return p.read_bytes()
+    except OSError as exc:
+        raise InvalidInput(what, f"cannot read {p}: {exc.strerror or exc}") from None
+
+
 # ---------------------------------------------------------------------------- settings
 def read_settings(path: str | os.PathLike, what: str = "config") -> dict:
     """A TOML (.toml) or YAML (.yaml, .yml) file of settings as a dict (keys are strings).
@@ -203,10 +228,9 @@ def read_settings(path: str | os.PathLike, what: str = "config") -> dict:
     if suffix not in (".toml", ".yaml", ".yml"):
         raise InvalidInput(what, f"{p}: expected a .toml, .yaml or .yml file")
     try:
-        text = p.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) else "not UTF-8 text"
-        raise InvalidInput(what, f"cannot read {p}: {reason}") from None
+        text = read_input(p, what).decode()
+    except UnicodeDecodeError:
+        raise InvalidInput(what, f"cannot read {p}: not UTF-8 text") from None
     try:
         if suffix == ".toml":
             try:

@@ -169,6 +169,19 @@ def test_a_tool_axis_beyond_range_is_refused_by_row_and_column(tmp_path, row, co
         nc.from_csv(csv)
 
 
+def test_settings_and_results_that_are_not_regular_files_are_refused(in_tmp):
+    os.mkfifo(in_tmp / "study.toml")
+    assert M.check_command(["study", "--config", "study.toml"], in_tmp, None,
+                           codes=(2,)) is None
+    (in_tmp / "opt").mkdir()
+    os.mkfifo(in_tmp / "opt" / "results.jsonl")
+    from pmwm_pin.files import write_manifest
+
+    write_manifest(in_tmp / "opt", "optimize", ["results.jsonl"])
+    code, _, err = M.run_cli(["optimize", "--serial", "--output", "opt", "--quiet"])
+    assert code == 2 and "opt/results.jsonl is not a regular file" in err
+
+
 def test_a_program_that_is_not_a_regular_file_is_refused(tmp_path):
     os.mkfifo(tmp_path / "p.ngc")
     (tmp_path / "d.ngc").mkdir()

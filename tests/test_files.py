@@ -200,3 +200,42 @@ def test_a_previous_output_moved_aside_by_a_killed_run_comes_back(tmp_path):
     files.remove_stale(tmp_path / "study")
     assert listing(tmp_path) == ["study"]
     assert listing(tmp_path / "study") == [files.MANIFEST, "report.md"]
+
+
+@pytest.mark.parametrize("owner", ["study", "export", "nc", "optimize"])
+def test_a_folder_is_refused_by_every_command_but_its_own(tmp_path, monkeypatch, capsys, owner):
+    """The manifest names the command; another command exits 2 naming it, touching nothing."""
+    from pmwm_pin.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "p.csv").write_text("x,y,z\n0,0,0\n1,0,0\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "report.md").write_text("made")
+    files.write_manifest(out, owner, ["report.md"])
+    before = sorted((p.name, p.read_bytes()) for p in out.iterdir())
+    argv = {"study": ["study", "--cases", "II"], "export": ["export"],
+            "nc": ["nc", "p.csv"], "optimize": ["optimize", "--serial"]}
+    for command, args in argv.items():
+        if command == owner:
+            continue
+        assert main([*args, "--output", "out", "--quiet"] if command != "export"
+                    else [*args, "--output", "out"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err == [f"pmwm: error: out: was made by pmwm {owner}, not pmwm {command}; "
+                       "choose another --output"]
+    assert sorted((p.name, p.read_bytes()) for p in out.iterdir()) == before
+
+
+def test_a_search_never_overwrites_what_its_manifest_does_not_list(tmp_path, capsys):
+    from pmwm_pin.cli import main
+
+    out = tmp_path / "opt"
+    out.mkdir()
+    files.write_manifest(out, "optimize", ["notes.txt"])  # a search's folder, nothing written
+    for name in ("summary.json", "winner.urdf", "pareto.png", "results.jsonl", "study"):
+        (out / name).write_text("the user's")
+        assert main(["optimize", "--serial", "--quiet", "--output", str(out)]) == 2
+        assert f"holds '{name}', which pmwm did not make" in capsys.readouterr().err
+        assert (out / name).read_text() == "the user's"
+        (out / name).unlink()

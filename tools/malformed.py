@@ -120,6 +120,13 @@ def _folder_for(name: str) -> Callable[[Path], None]:
     return damage
 
 
+def _fifo_for(name: str) -> Callable[[Path], None]:
+    def damage(folder: Path) -> None:
+        (folder / name).unlink()
+        os.mkfifo(folder / name)
+    return damage
+
+
 _OTHER_ROBOT = ('<?xml version="1.0"?><robot name="arm"><link name="base_link"/>'
                 '<link name="tool"/><joint name="j" type="revolute"><parent link="base_link"/>'
                 '<child link="tool"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" '
@@ -137,6 +144,7 @@ BUNDLE_DAMAGES: list[tuple[str, Callable[[Path], None]]] = [
     ("design.json is not UTF-8", _write("design.json", b"\xff\xfe{\x00")),
     ("design.json is missing", _remove("design.json")),
     ("design.json is a folder", _folder_for("design.json")),
+    ("design.json is a FIFO", _fifo_for("design.json")),
     ("no parameters", _meta_key("parameters", _DROP)),
     ("parameters is a list", _meta_key("parameters", [])),
     ("name is a number", _meta_key("name", 5)),
@@ -155,6 +163,7 @@ BUNDLE_DAMAGES: list[tuple[str, Callable[[Path], None]]] = [
     ("URDF cut, hashes redone", _cut("pmwm.urdf", rehash=True)),
     ("URDF missing", _remove("pmwm.urdf")),
     ("URDF is a folder", _folder_for("pmwm.urdf")),
+    ("URDF is a FIFO", _fifo_for("pmwm.urdf")),
     ("URDF effort edited", _edit("pmwm.urdf", 'effort="20000"', 'effort="1"')),
     ("URDF of another robot, hashes redone", _write("pmwm.urdf", _OTHER_ROBOT, rehash=True)),
     ("URDF not UTF-8, hashes redone", _write("pmwm.urdf", b"\xff" * 64, rehash=True)),

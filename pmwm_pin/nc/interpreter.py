@@ -18,13 +18,13 @@ from __future__ import annotations
 import os
 import re
 import shutil
-import stat
 import subprocess
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..exceptions import InvalidInput, PmwmError
+from ..files import read_input
 
 UNPACKED = Path("/opt/pmwm-linuxcnc")  #: where tools/install_rs274.sh unpacks linuxcnc-uspace
 HOW_TO_GET = ("LinuxCNC's rs274 interpreter is not installed: run tools/install_rs274.sh as "
@@ -90,32 +90,23 @@ def marked(text: str) -> str:
 TIMEOUT = 120.0  #: seconds of rs274
 MAX_OUTPUT = 200 * 2**20  #: bytes of canonical calls (read from a pipe: nothing on disk)
 MAX_MOTIONS = 1_000_000  #: motion calls (each gives the path a point at least)
-MAX_PROGRAM = 64 * 2**20  #: bytes of the program file
 _MOTIONS = (b"STRAIGHT_TRAVERSE(", b"STRAIGHT_FEED(", b"ARC_FEED(", b"STRAIGHT_PROBE(",
             b"RIGID_TAP(", b"NURBS_FEED(")
 
 
 def read_program(path: Path, what: str = "program") -> str:
-    """The text of a program or points file: a regular file, UTF-8 (or Latin-1), bounded.
+    """The text of a program or points file (:func:`pmwm_pin.files.read_input`).
+
+    UTF-8 (a byte-order mark dropped) or, failing that, Latin-1 (older CAM posts' comments).
 
     Raises:
-        InvalidInput: not a regular file (a FIFO or a device would block), too large, or
-            unreadable.
+        InvalidInput: not a regular file, too large, or unreadable.
     """
-    try:
-        info = os.stat(path)
-        if not stat.S_ISREG(info.st_mode):
-            raise InvalidInput(what, f"{path} is not a regular file")
-        if info.st_size > MAX_PROGRAM:
-            raise InvalidInput(what, f"{path} is {info.st_size:,} bytes, more than "
-                               f"{MAX_PROGRAM:,}")
-        data = path.read_bytes()
-    except OSError as exc:
-        raise InvalidInput(what, f"cannot read {path}: {exc.strerror or exc}") from None
+    data = read_input(path, what)
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError:
-        return data.decode("latin-1")  # comments of older CAM posts; G-code itself is ASCII
+        return data.decode("latin-1")  # G-code itself is ASCII
 
 
 def canonical(program: str | os.PathLike, *, timeout: float | None = None) -> list[Call]:

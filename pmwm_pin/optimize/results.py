@@ -9,7 +9,7 @@ import re
 from pathlib import Path
 
 from ..exceptions import InvalidInput
-from ..files import add_to_manifest
+from ..files import add_to_manifest, read_input
 from .space import OBJECTIVES
 
 _ID = re.compile(r"r(\d+)-(\d+)")
@@ -79,10 +79,7 @@ class ResultsFile:
         path = Path(path)
         if not path.exists():
             return {}
-        try:
-            data = path.read_bytes()
-        except OSError as exc:
-            raise InvalidInput("results", f"cannot read {path}: {exc.strerror}") from None
+        data = read_input(path, "results", limit=2**40)  # a regular file; its size is the search's
         lines = data.split(b"\n")
         lines.pop()  # "" after a final newline; else a line cut by an interruption
         if not lines:  # empty, or only a cut first line: a search that wrote nothing yet

@@ -39,7 +39,7 @@ M = _tool("malformed")
 
 
 def test_each_surface_has_at_least_30_malformed_cases():
-    for cases in (M.BUNDLE_DAMAGES, M.NC_PROGRAMS, M.CSV_FILES, M.STUDY_CONFIGS,
+    for cases in (M.BUNDLE_DAMAGES, M.NC_PROGRAMS, M.CSV_FILES, M.TOOL_TABLES, M.STUDY_CONFIGS,
                   M.results_damages('{"search": "s"}', OK_RECORD, FAILED_RECORD), SIGNAL_CASES):
         assert len(cases) >= 30
         assert len({c[:3] if c in SIGNAL_CASES else c[0] for c in cases}) == len(cases)
@@ -113,6 +113,16 @@ def test_a_cam_file_is_run_or_refused_in_one_line(in_tmp, name, content):
     out = in_tmp / "nc"
     assert M.check_command(["nc", str(points), "--output", str(out), "--quiet"], in_tmp,
                            out, owner="nc") is None
+
+
+@pytest.mark.parametrize(("name", "content"), M.TOOL_TABLES, ids=[n for n, _ in M.TOOL_TABLES])
+def test_a_tool_table_is_used_or_refused_in_one_line(rs274, in_tmp, name, content):
+    table = M.write_input(in_tmp / "tools.tbl", content)
+    program = M.write_input(in_tmp / "p.ngc", M.TOOL_PROGRAM)
+    out = in_tmp / "nc"
+    assert M.check_command(["nc", str(program), "--tool-table", str(table), "--output",
+                            str(out), "--quiet", "--no-collision"], in_tmp, out,
+                           owner="nc") is None
 
 
 def _trajectory(folder: Path) -> np.ndarray:
@@ -424,7 +434,7 @@ def test_a_killed_parent_leaves_no_worker(rs274, tmp_path, command):
     assert _session_processes(proc.pid, tmp_path) == []
 
 
-@pytest.mark.parametrize("surface", ["bundle", "nc", "csv", "results", "config"])
+@pytest.mark.parametrize("surface", ["bundle", "nc", "csv", "tools", "results", "config"])
 def test_a_short_fuzz_of_each_surface_finds_nothing(rs274, surface, capsys):
     fuzz = _tool("fuzz")
     seed = 3 if os.environ.get("CI") else int(time.time()) % 1000

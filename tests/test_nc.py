@@ -125,7 +125,8 @@ def test_cli_runs_a_program_and_writes_its_results(tmp_path, rs274, capsys, monk
     program(tmp_path, "G21\nG1 X1 Y\n", "bad.ngc")
     assert main(["nc", "bad.ngc", "--output", "out2"]) == 2
     err = capsys.readouterr().err
-    assert "line 2: bad number format" in err and len(err.splitlines()) == 1
+    assert "line 2: No characters found in reading real value" in err  # plain rs274's
+    assert len(err.splitlines()) == 1
     assert not (tmp_path / "out2").exists()
 
 

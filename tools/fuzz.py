@@ -12,10 +12,10 @@ milliseconds.
 The other surfaces mutate the malformed cases of ``tools/malformed.py`` at random (lines of
 other cases spliced in, bytes changed, lines dropped or repeated) and hold each result to
 the rule written there: ``bundle`` (a bundle damaged, then loaded), ``nc`` (programs),
-``csv`` (CAM points), ``results`` (a search resumed from a damaged results file),
-``config`` (study configurations), ``signals`` (Ctrl-C or SIGTERM at a random moment of a
-long command: exit 130/143, one line, no process or temporary folder left); ``all`` takes
-them in turn.
+``csv`` (CAM points), ``tools`` (tool tables), ``results`` (a search resumed from a
+damaged results file), ``config`` (study configurations), ``signals`` (Ctrl-C or SIGTERM
+at a random moment of a long command: exit 130/143, one line, no process or temporary
+folder left); ``all`` takes them in turn.
 
     python tools/fuzz.py --seconds 600 --seed 1 --surface all
 
@@ -166,6 +166,28 @@ class _Files:
         return f"{name} mutated: {data[:120]!r}", reason
 
 
+class _Tools:
+    """A tool table mutated from the known cases, for a program that asks for T1 and G43."""
+
+    def __init__(self, folder: Path):
+        from pmwm_pin.nc import find_rs274
+
+        find_rs274()
+        self.folder = folder
+        self.program = mf.write_input(folder / "tools.ngc", mf.TOOL_PROGRAM)
+
+    def case(self, rng: random.Random) -> tuple[str, str | None]:
+        name, content = rng.choice(mf.TOOL_TABLES)
+        data = mf.mutate_text(content, rng, mf.TOOL_TABLES)
+        table = mf.write_input(self.folder / "tools.tbl", data)
+        out = self.folder / "nc"
+        mf.remove_quietly(out)
+        reason = mf.check_command(["nc", str(self.program), "--tool-table", str(table),
+                                   "--output", str(out), "--quiet", "--no-collision"],
+                                  self.folder, out, owner="nc")
+        return f"tool table {name} mutated: {data[:120]!r}", reason
+
+
 class _Results:
     """A search resumed from a results file damaged at random."""
 
@@ -262,7 +284,7 @@ class _Signals:
 
 
 SURFACES = {"cli": _Cli, "bundle": _Bundle, "nc": lambda f: _Files(f, mf.NC_PROGRAMS, ".ngc"),
-            "csv": lambda f: _Files(f, mf.CSV_FILES, ".csv"), "results": _Results,
+            "csv": lambda f: _Files(f, mf.CSV_FILES, ".csv"), "tools": _Tools, "results": _Results,
             "config": _Config, "signals": _Signals}
 
 

@@ -1,7 +1,7 @@
 """Malformed inputs for the surfaces a user brings files to, and the rule each must keep.
 
-Five surfaces, at least 30 cases each: damaged bundles (:func:`load_bundle`), NC programs
-and CAM CSVs (``pmwm nc``), results files (``pmwm optimize`` resuming), study
+Six surfaces, at least 30 cases each: damaged bundles (:func:`load_bundle`), NC programs,
+CAM CSVs and tool tables (``pmwm nc``), results files (``pmwm optimize`` resuming), study
 configurations (``pmwm study --config``). ``tests/test_edges.py`` runs every case;
 ``tools/fuzz.py --surface NAME`` mutates them at random for as long as it is given.
 
@@ -295,6 +295,43 @@ CSV_FILES: list[tuple[str, str | bytes]] = [
     ("Latin-1 bytes", b"x,y,z\n0,0,0\n1,0,0 \xe4\n"),
     ("binary", b"\x00\x01\x02\xff"),
 ]
+
+
+#: Tool tables for ``pmwm nc --tool-table`` (with a program that asks for T1 and G43).
+TOOL_TABLES: list[tuple[str, str | bytes]] = [
+    ("empty", ""),
+    ("comments only", "; nothing\n;\n"),
+    ("a good table", "T1 P1 D6 Z50 ; end mill\n"),
+    ("no pocket", "T1 D6\n"),
+    ("no tool", "P1 D6\n"),
+    ("a tool twice", "T1 P1\nT1 P2\n"),
+    ("a word twice", "T1 P1 Z1 Z2\n"),
+    ("an unknown word", "T1 P1 K3\n"),
+    ("a fractional tool", "T1.5 P1\n"),
+    ("a negative tool", "T-1 P1\n"),
+    ("a word without a number", "T1 P1 Z\n"),
+    ("text for a number", "T1 P1 Zabc\n"),
+    ("an exponent", "T1 P1 Z1e3\n"),
+    ("a huge length", "T1 P1 Z1000000\n"),
+    ("a negative diameter", "T1 P1 D-5\n"),
+    ("lower case", "t1 p1 z5\n"),
+    ("no spaces", "T1P1Z5D3\n"),
+    ("tabs", "T1\tP1\tZ5\n"),
+    ("CRLF", "T1 P1 Z5\r\nT2 P2 Z6\r\n"),
+    ("a byte-order mark", "\ufeffT1 P1 Z5\n"),
+    ("Latin-1 in a comment", b"T1 P1 Z5 ; Fr\xe4ser\n"),
+    ("binary", b"\x00\x01\xff"),
+    ("a comment without a semicolon", "T1 P1 Z5 (end mill)\n"),
+    ("the other tool only", "T2 P2 Z5\n"),
+    ("many tools", "".join(f"T{k} P{k} Z{k}\n" for k in range(1, 200))),
+    ("a lathe tool", "T1 P1 X1 Z2 D0.4 I90 J45 Q2\n"),
+    ("every offset", "T1 P1 X1 Y2 Z3 A4 B5 C6 U7 V8 W9 D10\n"),
+    ("a pocket zero", "T1 P0 Z5\n"),
+    ("a semicolon first", ";T1 P1 Z5\n"),
+    ("a very long line", "T1 P1 Z5 ;" + "x" * 5000 + "\n"),
+    ("only spaces", "   \n\t\n"),
+]
+TOOL_PROGRAM = "G21 F600\nT1 M6 G43\nG1 X1\nM2\n"
 
 
 def run_cli(argv: list[str]) -> tuple[int | None, str, str]:

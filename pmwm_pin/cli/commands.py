@@ -210,7 +210,8 @@ def nc(args: argparse.Namespace) -> int:
     wrench = [bounded("--wrench", v, -MAX_FORCE, MAX_FORCE) for v in args.wrench]
     check_output_folder(args.output, "nc", replace=True)
     robot = load(design_from(args))
-    path = machining.load_path(args.program, tolerance=tol)  # bad input: one line, no bar
+    path = machining.load_path(args.program, tolerance=tol, tool_table=args.tool_table,
+                               subroutine_path=args.subroutine_path)  # bad input: one line
     steps = len(machining.analysis.STEPS) + 1  # the analysis, the results
     with tqdm(total=steps, desc="nc", unit="step", leave=False, disable=args.quiet) as bar:
         res = machining.analyse(robot, path, origin=origin, rotate=rotate,

@@ -142,6 +142,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "default 0")
     p.add_argument("--tolerance", type=float, default=0.01, help="chordal tolerance of arcs "
                    "[mm]; default 0.01")
+    p.add_argument("--tool-table", metavar="FILE", help="LinuxCNC tool table (.tbl: T, P, D, "
+                   "X-W offsets, ...); default one tool, T1 P1 D0.5 Z0")
+    p.add_argument("--subroutine-path", metavar="DIR", action="append", help="folder where "
+                   "o<name> call finds name.ngc (repeatable); default the program's folder")
     p.add_argument("--rapid", type=float, default=0.5, help="rapid speed of the TCP [m/s]; "
                    "default 0.5")
     p.add_argument("--wrench", type=float, nargs=6, default=(0.0, 0.0, 10_000.0, 0.0, 0.0, 0.0),

@@ -116,9 +116,15 @@ class NcResult:
 
 
 def _place(robot, path: ToolPath, origin: np.ndarray, rotate: float):
+    """TCP positions and rotations in {0}, and the actuated coordinates at program zero.
+
+    The part is turned by ``rotate`` about z_P, then moved by ``origin`` along {P}'s own
+    (unturned) axes.
+    """
     r0p = workpiece_rotation(robot.design, rotate)
     home = robot.tool_placement(robot.q0)
-    positions = home.translation + (path.points + origin) @ r0p.T
+    positions = (home.translation + origin @ workpiece_rotation(robot.design).T
+                 + path.points @ r0p.T)
     base = working_rotation()
     rotations = _onto(base[:, 2], path.axes @ r0p.T) @ base
     return positions, rotations, robot.inverse_kinematics(home).a
@@ -366,6 +372,7 @@ def _time(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray) -> 
     s, a = s[keep], res.joints[keep][:, ACTUATED_COLUMNS]
     if len(s) < 2:
         res.cycle_time, res.times = 0.0, np.zeros(len(res.positions))
+        _add_dwells(res)
         return True
     cap = np.where(path.rapid, rapid_speed, path.speed)[keep]
     way = np.column_stack([a, s])  # s itself is a coordinate: its speed is the TCP speed
@@ -405,7 +412,15 @@ def _time(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray) -> 
     at_points = np.interp(np.cumsum(path.lengths), s_t, limited.astype(float)) > 0.5
     moving = path.lengths > 0
     res.actuator_limited_lines = sorted({int(x) for x in path.line[at_points & moving]})
+    _add_dwells(res)
     return True
+
+
+def _add_dwells(res: NcResult) -> None:
+    """The dwells into the timed path: each holds the tool at its point, the rest later."""
+    dwell = res.path.dwell
+    res.times = res.times + np.concatenate([[0.0], np.cumsum(dwell)[:-1]])
+    res.cycle_time += float(dwell.sum())
 
 
 def write_results(res: NcResult, folder: str | os.PathLike) -> Path:

@@ -4,9 +4,12 @@
 arcs in any plane, parameters and expressions, O-word subroutines, canned cycles) and prints
 one canonical machining call a line: ``STRAIGHT_TRAVERSE``, ``STRAIGHT_FEED``, ``ARC_FEED``,
 ``SET_FEED_RATE``, ``USE_LENGTH_UNITS``, ``SELECT_PLANE``, ``COMMENT`` …. It does not print
-the source line, so every line of a copy of the program gets a last comment
-``(pmwm-line N)``; rs274 reports a block's comment before its motions, which ties every call
-to its line (in a subroutine, to the subroutine's line).
+the source line, so a copy of the program has a comment line ``(pmwm-line N)`` before each
+of its lines (the lines themselves untouched: a comment-only line does nothing, and a
+block keeps its length, its comments and its bytes); rs274 reports each comment as it
+executes it, which ties every call to its line (in a subroutine, to the subroutine's own
+line). Its messages go into the same stream, line-buffered (``stdbuf -oL``), so an error
+comes after the mark of the line that made it.
 
 Where rs274 is looked for: ``$PMWM_RS274``; ``rs274`` on PATH (``apt-get install
 linuxcnc-uspace``); ``/opt/pmwm-linuxcnc/usr/bin/rs274`` (``tools/install_rs274.sh``: the
@@ -30,7 +33,7 @@ UNPACKED = Path("/opt/pmwm-linuxcnc")  #: where tools/install_rs274.sh unpacks l
 HOW_TO_GET = ("LinuxCNC's rs274 interpreter is not installed: run tools/install_rs274.sh as "
               "root (or apt-get install linuxcnc-uspace), or set PMWM_RS274")
 _MARK = "pmwm-line"
-_CALL = re.compile(r"^\s*\d+\s+N(\S+)\s+([A-Z_0-9]+)\((.*)\)\s*$")
+_CALL = re.compile(r"^\s*\d+\s+N(\S+)\s+([A-Za-z_0-9.]+)\((.*)\)\s*$")
 
 
 class InterpreterMissing(PmwmError):
@@ -73,17 +76,21 @@ def find_rs274() -> tuple[str, dict[str, str]]:
     raise InterpreterMissing()
 
 
-def marked(text: str) -> str:
-    """The program with ``(pmwm-line N)`` as the last comment of every non-empty line."""
+def marked(data: bytes) -> bytes:
+    """The program with a line ``(pmwm-line N)`` before each of its non-blank lines N.
+
+    Not before ``%`` lines (a first ``%`` must stay the program's first line); a UTF-8
+    byte-order mark is dropped. The lines themselves are kept byte for byte.
+    """
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
     out = []
-    for number, line in enumerate(text.splitlines(), start=1):
-        body, semi, rest = line.partition(";")
-        stripped = body.strip()
-        if not stripped or stripped.startswith("%"):
-            out.append(line)
-            continue
-        out.append(f"{body.rstrip()} ({_MARK} {number})" + (f" ;{rest}" if semi else ""))
-    return "\n".join(out) + "\n"
+    for number, line in enumerate(data.split(b"\n"), start=1):
+        stripped = line.strip()
+        if stripped and not stripped.startswith(b"%"):
+            out.append(f"({_MARK} {number})".encode())
+        out.append(line)
+    return b"\n".join(out) + (b"" if data.endswith(b"\n") else b"\n")
 
 
 #: The bounds of one interpretation: a program that would pass any is stopped, and named.
@@ -109,8 +116,19 @@ def read_program(path: Path, what: str = "program") -> str:
         return data.decode("latin-1")  # G-code itself is ASCII
 
 
-def canonical(program: str | os.PathLike, *, timeout: float | None = None) -> list[Call]:
+DEFAULT_TOOLS = "T1 P1 D10 Z0 ; pmwm's default: tool 1, 10 mm across, no length\n"
+#: the tool-table words that are lengths (in mm in pmwm's tables; rs274 reads inches)
+_LENGTH_WORDS = frozenset("XYZUVWD")
+
+
+def canonical(program: str | os.PathLike, *, timeout: float | None = None,
+              tool_table: str | os.PathLike | None = None,
+              subroutine_path: list[str | os.PathLike] | None = None) -> list[Call]:
     """The canonical calls of an RS274NGC program, each with its source line.
+
+    ``tool_table``: a LinuxCNC tool table in mm (checked and read by :func:`inch_table`;
+    default :data:`DEFAULT_TOOLS`). ``subroutine_path``: the folders where ``o<name> call`` looks
+    for ``name.ngc`` (LinuxCNC's ``[RS274NGC]SUBROUTINE_PATH``; default the program's own).
 
     rs274 runs in its own session (a Ctrl-C reaches pmwm only, which then stops it), dies
     with pmwm, and writes into a pipe: a program that does not end is stopped after
@@ -119,37 +137,100 @@ def canonical(program: str | os.PathLike, *, timeout: float | None = None) -> li
     temporary folder.
 
     Raises:
-        InvalidInput: the program cannot be read or is not a regular file, rs274 reports an
-            error (its message and the line are named), or a bound is passed (named).
+        InvalidInput: the program or table cannot be read or is not a regular file, the
+            table is malformed (its line named), rs274 reports an error (its message and
+            the line are named), or a bound is passed (named).
         InterpreterMissing: rs274 is not installed.
     """
     path = Path(program)
-    text = read_program(path)
+    data = read_input(path, "program")
+    tools = DEFAULT_TOOLS
+    if tool_table is not None:
+        tools = read_input(tool_table, "--tool-table").decode("latin-1")
+    tools = inch_table(tools, str(tool_table or "the default tool table"))
+    folders = [Path(f) for f in (subroutine_path or [path.parent])]
+    for folder in folders:
+        if not folder.is_dir():
+            raise InvalidInput("--subroutine-path", f"{folder} is not a folder")
     exe, env = find_rs274()
     timeout = TIMEOUT if timeout is None else timeout
     with tempfile.TemporaryDirectory(prefix="pmwm-nc-") as tmp:
         work = Path(tmp)
-        (work / "tool.tbl").write_text("T1 P1 D0.5 Z0\n")
-        (work / "program.ngc").write_text(marked(text))
+        (work / "tool.tbl").write_text(tools)
+        (work / "pmwm.ini").write_text("[RS274NGC]\nSUBROUTINE_PATH = " + ":".join(
+            str(f.resolve()) for f in folders) + "\n")
+        (work / "program.ngc").write_bytes(marked(data))
         error, output = _run(exe, env, work, timeout)
-    if error:
-        raise InvalidInput(str(path), error)
+    if error:  # rs274 names its copy of the program: the user's file instead
+        raise InvalidInput(str(path), error.replace("program.ngc", path.name))
     return parse_calls(output)
 
 
+_TOOL_WORDS = re.compile(r"([TPXYZABCUVWDIJQ])\s*([-+]?(?:\d+\.?\d*|\.\d+))", re.IGNORECASE)
+
+
+def inch_table(text: str, where: str) -> str:
+    """A LinuxCNC tool table in mm, checked, as the standalone rs274 reads it (in inches).
+
+    Each line ``T<n> P<n>`` and the optional offsets ``X Y Z A B C U V W`` (mm, degrees),
+    diameter ``D`` (mm), angles ``I J`` (degrees), orientation ``Q``, then a ``;``
+    comment. rs274 without LinuxCNC's configuration takes the table's lengths in inches
+    (a machine in inches), so they are divided by 25.4 here; it gives the program the same
+    lengths in its own units.
+
+    Raises:
+        InvalidInput: naming the line and what is wrong with it.
+    """
+    seen: set[int] = set()
+    out = []
+    for number, raw in enumerate(text.splitlines(), start=1):
+        body = raw.split(";", 1)[0].strip()
+        if not body:
+            continue
+        words = _TOOL_WORDS.findall(body)
+        rest = _TOOL_WORDS.sub("", body).strip()
+        letters = [w[0].upper() for w in words]
+        if rest:
+            raise InvalidInput("--tool-table", f"{where}: line {number}: {rest!r} is not a "
+                               "tool-table word (T P X Y Z A B C U V W D I J Q)")
+        if len(set(letters)) != len(letters) or "T" not in letters or "P" not in letters:
+            raise InvalidInput("--tool-table", f"{where}: line {number}: each of T (tool) "
+                               "and P (pocket) once, and no word twice")
+        values = dict(zip(letters, (float(w[1]) for w in words), strict=True))
+        if values["T"] != int(values["T"]) or values["T"] < 0 or values["P"] < 0:
+            raise InvalidInput("--tool-table", f"{where}: line {number}: T and P are whole "
+                               "numbers >= 0")
+        if int(values["T"]) in seen:
+            raise InvalidInput("--tool-table", f"{where}: line {number}: tool "
+                               f"T{int(values['T'])} is given twice")
+        seen.add(int(values["T"]))
+        out.append(" ".join(f"{k}{v / 25.4 if k in _LENGTH_WORDS else v:.12g}"
+                            for k, v in values.items()))
+    return "\n".join(out) + "\n"
+
+
 class _Output:
-    """What rs274 has written so far, and the first bound it passed (None: none yet)."""
+    """rs274's merged output so far.
+
+    The calls, its first error with the line of the mark before it, and the first bound
+    passed (None: none yet).
+    """
 
     def __init__(self):
         self.chunks: list[bytes] = []
+        self.partial = b""
         self.size = self.motions = 0
-        self.errors = b""
+        self.line = 0  # of the last mark seen
+        self.errors: list[tuple[str, int]] = []
         self.bound: str | None = None
 
-    def calls(self, data: bytes) -> None:
-        self.chunks.append(data)
+    def take(self, data: bytes) -> None:
         self.size += len(data)
         self.motions += sum(data.count(m) for m in _MOTIONS)
+        lines = (self.partial + data).split(b"\n")
+        self.partial = lines.pop()
+        for raw in lines:
+            self._line(raw)
         if self.size > MAX_OUTPUT:
             self.bound = (f"the program makes more than {MAX_OUTPUT // 2**20} MB of canonical "
                           "calls (an endless loop?)")
@@ -157,33 +238,46 @@ class _Output:
             self.bound = (f"the program makes more than {MAX_MOTIONS:,} motions, the most a "
                           "path may have (an endless loop?)")
 
-    def error(self, data: bytes) -> None:
-        self.errors += data
-        if len(_messages(self.errors)) >= 2:  # the message and the block it names
-            self.bound = ""
+    def _line(self, raw: bytes) -> None:
+        text = raw.decode("latin-1")
+        if _CALL.match(text):
+            if _MARK.encode() in raw:
+                mark = re.search(rf'COMMENT\("{_MARK} (\d+)"\)', text)
+                self.line = int(mark.group(1)) if mark else self.line
+            self.chunks.append(raw)
+        elif text.strip() and text.strip() != "executing":
+            self.errors.append((text.strip(), self.line))
+            if len(self.errors) >= 2:  # the message and the block it names
+                self.bound = ""
+
+    def finish(self) -> None:
+        if self.partial:
+            self._line(self.partial)
+            self.partial = b""
 
 
 def _run(exe: str, env: dict, work: Path, timeout: float) -> tuple[str | None, str]:
     """Run rs274 in ``work``: (its first error with the line it names, or None; the calls).
 
-    rs274 reports an error on stderr and goes on, and a program without an end makes it
-    repeat that error forever: it is stopped at the first error, or at a bound.
+    rs274 reports an error and goes on, and a program without an end makes it repeat that
+    error forever: it is stopped at the first error, or at a bound.
     """
     import selectors
     import time
 
     from ..processes import die_with_parent
 
-    proc = subprocess.Popen([exe, "-t", "tool.tbl", "-n", "0", "-g", "program.ngc"],
-                            cwd=work, env=env, stdin=subprocess.DEVNULL,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True, preexec_fn=die_with_parent)
+    line_buffered = ["stdbuf", "-oL"] if shutil.which("stdbuf") else []
+    proc = subprocess.Popen([*line_buffered, exe, "-i", "pmwm.ini", "-t", "tool.tbl", "-n",
+                             "0", "-g", "program.ngc"], cwd=work, env=env,
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, start_new_session=True,
+                            preexec_fn=die_with_parent)
     out = _Output()
     deadline = time.monotonic() + timeout
     try:
         with selectors.DefaultSelector() as sel:
-            sel.register(proc.stdout, selectors.EVENT_READ, out.calls)
-            sel.register(proc.stderr, selectors.EVENT_READ, out.error)
+            sel.register(proc.stdout, selectors.EVENT_READ, out.take)
             while sel.get_map() and out.bound is None:
                 left = deadline - time.monotonic()
                 if left <= 0:
@@ -196,15 +290,16 @@ def _run(exe: str, env: dict, work: Path, timeout: float) -> tuple[str | None, s
             proc.kill()
         proc.wait()
         proc.stdout.close()
-        proc.stderr.close()
-    lines = _messages(out.errors)
-    if lines:
-        return _error(lines), ""
+    if out.bound is None:  # it ended by itself: its last line is whole (else cut by the kill)
+        out.finish()
+    if out.errors:
+        message, line = out.errors[0]
+        return (f"line {line}: " if line else "") + message, ""
     if out.bound:
         return out.bound, ""
     if proc.returncode != 0:
         return f"the interpreter stopped (exit {proc.returncode})", ""
-    return None, b"".join(out.chunks).decode("latin-1")
+    return None, b"\n".join(out.chunks).decode("latin-1")
 
 
 def _take(sel, key) -> None:
@@ -216,25 +311,14 @@ def _take(sel, key) -> None:
         sel.unregister(key.fileobj)
 
 
-def _messages(errors: bytes) -> list[str]:
-    """rs274's stderr lines that say something (not its ``executing``)."""
-    text = errors.decode("latin-1")
-    return [ln.strip() for ln in text.splitlines() if ln.strip() and ln.strip() != "executing"]
-
-
-def _error(lines: list[str]) -> str:
-    """rs274's message with the program line it names."""
-    found = next((re.search(rf"\({_MARK} (\d+)\)", ln) for ln in lines[1:]
-                  if _MARK in ln), None)
-    return (f"line {found.group(1)}: " if found else "") + lines[0]
-
-
 def parse_calls(text: str) -> list[Call]:
     """Canonical calls from rs274's output, tagged with the line of the last mark comment."""
     calls, line = [], 0
     for raw in text.splitlines():
         m = _CALL.match(raw)
         if not m:
+            if raw.strip():  # a line pmwm cannot read: refused by the tool path, not lost
+                calls.append(Call(raw.strip(), (), line, None))
             continue
         n_word, name, args = m.groups()
         if name == "COMMENT":

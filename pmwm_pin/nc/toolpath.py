@@ -23,9 +23,9 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..validation import MAX_FEED, MAX_LENGTH, MAX_SAMPLES, MIN_FEED
+from .canon import INERT, MOTIONS, REFUSED, ROTARY_ZERO, STATE, Canon
 from .interpreter import Call, canonical, read_program
 
-UNITS = {"CANON_UNITS_MM": 1e-3, "CANON_UNITS_INCHES": 0.0254, "CANON_UNITS_CM": 1e-2}
 #: plane -> indices (in x, y, z) of its first, second and normal axes
 PLANES = {"CANON_PLANE_XY": (0, 1, 2), "CANON_PLANE_XZ": (2, 0, 1), "CANON_PLANE_YZ": (1, 2, 0),
           "CANON_PLANE_YX": (1, 0, 2), "CANON_PLANE_ZX": (0, 2, 1), "CANON_PLANE_ZY": (2, 1, 0)}
@@ -43,6 +43,7 @@ class ToolPath:
         speed: (N,) programmed speed of the move reaching the point [m/s] (nan: rapid).
         moves: number of moves (blocks that move).
         source: the program's path.
+        dwell: (N,) seconds the tool stays at each point (G4, the dwell of G82/G89).
     """
 
     points: np.ndarray
@@ -53,18 +54,21 @@ class ToolPath:
     speed: np.ndarray
     moves: int
     source: str = ""
+    dwell: np.ndarray | None = None
     lengths: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
         seg = np.linalg.norm(np.diff(self.points, axis=0), axis=1)
         self.lengths = np.concatenate([[0.0], seg])  # length of the segment ending at each point
+        if self.dwell is None:
+            self.dwell = np.zeros(len(self.points))
 
     def programmed_time(self, rapid_speed: float) -> float:
-        """Time [s] at the programmed speeds (rapids at ``rapid_speed`` [m/s])."""
+        """Time [s] at the programmed speeds (rapids at ``rapid_speed`` [m/s]), dwells too."""
         speed = np.where(self.rapid, rapid_speed, self.speed)
         with np.errstate(divide="ignore", invalid="ignore"):
             dt = np.where(self.lengths > 0, self.lengths / speed, 0.0)
-        return float(dt.sum())
+        return float(dt.sum() + self.dwell.sum())
 
 
 #: The largest |i|, |j|, |k| of a CAM tool axis (it is normalised; beyond this, a typo).
@@ -102,39 +106,44 @@ def _budget(count: float, done: int, length: float, where: str, step: float) -> 
 
 
 class _Builder:
+    """Canonical calls into points in {P}, through LinuxCNC's canonical layer (:mod:`.canon`)."""
+
     def __init__(self, tolerance: float, step: float, source: str):
         self.tolerance, self.step, self.source = tolerance, step, source
-        self.pos = np.zeros(3)
-        self.scale = 1e-3
-        self.feed = math.nan
+        self.canon = Canon()
+        self.pos = np.zeros(3)  # in {P} (the machine's coordinates)
         self.plane = PLANES["CANON_PLANE_XY"]
         self.out: list[tuple] = []
+        self.dwell: dict[int, float] = {}  # point index -> seconds spent there
         self.moves = 0
 
     def where(self, call: Call) -> str:
         """The program and line of ``call``, for an error."""
         return f"{self.source}: line {call.line}" if self.source else f"line {call.line}"
 
-    def _emit(self, pts: np.ndarray, call: Call, rapid: bool) -> None:
-        speed = math.nan if rapid else self.feed
+    def _emit(self, pts: np.ndarray, call: Call, rapid: bool, speed: float) -> None:
+        pts = _within_reach(pts, self.where(call))
         for p in pts:
             self.out.append((p, call.line, call.n or "", rapid, speed))
         self.pos = pts[-1].copy()
         self.moves += 1
 
-    def line(self, end: np.ndarray, call: Call, rapid: bool) -> None:
+    def line(self, end: np.ndarray, call: Call, rapid: bool, speed: float) -> None:
         where = self.where(call)
         length = float(np.linalg.norm(_within_reach(end[None], where)[0] - self.pos))
         n = _budget(length / self.step, len(self.out), length, where, self.step)
         s = np.arange(1, n + 1)[:, None] / n
-        self._emit(self.pos + s * (end - self.pos), call, rapid)
+        self._emit(self.pos + s * (end - self.pos), call, rapid, speed)
 
-    def arc(self, call: Call) -> None:
+    def arc(self, call: Call, speed: float) -> None:
+        """An arc or helix, in the program's plane and coordinates, then into {P}."""
         a = [float(x) for x in call.args[:6]]
+        scale = self.canon.scale
         i1, i2, i3 = self.plane
+        start = self.canon.program(self.pos)
         e1, e2, c1, c2, rot, axis_end = a[0], a[1], a[2], a[3], int(a[4]), a[5]
-        s1, s2, s3 = self.pos[i1], self.pos[i2], self.pos[i3]
-        c1, c2, e1, e2, axis_end = (x * self.scale for x in (c1, c2, e1, e2, axis_end))
+        s1, s2, s3 = start[i1], start[i2], start[i3]
+        c1, c2, e1, e2, axis_end = (x * scale for x in (c1, c2, e1, e2, axis_end))
         r0 = math.hypot(s1 - c1, s2 - c2)
         r1 = math.hypot(e1 - c1, e2 - c2)
         t0, t1 = math.atan2(s2 - c2, s1 - c1), math.atan2(e2 - c2, e1 - c1)
@@ -157,28 +166,51 @@ class _Builder:
         pts[:, i1] = c1 + radius * np.cos(theta)
         pts[:, i2] = c2 + radius * np.sin(theta)
         pts[:, i3] = s3 + (axis_end - s3) * s
-        self._emit(_within_reach(pts, self.where(call)), call, rapid=False)
+        self._emit(self.canon.machine(pts), call, False, speed)
+
+    def _feed(self, call: Call) -> float:
+        """The feed [m/s] of a feed move, checked (a G95 move needs a spindle speed)."""
+        speed, given = self.canon.feed_speed()
+        if self.canon.per_rev and not self.canon.spindle > 0:
+            raise InvalidInput(self.where(call), "G95 feed per revolution with no spindle "
+                               "speed (S)")
+        if not speed > 0:
+            raise InvalidInput(self.where(call), "a feed move without a feed rate F")
+        _check_feed(speed, self.where(call), given)
+        return speed
+
+    def _motion(self, call: Call) -> None:
+        values = [float(x) for x in call.args]
+        abc = values[3:6] if call.name != "ARC_FEED" else values[6:9]
+        if abc and self.canon.rotary(abc) > ROTARY_ZERO:
+            raise InvalidInput(self.where(call), "A, B and C words cannot be used: the PMWM "
+                               "has no rotary axes (give 5-axis work as a CAM CSV with i, j, k)")
+        if call.name == "STRAIGHT_TRAVERSE":
+            end = self.canon.machine(np.array(values[:3]) * self.canon.scale)
+            self.line(end, call, True, math.nan)
+        elif call.name == "STRAIGHT_FEED":
+            speed = self._feed(call)
+            self.line(self.canon.machine(np.array(values[:3]) * self.canon.scale), call, False,
+                      speed)
+        else:
+            self.arc(call, self._feed(call))
 
     def run(self, calls: list[Call]) -> None:
         for call in calls:
-            if call.name == "USE_LENGTH_UNITS":
-                self.scale = UNITS.get(call.args[0], self.scale)
-            elif call.name == "SET_FEED_RATE":
-                self.feed = float(call.args[0]) * self.scale / 60.0
-                if self.feed != 0.0:
-                    _check_feed(self.feed, self.where(call), f"F{call.args[0]}")
+            if call.name in MOTIONS:
+                self._motion(call)
             elif call.name == "SELECT_PLANE":
                 self.plane = PLANES.get(call.args[0], self.plane)
-            elif call.name in ("STRAIGHT_TRAVERSE", "STRAIGHT_FEED"):
-                end = np.array([float(x) for x in call.args[:3]]) * self.scale
-                rapid = call.name == "STRAIGHT_TRAVERSE"
-                if not rapid and not self.feed > 0:
-                    raise InvalidInput(self.where(call), "a feed move without a feed rate F")
-                self.line(end, call, rapid)
-            elif call.name == "ARC_FEED":
-                if not self.feed > 0:
-                    raise InvalidInput(self.where(call), "an arc without a feed rate F")
-                self.arc(call)
+            elif call.name in STATE:
+                seconds = self.canon.set(call.name, call.args)
+                if seconds > 0:  # a dwell where the tool is (at program zero: point 0)
+                    k = len(self.out)
+                    self.dwell[k] = self.dwell.get(k, 0.0) + seconds
+            elif call.name in REFUSED:
+                raise InvalidInput(self.where(call), REFUSED[call.name])
+            elif call.name not in INERT:
+                raise InvalidInput(self.where(call), f"rs274 printed {call.name}, which "
+                                   "pmwm does not know: refused rather than ignored")
 
 
 def from_calls(calls: list[Call], *, tolerance: float = 1e-5, step: float = 0.002,
@@ -196,20 +228,27 @@ def from_calls(calls: list[Call], *, tolerance: float = 1e-5, step: float = 0.00
     b.out.insert(0, (np.zeros(3), line, n, rapid, speed))
     pts = np.array([o[0] for o in b.out])
     axes = np.tile([0.0, 0.0, -1.0], (len(pts), 1))
+    dwell = np.zeros(len(pts))
+    for k, seconds in b.dwell.items():  # after k points of the moves: at point k (0 is zero)
+        dwell[k] += seconds
     return ToolPath(pts, axes, np.array([o[1] for o in b.out]), np.array([o[2] for o in b.out]),
                     np.array([o[3] for o in b.out]), np.array([o[4] for o in b.out], float),
-                    b.moves, source)
+                    b.moves, source, dwell)
 
 
-def load_path(program: str | os.PathLike, *, tolerance: float = 1e-5) -> ToolPath:
+def load_path(program: str | os.PathLike, *, tolerance: float = 1e-5,
+              tool_table: str | os.PathLike | None = None,
+              subroutine_path: list[str | os.PathLike] | None = None) -> ToolPath:
     """The tool path of a file: CAM points (``.csv``) or an RS274NGC program.
 
-    A program goes through LinuxCNC's interpreter (:func:`canonical`).
+    A program goes through LinuxCNC's interpreter (:func:`canonical`, with the tool table
+    and the subroutine folders given).
     """
     source = Path(program)
     if source.suffix.lower() == ".csv":
         return from_csv(source)
-    return from_calls(canonical(source), tolerance=tolerance, source=str(source))
+    calls = canonical(source, tool_table=tool_table, subroutine_path=subroutine_path)
+    return from_calls(calls, tolerance=tolerance, source=str(source))
 
 
 def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:

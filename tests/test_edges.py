@@ -380,13 +380,17 @@ def _commands(tmp: Path) -> dict[str, list[str]]:
 
 
 SIGNAL_CASES = [(cmd, sig, at) for cmd in ("urdf", "study", "nc", "optimize")
-                for sig in ("INT", "TERM") for at in (0.1, 0.6, 1.5, 3.0)]
+                for sig in ("INT", "TERM") for at in (0.25, 0.6, 1.5, 3.0)]
 
 
 @pytest.mark.parametrize(("command", "sig", "at"), SIGNAL_CASES)
 def test_a_signal_at_any_moment_ends_with_one_line_and_no_process(rs274, tmp_path, command,
                                                                   sig, at):
-    """Ctrl-C to the process group (as a terminal sends it) or SIGTERM to pmwm: 130 or 143."""
+    """Ctrl-C to the process group (as a terminal sends it) or SIGTERM to pmwm: 130 or 143.
+
+    From 0.25 s on: before pmwm's first line runs (Python's own start, ~50 ms here, longer
+    on a loaded machine) a signal ends Python as it ends any program, with no line.
+    """
     argv = _commands(tmp_path)[command]
     env = {**os.environ, "TMPDIR": str(tmp_path / "tmp")}
     (tmp_path / "tmp").mkdir()

@@ -10,7 +10,7 @@ import pytest
 import pmwm_pin
 from pmwm_pin import nc
 from pmwm_pin.cli import main
-from pmwm_pin.kinematics import ACTUATED_NAMES
+from pmwm_pin.kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES
 
 
 def program(tmp_path, text, name="p.ngc"):
@@ -304,3 +304,41 @@ def test_the_command_shows_its_steps_unless_quiet(tmp_path, capsys):
     states = [(int(a), int(b)) for a, b in re.findall(r"nc:[^\r\n]*?(\d+)/(\d+)",
                                                       capsys.readouterr().err)]
     assert states[-1][1] == 2 and all(n <= t for n, t in states)
+
+
+def test_a_program_slower_than_programmed_says_where_and_why(tmp_path, rs274, robots, capsys,
+                                                             monkeypatch):
+    """One line on the terminal: the lines, their share of F and the actuator that holds them.
+
+    Checked against trajectory.csv: the share is the run's programmed over its achieved
+    time, and the named actuator reaches at least 90 % of that limit on those lines.
+    """
+    monkeypatch.chdir(tmp_path)
+    program(tmp_path, "G21 G90\nN10 G1 X5 F600\nN20 G1 X200 F60000\nN30 G1 X205 F600\nM2\n")
+    assert main(["nc", "p.ngc", "--output", "out", "--quiet", "--no-collision"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    slow = [ln for ln in lines if ln.startswith("slower than programmed: ")]
+    assert len(slow) == 1 and re.search(r"lines? \d+(-\d+)? \(N\d+(-N\d+)?\): \d+ % of the "
+                                        r"programmed speed, leg\d_slide (velocity|acceleration)",
+                                        slow[0])
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    runs = s["slower_than_programmed"]
+    assert runs and "Slower than programmed" in (tmp_path / "out" / "report.md").read_text()
+    t = np.loadtxt(tmp_path / "out" / "trajectory.csv", delimiter=",", skiprows=1)
+    xyz, line = t[:, 7:10], t[:, 10].astype(int)
+    seg = np.linalg.norm(np.diff(xyz, axis=0), axis=1)
+    feed = np.where(line[1:] == 3, 1.0, 0.01)  # F60000 and F600 mm/min [m/s]
+    for run in runs:
+        on = np.isin(line[1:], range(run["lines"][0], run["lines"][1] + 1)) & (seg > 0)
+        planned, achieved = (seg[on] / feed[on]).sum(), np.diff(t[:, 0])[on].sum()
+        assert abs(run["percent"] - 100 * planned / achieved) < 0.5
+        name, kind = run["cause"].split()
+        j = 1 + list(ACTUATED_NAMES).index(name)
+        rate = np.abs(np.diff(t[:, j]) / np.maximum(np.diff(t[:, 0]), 1e-12))
+        robot = robots["II"]
+        limit = abs(robot.model.velocityLimit[robot.v_index[ACTUATED_COLUMNS[j - 1]]])
+        if kind == "velocity":
+            assert rate[on].max() >= 0.9 * limit
+    program(tmp_path, "G21 G90\nG1 X5 F600\nM2\n", "calm.ngc")
+    assert main(["nc", "calm.ngc", "--output", "calm", "--quiet", "--no-collision"]) == 0
+    assert "slower than programmed" not in capsys.readouterr().out

@@ -38,11 +38,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     0 on success (``pmwm nc``: 1 when the robot cannot run the program); 2 on bad input or
     failure (one line on stderr, nothing written); 130 on Ctrl-C and 143 on SIGTERM (one
     line; temporary files removed, servers stopped); 141, silently, when the reader of the
-    output went away (``pmwm ... | head -1``).
+    output went away (``pmwm ... | head -1``). Run as the program (``argv`` None), a signal
+    that comes once the work is done is ignored while the process exits; called with
+    ``argv``, the caller's handlers are restored.
     """
     import signal
     import threading
 
+    program = argv is None  # pmwm itself, not a caller in Python
     argv = sys.argv[1:] if argv is None else list(argv)
     previous = None
     if threading.current_thread() is threading.main_thread():  # before any heavy import
@@ -73,7 +76,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:  # e.g. numpy rejecting a malformed rotation
         print(f"pmwm: error: {_one_line(InvalidInput('input', str(exc)))}", file=sys.stderr)
     finally:
-        if previous is not None:
+        if previous is not None and program:  # done: a signal now would cut the exit short
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        elif previous is not None:
             signal.signal(signal.SIGTERM, previous[0])
             signal.signal(signal.SIGINT, previous[1])
     return 2

@@ -225,6 +225,9 @@ def nc(args: argparse.Namespace) -> int:
     if res.reachable:
         print(f"runs: {res.path.moves} moves, cycle time {res.cycle_time:.2f} s (programmed "
               f"{res.programmed_time:.2f} s); results in {folder}")
+        slow = machining.analysis.slow_line(res)
+        if slow:
+            print(slow)
         return 0
     print(f"cannot run: {len(res.failures)} failing lines; results in {folder}")
     return 1

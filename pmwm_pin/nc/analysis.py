@@ -92,6 +92,7 @@ class NcResult:
     times: np.ndarray | None = None  # (N,) the timed path [s]
     feed_limited: float = 0.0  # share of the path where F, not the actuators, sets the speed
     actuator_limited_lines: list[int] = field(default_factory=list)  # lines slower than F
+    slow_runs: list[dict] = field(default_factory=list)  # runs of them: share of F, cause
     loads: dict = field(default_factory=dict)  # peaks of efforts and deflection, with lines
     deflection: np.ndarray | None = None  # (N,) |TCP deflection| under the process wrench [m]
     effort_points: np.ndarray | None = None  # (M,) indices of the points the efforts are at
@@ -110,6 +111,7 @@ class NcResult:
                 "programmed_time_s": self.programmed_time, "min_sigma": self.min_sigma,
                 "collisions": self.collisions, "feed_limited_share": self.feed_limited,
                 "actuator_limited_lines": self.actuator_limited_lines,
+                "slower_than_programmed": self.slow_runs,
                 "peak_leg_force_N": self.loads.get("peak_leg_force_N"),
                 "max_deflection_m": self.loads.get("max_deflection_m"),
                 "loads": self.loads}
@@ -413,7 +415,91 @@ def _time(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray) -> 
     moving = path.lengths > 0
     res.actuator_limited_lines = sorted({int(x) for x in path.line[at_points & moving]})
     _add_dwells(res)
+    inv_dyn = _efforts_along(robot, s, path.rapid[keep], wrench_tool)
+
+    def effort_ratios(samples: np.ndarray) -> np.ndarray:  # (k, 6) |effort| / limit
+        q, qd, qdd = traj(tt[samples]), traj(tt[samples], 1), traj(tt[samples], 2)
+        return np.array([np.abs(inv_dyn(q[i], qd[i], qdd[i])[:6]) / effort
+                         for i in range(len(samples))]).reshape(-1, 6)
+
+    causes = (*_causes(traj, tt, vel, acc), effort_ratios)
+    res.slow_runs = _slow_runs(res, rapid_speed, path.line[keep][on], limited, causes)
     return True
+
+
+def _causes(traj, tt: np.ndarray, vel: np.ndarray, acc: np.ndarray) -> tuple:
+    """Each actuator's velocity and acceleration over its limit, at each sample of the time law.
+
+    Returns the (samples, 12) ratios and the names of their columns
+    (``leg2_slide acceleration``).
+    """
+    ratios = np.concatenate([np.abs(traj(tt, 1)[:, :6]) / vel,
+                             np.abs(traj(tt, 2)[:, :6]) / acc], axis=1)
+    names = [f"{n} {kind}" for kind in ("velocity", "acceleration") for n in ACTUATED_NAMES]
+    return ratios, names
+
+
+def _runs(lines: list[int]) -> list[list[int]]:
+    """Consecutive program lines grouped: [2, 3, 7] -> [[2, 3], [7]]."""
+    out: list[list[int]] = []
+    for line in lines:
+        if out and line == out[-1][-1] + 1:
+            out[-1].append(line)
+        else:
+            out.append([line])
+    return out
+
+
+def _slow_runs(res: NcResult, rapid_speed: float, sample_lines: np.ndarray,
+               limited: np.ndarray, causes: tuple) -> list[dict]:
+    """The runs of lines the actuators hold below their programmed speed.
+
+    Each with its share of that speed (programmed time over achieved time of its points)
+    and its cause: the actuator velocity, acceleration or effort nearest its limit where the
+    speed is held down (efforts at up to 20 of those samples). A run where none comes within
+    10 % of its limit is only starting or stopping at rest, as every path does: not listed.
+    """
+    path, ratios, names, effort_ratios = res.path, causes[0], causes[1], causes[2]
+    programmed = path.lengths / np.where(path.rapid, rapid_speed, path.speed)
+    dt = np.diff(res.times - np.concatenate([[0.0], np.cumsum(path.dwell)[:-1]]),
+                 prepend=0.0)
+    out = []
+    for run in _runs(res.actuator_limited_lines):
+        pts = np.isin(path.line, run) & (path.lengths > 0)
+        achieved, planned = float(dt[pts].sum()), float(programmed[pts].sum())
+        at = np.flatnonzero(limited & np.isin(sample_lines, run))
+        if not len(at) or achieved <= 0:
+            continue
+        worst = ratios[at].max(axis=0)
+        cause = names[int(np.argmax(worst))] if worst.max() >= 0.9 else None
+        if cause is None:
+            pick = at[np.linspace(0, len(at) - 1, min(20, len(at))).astype(int)]
+            push = effort_ratios(pick).max(axis=0)
+            cause = f"{ACTUATED_NAMES[int(np.argmax(push))]} effort" if push.max() >= 0.9 \
+                else None
+        if cause is None:
+            continue
+        words = sorted({str(x) for x in path.n[np.isin(path.line, run)] if str(x)})
+        out.append({"lines": [run[0], run[-1]], "n": [words[0], words[-1]] if words else None,
+                    "percent": 100.0 * planned / achieved, "cause": cause})
+    return out
+
+
+def slow_line(res: NcResult, most: int = 3) -> str | None:
+    """One line saying where and why the program runs slower than programmed, or None."""
+    if not res.slow_runs:
+        return None
+    parts = []
+    for run in res.slow_runs[:most]:
+        a, b = run["lines"]
+        where = f"line {a}" if a == b else f"lines {a}-{b}"
+        if run["n"]:
+            n0, n1 = run["n"]
+            where += f" (N{n0})" if n0 == n1 else f" (N{n0}-N{n1})"
+        parts.append(f"{where}: {run['percent']:.0f} % of the programmed speed, {run['cause']}")
+    more = len(res.slow_runs) - most
+    return ("slower than programmed: " + "; ".join(parts)
+            + (f"; and {more} more runs (summary.json)" if more > 0 else ""))
 
 
 def _add_dwells(res: NcResult) -> None:
@@ -462,6 +548,9 @@ def _blocks(res: NcResult, figures: Path) -> list:
             f"{s['programmed_time_s']:.2f} s programmed; F sets the speed on "
             f"{100 * s['feed_limited_share']:.0f} % of the path, the actuators' limits on the "
             f"rest{f' (lines {_lines(limited)})' if limited else ''}."))
+        slow = slow_line(res)
+        if slow:
+            out.append(rp.Paragraph(slow[0].upper() + slow[1:] + "."))
     else:
         out.append(rp.Table(("line", "N", "constraint", "excess"), tuple(
             (str(f["line"]), f["n"] or "", f["joint"], _excess(f) or "–")

@@ -54,6 +54,10 @@ def dask_runner(config: SearchConfig, client) -> Runner:
 WORKER_MALLOC = {"MALLOC_TRIM_THRESHOLD_": str(256 << 20), "MALLOC_MMAP_THRESHOLD_": str(32 << 20)}
 #: one thread a worker: coal's batches, OpenMP and OpenBLAS
 WORKER_THREADS = {"PMWM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+#: the local workers log only what stops them: a candidate's failure is in its record, and
+#: a stopped search's workers would otherwise report their lost scheduler and cancelled
+#: tasks (the nannies, in this process, still log a worker that dies)
+WORKER_LOGGING = {"DASK_LOGGING__DISTRIBUTED": "critical"}
 #: Dask's diagnostics for its dashboard, which the local cluster does not start: the
 #: workers' statistical profiler (a stack sample every 10 ms), the GIL monitor and the 20 ms
 #: event-loop tick. Off, a candidate takes ~2-3 % less time in a worker (measured).
@@ -73,7 +77,7 @@ def local_client(workers: int = 2):
     from distributed import Client, LocalCluster
 
     environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}),
-               **WORKER_THREADS, **WORKER_MALLOC}
+               **WORKER_THREADS, **WORKER_MALLOC, **WORKER_LOGGING}
     with dask.config.set({"distributed.nanny.pre-spawn-environ": environ, **QUIET_DIAGNOSTICS}):
         # the nannies' own copy of the whole configuration (merge copies the nested dicts):
         # a worker they restart gets it too, after this block has restored Dask's settings
@@ -104,18 +108,12 @@ def _workers_ignore_ctrl_c():
         signal.signal(signal.SIGINT, previous)
 
 
-def _quiet_workers() -> None:
-    """In a worker: log only errors (the cancelled tasks of a search that was stopped)."""
-    import logging
-
-    logging.getLogger("distributed").setLevel(logging.ERROR)
-
-
 def close_client(client, *, stopped: bool, own_cluster: bool) -> None:
     """Close ``client`` (and its local cluster when ``own_cluster``).
 
-    ``stopped``: the search was interrupted, so the workers' notes on the tasks cancelled
-    now are noise; they are silenced first (and this process's Dask logging too).
+    ``stopped``: the search was interrupted, so this process's Dask notes on the tasks
+    cancelled now are noise: silenced (the local workers log only what stops them,
+    :data:`WORKER_LOGGING`).
     """
     import logging
 
@@ -125,8 +123,6 @@ def close_client(client, *, stopped: bool, own_cluster: bool) -> None:
     with signals_deferred():  # a close cut in the middle hangs Dask's exit hook
         if stopped:
             logging.getLogger("distributed").setLevel(logging.CRITICAL)
-            with contextlib.suppress(Exception):
-                client.run(_quiet_workers, wait=True)
         client.close()
         if cluster is not None and own_cluster:
             cluster.close()

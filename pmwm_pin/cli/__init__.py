@@ -9,6 +9,7 @@ destinations are checked before the work). :mod:`.parser` builds the parser from
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -28,8 +29,18 @@ class _Terminated(BaseException):
     """SIGTERM, raised in the main thread so that every ``finally`` runs (servers, temps)."""
 
 
+#: the signals received during this run of :func:`main` (an error after one is the signal's)
+_RECEIVED: list[int] = []
+
+
 def _on_sigterm(signum, frame) -> None:
+    _RECEIVED.append(signum)
     raise _Terminated()
+
+
+def _on_sigint(signum, frame) -> None:
+    _RECEIVED.append(signum)
+    raise KeyboardInterrupt
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -42,7 +53,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     that comes once the work is done is ignored while the process exits; called with
     ``argv``, the caller's handlers are restored.
     """
-    import signal
     import threading
 
     program = argv is None  # pmwm itself, not a caller in Python
@@ -50,7 +60,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = None
     if threading.current_thread() is threading.main_thread():  # before any heavy import
         previous = (signal.signal(signal.SIGTERM, _on_sigterm),
-                    signal.signal(signal.SIGINT, signal.default_int_handler))
+                    signal.signal(signal.SIGINT, _on_sigint))
+    _RECEIVED.clear()
     flags: dict[str, str] = {}
     try:
         return _run(argv, flags)
@@ -104,14 +115,18 @@ def _signal_behind(exc: BaseException) -> BaseException | None:
 
     A signal can arrive inside code that wraps what it catches: Python turns an exception
     in a class body's ``__set_name__`` (a dataclass being imported) into a RuntimeError,
-    xacro turns anything into its own error. The signal is in the chain of causes.
+    xacro turns anything into its own error, numpy's import reports a bad install. The
+    signal is in the chain of causes, or, where the wrapper dropped it, it was received.
     """
     seen = set()
-    while exc is not None and id(exc) not in seen:
-        seen.add(id(exc))
-        if isinstance(exc, KeyboardInterrupt | _Terminated):
-            return exc
-        exc = exc.__cause__ or exc.__context__
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        seen.add(id(cause))
+        if isinstance(cause, KeyboardInterrupt | _Terminated):
+            return cause
+        cause = cause.__cause__ or cause.__context__
+    if _RECEIVED:
+        return _Terminated() if _RECEIVED[0] == signal.SIGTERM else KeyboardInterrupt()
     return None
 
 

@@ -443,3 +443,22 @@ def test_a_short_fuzz_of_each_surface_finds_nothing(rs274, surface, capsys):
     fuzz = _tool("fuzz")
     seed = 3 if os.environ.get("CI") else int(time.time()) % 1000
     assert fuzz.run(seconds=3, seed=seed, surface=surface) == 0, capsys.readouterr().out
+
+
+def test_a_search_stopped_as_it_starts_leaves_a_folder_it_can_resume(tmp_path, monkeypatch):
+    """The manifest is written before results.jsonl: a stop between them loses nothing."""
+    from pmwm_pin.files import check_output_folder
+    from pmwm_pin.optimize.results import ResultsFile
+
+    out = tmp_path / "opt"
+
+    def stopped(self, obj):
+        raise KeyboardInterrupt
+
+    with monkeypatch.context() as m:
+        m.setattr(ResultsFile, "_append", stopped)
+        with pytest.raises(KeyboardInterrupt):
+            ResultsFile(out / "results.jsonl", "fp")
+    assert check_output_folder(out, "optimize", replace=False, writes=("results.jsonl",))
+    store = ResultsFile(out / "results.jsonl", "fp")
+    assert store.records == {} and (out / "results.jsonl").read_text() == '{"search": "fp"}\n'

@@ -70,8 +70,9 @@ class ResultsFile:
         self.records = self.check(self.path, fingerprint)
         if not (self.path.exists() and self._drop_cut_line()):  # new, or nothing whole yet
             self.path.parent.mkdir(exist_ok=True)
-            self._append({"search": fingerprint})
+            # the manifest first: a run stopped in between leaves a folder that is its own
             add_to_manifest(self.path.parent, "optimize", self.path.name)
+            self._append({"search": fingerprint})
 
     @staticmethod
     def check(path: Path, fingerprint: str) -> dict[str, dict]:

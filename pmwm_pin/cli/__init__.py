@@ -111,23 +111,16 @@ def _run(argv: list[str], flags: dict[str, str]) -> int:
 
 
 def _signal_behind(exc: BaseException) -> BaseException | None:
-    """The Ctrl-C or SIGTERM that caused ``exc``, if one did.
+    """The Ctrl-C or SIGTERM behind ``exc``, if one came during this run.
 
     A signal can arrive inside code that wraps what it catches: Python turns an exception
     in a class body's ``__set_name__`` (a dataclass being imported) into a RuntimeError,
-    xacro turns anything into its own error, numpy's import reports a bad install. The
-    signal is in the chain of causes, or, where the wrapper dropped it, it was received.
+    xacro turns anything into its own error, numpy's import reports a bad install. Both
+    handlers record the signal first, so an error after one is the signal's.
     """
-    seen = set()
-    cause: BaseException | None = exc
-    while cause is not None and id(cause) not in seen:
-        seen.add(id(cause))
-        if isinstance(cause, KeyboardInterrupt | _Terminated):
-            return cause
-        cause = cause.__cause__ or cause.__context__
-    if _RECEIVED:
-        return _Terminated() if _RECEIVED[0] == signal.SIGTERM else KeyboardInterrupt()
-    return None
+    if not _RECEIVED:
+        return None
+    return _Terminated() if _RECEIVED[0] == signal.SIGTERM else KeyboardInterrupt()
 
 
 def _given_flags(parser: argparse.ArgumentParser, command: str,

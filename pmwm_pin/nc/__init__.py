@@ -1,9 +1,10 @@
 """Machining programs on the robot: RS274NGC (through LinuxCNC's ``rs274``) or CAM points.
 
 :mod:`.interpreter` runs LinuxCNC's interpreter into canonical calls tied to their lines;
-:mod:`.toolpath` discretises them (or a CSV of CAM points) in the workpiece frame {P};
-:mod:`.analysis` places the part, solves every point and checks it, times the path and
-writes the results.
+:mod:`.canon` is LinuxCNC's canonical layer for them (offsets, units, feeds, dwells, what is
+refused); :mod:`.toolpath` discretises them (or a CSV of CAM points) in the workpiece frame
+{P}; :mod:`.analysis` places the part, solves every point and checks it and writes the
+results; :mod:`.timing` times the path.
 """
 
 from .analysis import NcResult, analyse, write_results

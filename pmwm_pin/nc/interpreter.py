@@ -28,6 +28,7 @@ from pathlib import Path
 
 from ..exceptions import InvalidInput, PmwmError
 from ..files import read_input
+from .canon import MOTIONS
 
 UNPACKED = Path("/opt/pmwm-linuxcnc")  #: where tools/install_rs274.sh unpacks linuxcnc-uspace
 HOW_TO_GET = ("LinuxCNC's rs274 interpreter is not installed: run tools/install_rs274.sh as "
@@ -97,23 +98,8 @@ def marked(data: bytes) -> bytes:
 TIMEOUT = 120.0  #: seconds of rs274
 MAX_OUTPUT = 200 * 2**20  #: bytes of canonical calls (read from a pipe: nothing on disk)
 MAX_MOTIONS = 1_000_000  #: motion calls (each gives the path a point at least)
-_MOTIONS = (b"STRAIGHT_TRAVERSE(", b"STRAIGHT_FEED(", b"ARC_FEED(", b"STRAIGHT_PROBE(",
-            b"RIGID_TAP(", b"NURBS_FEED(")
-
-
-def read_program(path: Path, what: str = "program") -> str:
-    """The text of a program or points file (:func:`pmwm_pin.files.read_input`).
-
-    UTF-8 (a byte-order mark dropped) or, failing that, Latin-1 (older CAM posts' comments).
-
-    Raises:
-        InvalidInput: not a regular file, too large, or unreadable.
-    """
-    data = read_input(path, what)
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        return data.decode("latin-1")  # G-code itself is ASCII
+#: the calls that move the tool, the ones refused included (each is a point at least)
+_MOTIONS = MOTIONS | {"STRAIGHT_PROBE", "RIGID_TAP", "NURBS_FEED", "NURBS_G5_FEED"}
 
 
 DEFAULT_TOOLS = "T1 P1 D10 Z0 ; pmwm's default: tool 1, 10 mm across, no length\n"
@@ -226,7 +212,6 @@ class _Output:
 
     def take(self, data: bytes) -> None:
         self.size += len(data)
-        self.motions += sum(data.count(m) for m in _MOTIONS)
         lines = (self.partial + data).split(b"\n")
         self.partial = lines.pop()
         for raw in lines:
@@ -240,7 +225,9 @@ class _Output:
 
     def _line(self, raw: bytes) -> None:
         text = raw.decode("latin-1")
-        if _CALL.match(text):
+        call = _CALL.match(text)
+        if call:
+            self.motions += call.group(2) in _MOTIONS
             if _MARK.encode() in raw:
                 mark = re.search(rf'COMMENT\("{_MARK} (\d+)"\)', text)
                 self.line = int(mark.group(1)) if mark else self.line

@@ -22,9 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import InvalidInput
+from ..files import read_input
 from ..validation import MAX_FEED, MAX_LENGTH, MAX_SAMPLES, MIN_FEED
 from .canon import INERT, MOTIONS, REFUSED, ROTARY_ZERO, STATE, Canon
-from .interpreter import Call, canonical, read_program
+from .interpreter import Call, canonical
 
 #: plane -> indices (in x, y, z) of its first, second and normal axes
 PLANES = {"CANON_PLANE_XY": (0, 1, 2), "CANON_PLANE_XZ": (2, 0, 1), "CANON_PLANE_YZ": (1, 2, 0),
@@ -63,12 +64,15 @@ class ToolPath:
         if self.dwell is None:
             self.dwell = np.zeros(len(self.points))
 
-    def programmed_time(self, rapid_speed: float) -> float:
-        """Time [s] at the programmed speeds (rapids at ``rapid_speed`` [m/s]), dwells too."""
+    def programmed_steps(self, rapid_speed: float) -> np.ndarray:
+        """(N,) time [s] of the segment ending at each point at its programmed speed."""
         speed = np.where(self.rapid, rapid_speed, self.speed)
         with np.errstate(divide="ignore", invalid="ignore"):
-            dt = np.where(self.lengths > 0, self.lengths / speed, 0.0)
-        return float(dt.sum() + self.dwell.sum())
+            return np.where(self.lengths > 0, self.lengths / speed, 0.0)
+
+    def programmed_time(self, rapid_speed: float) -> float:
+        """Time [s] at the programmed speeds (rapids at ``rapid_speed`` [m/s]), dwells too."""
+        return float(self.programmed_steps(rapid_speed).sum() + self.dwell.sum())
 
 
 #: The largest |i|, |j|, |k| of a CAM tool axis (it is normalised; beyond this, a typo).
@@ -259,7 +263,7 @@ def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:
     axis is interpolated between rows.
     """
     p = Path(path)
-    text = read_program(p, str(p))  # a regular file; a byte-order mark is not the header's
+    text = _text(read_input(p, str(p)))  # a regular file
     try:
         rows = list(csv.DictReader(text.splitlines()))
     except csv.Error as exc:
@@ -303,6 +307,14 @@ def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:
     count = len(pts)
     return ToolPath(np.array(pts), np.array(ax), np.array(line), np.full(count, ""),
                     np.zeros(count, bool), np.array(speed), len(xyz), str(p))
+
+
+def _text(data: bytes) -> str:
+    """A CSV's text: UTF-8 (a spreadsheet's byte-order mark dropped), else Latin-1."""
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return data.decode("latin-1")
 
 
 def _number(row: dict, column: str, where: str) -> float:

@@ -69,8 +69,10 @@ def worker_init(parent: int) -> None:
 def signals_deferred():
     """Hold Ctrl-C and SIGTERM until the block ends, then act on the first that came.
 
-    For work that must not be cut in the middle (closing a cluster: cut, it leaves Dask's
-    exit hook waiting forever). In a thread other than the main one, it does nothing.
+    For work that must not be cut in the middle: closing a cluster (cut, it leaves Dask's
+    exit hook waiting forever), a fork (Python's at-fork callbacks print a signal's
+    exception instead of raising it), xacro (it turns one into an error of its own). In a
+    thread other than the main one, it does nothing.
     """
     if threading.current_thread() is not threading.main_thread():
         yield

@@ -252,14 +252,15 @@ def _run(exe: str, env: dict, work: Path, timeout: float) -> tuple[str | None, s
     import selectors
     import time
 
-    from ..processes import die_with_parent
+    from ..processes import die_with_parent, signals_deferred
 
     line_buffered = ["stdbuf", "-oL"] if shutil.which("stdbuf") else []
-    proc = subprocess.Popen([*line_buffered, exe, "-i", "pmwm.ini", "-t", "tool.tbl", "-n",
-                             "0", "-g", "program.ngc"], cwd=work, env=env,
-                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, start_new_session=True,
-                            preexec_fn=die_with_parent)
+    with signals_deferred():  # a signal inside the fork's callbacks is printed, not raised
+        proc = subprocess.Popen([*line_buffered, exe, "-i", "pmwm.ini", "-t", "tool.tbl",
+                                 "-n", "0", "-g", "program.ngc"], cwd=work, env=env,
+                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, start_new_session=True,
+                                preexec_fn=die_with_parent)
     out = _Output()
     deadline = time.monotonic() + timeout
     try:

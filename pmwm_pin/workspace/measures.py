@@ -37,7 +37,7 @@ import numpy as np
 from .. import kinematics as kin
 from ..jacobian import sigma_min_3x3
 from ..kinematics import CHUNK, JOINT_NAMES, ArrayMath, Geometry
-from ..processes import worker_init
+from ..processes import signals_deferred, worker_init
 from ..task import working_rotation
 
 #: Names of the constraints, in the order of the ``binding`` indices.
@@ -258,9 +258,12 @@ def evaluate(prob: Problem, points: np.ndarray, *, distances: bool = False,
         return evaluate_serial(prob, pts, distances)
     bounds = np.linspace(0, n, workers + 1).astype(int)
     jobs = [(prob, pts[a:b], distances) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-    # workers ignore Ctrl-C and die with this process; leaving the block ends them at once
-    with mp.get_context("fork").Pool(workers, initializer=worker_init,
-                                     initargs=(os.getpid(),)) as pool:
+    # workers ignore Ctrl-C and die with this process; leaving the block ends them at once.
+    # The forks run Python's at-fork callbacks, where a signal is printed, not raised: held.
+    with signals_deferred():
+        pool = mp.get_context("fork").Pool(workers, initializer=worker_init,
+                                           initargs=(os.getpid(),))
+    with pool:
         return concatenate(pool.map(_worker, jobs))
 
 

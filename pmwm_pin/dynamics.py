@@ -111,6 +111,23 @@ def complete_motion(robot, q: np.ndarray, v_a: np.ndarray, a_a: np.ndarray) -> M
     return Motion(np.asarray(q, float).copy(), v, a)
 
 
+def actuated_inertia(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The closed chain's inertia and gravity seen by the actuators at ``q``.
+
+    With ``q̇ = S q̇_a`` (``S = [I; -J_p⁻¹ J_a]``): ``M_a = Sᵀ M S`` (6, 6) [kg, kg·m, kg·m²]
+    and ``g_a = Sᵀ g`` (6,) [N, N·m], so at rest the efforts that accelerate the actuators by
+    ``q̈_a`` are ``M_a q̈_a + g_a``: :func:`inverse_dynamics` without the velocity terms.
+    """
+    model, data = robot.model, robot.data
+    jc = closure.constraint_jacobian(model, data, robot.closures, q)
+    s = np.zeros((model.nv, 6))
+    s[robot.actuated_v] = np.eye(6)
+    s[robot.passive_v] = -np.linalg.solve(jc[:, robot.passive_v], jc[:, robot.actuated_v])
+    mass = pin.crba(model, data, q)
+    mass = np.triu(mass) + np.triu(mass, 1).T  # crba fills the upper triangle
+    return s.T @ mass @ s, s.T @ pin.computeGeneralizedGravity(model, data, q)
+
+
 # ---------------------------------------------------------------------------- inverse
 @dataclass
 class InverseDynamics:

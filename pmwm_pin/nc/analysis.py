@@ -28,7 +28,7 @@ import numpy as np
 
 from ..kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES, COLUMN, JOINT_NAMES
 from ..task import WORKING_FORCE, working_rotation
-from .timing import slow_line, time_path
+from .timing import TimeLaw, slow_line, time_path
 from .toolpath import ToolPath
 
 RAPID_SPEED = 0.5  #: default rapid speed of the TCP [m/s]
@@ -86,7 +86,8 @@ class NcResult:
     min_sigma: float = math.nan
     programmed_time: float = math.nan
     cycle_time: float | None = None
-    times: np.ndarray | None = None  # (N,) the timed path [s]
+    times: np.ndarray | None = None  # (N,) when the TCP reaches each point [s]
+    law: TimeLaw | None = None  # the time law (None: not timed, or a path of one point)
     feed_limited: float = 0.0  # share of the path where F, not the actuators, sets the speed
     actuator_limited_lines: list[int] = field(default_factory=list)  # lines slower than F
     slow_runs: list[dict] = field(default_factory=list)  # runs of them: share of F, cause
@@ -242,17 +243,17 @@ def process_wrenches(res: NcResult, wrench_tool: np.ndarray) -> np.ndarray:
 
 
 def timed_rates(res: NcResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The actuated rates and accelerations of the timed path at its distinct times.
+    """The actuated rates and accelerations of the time law at the path's distinct points.
 
     Returns the indices of those points (M,), their rates (M, 6) and accelerations (M, 6).
     """
-    a, t = res.joints[:, ACTUATED_COLUMNS], res.times
-    kept = np.flatnonzero(np.concatenate([[True], np.diff(t) > 1e-9]))
-    if len(kept) < 2:
+    if res.law is None:
+        kept = np.zeros(min(1, len(res.positions)), int)
         zero = np.zeros((len(kept), 6))
         return kept, zero, zero
-    rates = np.gradient(a[kept], t[kept], axis=0)
-    return kept, rates, np.gradient(rates, t[kept], axis=0)
+    kept = np.flatnonzero(np.concatenate([[True], np.diff(res.law.knot) > 0]))
+    rates, accel = res.law.at_knots()
+    return kept, rates[res.law.knot[kept]], accel[res.law.knot[kept]]
 
 
 def _effort_failures(robot, res: NcResult, wrench_tool: np.ndarray) -> list[dict]:
@@ -336,12 +337,7 @@ def write_results(res: NcResult, folder: str | os.PathLike) -> Path:
         write_atomic(tmp / "summary.json", json.dumps(res.summary(), indent=2,
                                                       allow_nan=False) + "\n")
         if res.times is not None:
-            cols = [res.times[:, None], res.joints[:, ACTUATED_COLUMNS], res.positions]
-            rows = np.column_stack(cols)
-            header = "t,l1,l2,l3,theta4,theta5,theta6,x,y,z,line\n"
-            body = "\n".join(",".join(f"{v:.12g}" for v in r) + f",{ln}"
-                             for r, ln in zip(rows, res.path.line, strict=True))
-            write_atomic(tmp / "trajectory.csv", header + body + "\n")
+            write_atomic(tmp / "trajectory.csv", _trajectory_csv(res))
         (tmp / "figures").mkdir()
         blocks = _blocks(res, tmp / "figures")
         from ..study import report as rp
@@ -349,6 +345,20 @@ def write_results(res: NcResult, folder: str | os.PathLike) -> Path:
         write_atomic(tmp / "report.md", rp.to_markdown(blocks))
         write_atomic(tmp / "report.html", rp.to_html(blocks, tmp, Path(res.path.source).name))
     return Path(folder)
+
+
+def _trajectory_csv(res: NcResult) -> str:
+    """trajectory.csv: the time law's rows (:meth:`TimeLaw.rows`), or the one point at t 0."""
+    if res.law is not None:
+        rows = res.law.rows()
+    else:
+        rows = np.column_stack([res.times, res.joints[:, ACTUATED_COLUMNS], res.positions,
+                                res.path.line])
+    header = "t,l1,l2,l3,theta4,theta5,theta6,x,y,z,line\n"
+    numbers = np.char.mod("%.12g", rows[:, :10])
+    text = [",".join(r) for r in numbers]
+    return header + "\n".join(f"{r},{int(ln)}" for r, ln in zip(text, rows[:, 10],
+                                                                 strict=True)) + "\n"
 
 
 def _blocks(res: NcResult, figures: Path) -> list:

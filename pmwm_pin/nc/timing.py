@@ -1,17 +1,38 @@
-"""The timed path of a tool path: TOPP-RA under every actuator limit, dwells, slow runs.
+"""The time law of a tool path: every actuator limit kept at every instant, dwells, slow runs.
 
-The achievable time comes from TOPP-RA (``toppra``) along the path's arc length, under each
-actuated joint's velocity limit (the description's ``<limit velocity>``), acceleration limit
-(``leg_accel_limit``, ``wrist_accel_limit``) and force limit (``<limit effort>``, with the
-closed chain's inverse dynamics and the process wrench), the TCP speed kept at most F on
-feed moves and ``rapid_speed`` on rapids; on :data:`FORCE_GRID` gridpoints at most. Dwells
-hold the tool at their points. Runs of lines the actuators hold below their programmed
-speed are reported with their share of it and their cause (:func:`slow_line`).
+The path. Between the points of a path, each actuated coordinate a_j(s) (s the TCP's arc
+length) follows the cubic Hermite curve through the points' exact inverse kinematics, with
+the slopes of the three-point differences: C¹, its second derivative linear on each
+interval. A junction of two moves that turns the TCP, or the actuators' scaled rates, by more
+than :data:`CORNER_ANGLE` is an exact stop (LinuxCNC's G61; its G64 blending would round the
+corner off the programmed path); a dwell, the start and the end are stops too. Smaller turns
+(a CAM path of short lines) are passed, the Hermite curve rounding them by about h·θ/8
+(h the points' spacing, 2 mm on lines: ≤ 5 µm).
+
+The law. On each interval the path acceleration s̈ = u is constant. With x = ṡ²:
+``ȧ_j = a_j' ṡ`` and ``ä_j = a_j' u + a_j'' x``; the efforts are
+``τ = c + (M_a a') u + (M_a a'') x`` (c: the process wrench's statics and gravity, M_a the
+actuated inertia of :func:`~pmwm_pin.dynamics.actuated_inertia`). On each interval, bounds
+B_j ≥ |a_j'| and Q_j ≥ |a_j''| that hold at every s of it (Q_j exactly: a_j'' is linear)
+give a ceiling X on x and a bound U on |u| under which every limit holds at every instant:
+``x ≤ F²`` (``--rapid`` on rapids), ``B_j² x ≤ V_j²``, ``Q_j X + B_j U ≤ A_j`` and the same
+for the efforts with the headroom ``E_j - |c_j|``; X takes at most :data:`CURVE_SHARE` of
+each acceleration and effort headroom, U the rest. The fastest x under the ceilings and
+``|Δx| ≤ 2 U Δs`` is the minimum of a forward and a backward pass, each a running minimum
+(``x = D + minimum.accumulate(C - D)``, D the cumulated ``2 U Δs``): closed form, O(n).
+The efforts neglect the velocity-product (Coriolis) terms and take M_a and gravity at
+:data:`INERTIA_SAMPLES` points at most, held between them: :data:`EFFORT_SHARE` of the
+headroom is used for that reason.
+
+The law is the fastest under these bounds, not the time-optimal one: the split of each
+headroom between X and U costs time where the path curves in joint space at speed. It is
+never faster than programmed: x ≤ F² everywhere.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -21,110 +42,427 @@ from ..kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES
 if TYPE_CHECKING:
     from .analysis import NcResult
 
+#: a junction turning the TCP or the actuators' scaled rates by more than this is a stop [rad]
+CORNER_ANGLE = 0.02
+#: the share of each acceleration and effort headroom the ceiling on ṡ² may take
+CURVE_SHARE = 0.8
+#: the share of each limit the law uses: the rest absorbs rounding [1]
+LIMIT_SHARE = 0.999
+#: the share of the effort headroom used: M_a and gravity held between samples, no Coriolis
+EFFORT_SHARE = 0.9
+#: the most points M_a and gravity are computed at (one every 500 points, 8 at least)
+INERTIA_SAMPLES = 64
+#: trajectory.csv's largest time between rows [s]; where an actuator accelerates near its
+#: limit, rows are closer (:meth:`TimeLaw.rows`), down to 1 ms
+ROW_GAP = 0.010
+#: the relative error that linear interpolation of the rows may add to a 10 ms finite
+#: difference of an acceleration (:meth:`TimeLaw.rows`)
+ROW_ERROR = 0.02
+#: causes a slowdown can have, per interval: the ceiling's and the ramp's (:func:`_causes`)
+KINDS = ("velocity", "acceleration", "effort")
 
-FORCE_GRID = 1500  #: gridpoints of the time parameterisation when it bounds the efforts
-#: the fewest gridpoints: one interval between two rests would have no speed at all
-MIN_GRID = 16
 
+def _slopes(s: np.ndarray, a: np.ndarray, rest: np.ndarray):
+    """Hermite slopes at each interval's two ends, (n-1, k) each, by three-point differences.
 
-def _efforts_along(robot, s: np.ndarray, rapid: np.ndarray, wrench_tool: np.ndarray):
-    """``inv_dyn(q, q̇, q̈)`` of the path coordinates (a, s) for TOPP-RA.
-
-    The actuated efforts of the closed chain (gravity, inertia, the process wrench on feed
-    moves), and 0 for s. ``s``: the knots' arc lengths; ``rapid``: whether each knot ends a
-    rapid move.
+    Interior knots take the centred weighted difference (the same on both sides); a stop
+    (``rest``, the first and last knot) takes one-sided differences within its own section.
     """
-    from ..dynamics import complete_motion, inverse_dynamics
+    h = np.diff(s)
+    d = np.diff(a, axis=0) / h[:, None]
+    n = len(s)
+    left = d.copy()  # slope at each interval's left end
+    right = d.copy()  # at its right end
+    if n >= 3:
+        h0, h1, d0, d1 = h[:-1, None], h[1:, None], d[:-1], d[1:]
+        centred = (h0 * d1 + h1 * d0) / (h0 + h1)
+        inner = ~rest[1:-1]
+        right[:-1][inner] = centred[inner]
+        left[1:][inner] = centred[inner]
+        # one-sided second-order slopes at the stops, where the section goes on
+        start = rest[:-2] & inner  # knot k is a stop, k+1 interior
+        ends = ((2 * h0 + h1) * d0 - h0 * d1) / (h0 + h1)
+        left[:-1][start] = ends[start]
+        stop = rest[2:] & inner  # knot k+2 a stop, k+1 interior
+        back = ((2 * h1 + h0) * d1 - h1 * d0) / (h0 + h1)
+        right[1:][stop] = back[stop]
+    return h, d, left, right
 
-    def inv_dyn(q, qd, qdd):
-        fk = robot.forward_kinematics(q[:6], check_limits=False)
-        k = min(max(int(np.searchsorted(s, q[6], "left")), 1), len(s) - 1)
-        w = np.zeros(6)
-        if not rapid[k]:
-            rot = fk.pose.rotation
-            w = np.concatenate([rot @ wrench_tool[:3], rot @ wrench_tool[3:]])
-        motion = complete_motion(robot, fk.q, qd[:6], qdd[:6])
-        return np.append(inverse_dynamics(robot, motion, wrench=w).efforts, 0.0)
 
-    return inv_dyn
+def _hermite(h, d, m0, m1, sigma):
+    """Value offset, first and second derivative of the Hermite curve at σ ∈ [0, h].
+
+    Returns the offset from the left value, a', a''; arrays broadcast over the intervals.
+    """
+    c2 = (3 * d - 2 * m0 - m1) / h
+    c3 = (m0 + m1 - 2 * d) / h**2
+    value = sigma * (m0 + sigma * (c2 + sigma * c3))
+    return value, m0 + sigma * (2 * c2 + 3 * sigma * c3), 2 * c2 + 6 * sigma * c3
+
+
+@dataclass
+class TimeLaw:
+    """A piecewise constant path acceleration along the knots of a path.
+
+    Attributes:
+        s: (K,) the knots' arc lengths [m], strictly increasing.
+        a: (K, 6) the actuated coordinates at the knots [m, rad].
+        xyz: (K, 3) the TCP at the knots, in {0} [m].
+        line: (K,) the program line of each knot.
+        m0, m1: (K-1, 6) the Hermite slopes at each interval's ends [1, rad/m].
+        x: (K,) ṡ² at the knots [m²/s²].
+        hold: (K,) the dwell at each knot [s].
+        arrive: (K,) when the TCP reaches each knot [s] (it leaves at ``arrive + hold``).
+        knot: (N,) the knot of each point of the path.
+        accel_limit: (6,) the actuators' acceleration limits [m/s², rad/s²].
+        cap: (K-1,) the TCP speed each interval may not exceed (F, or the rapid speed) [m/s].
+    """
+
+    s: np.ndarray
+    a: np.ndarray
+    xyz: np.ndarray
+    line: np.ndarray
+    m0: np.ndarray
+    m1: np.ndarray
+    x: np.ndarray
+    hold: np.ndarray
+    arrive: np.ndarray
+    knot: np.ndarray
+    accel_limit: np.ndarray
+    cap: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """The cycle time [s], dwells included."""
+        return float(self.arrive[-1] + self.hold[-1])
+
+    @property
+    def u(self) -> np.ndarray:
+        """(K-1,) the path acceleration s̈ on each interval [m/s²]."""
+        return np.diff(self.x) / (2 * np.diff(self.s))
+
+    def state(self, t: np.ndarray):
+        """The state at times ``t`` [s] (M,): s, ṡ, s̈ and a, ȧ, ä (M, 6), and the TCP (M, 3).
+
+        Inside a dwell the tool is at its knot, at rest.
+        """
+        t = np.clip(np.asarray(t, float), 0.0, self.duration)
+        leave = self.arrive + self.hold
+        i = np.clip(np.searchsorted(leave, t, "right") - 1, 0, len(self.s) - 2)
+        sigma_t = np.maximum(t - leave[i], 0.0)
+        u = self.u[i]
+        sd0 = np.sqrt(self.x[i])
+        dt = self.arrive[i + 1] - leave[i]
+        sigma_t = np.minimum(sigma_t, dt)
+        h = np.diff(self.s)[i]
+        ds = np.clip(sd0 * sigma_t + 0.5 * u * sigma_t**2, 0.0, h)
+        sd = np.sqrt(np.maximum(self.x[i] + 2 * u * ds, 0.0))
+        d = (self.a[i + 1] - self.a[i]) / h[:, None]
+        off, d1, d2 = _hermite(h[:, None], d, self.m0[i], self.m1[i], ds[:, None])
+        rates = d1 * sd[:, None]
+        accel = d1 * u[:, None] + d2 * (sd**2)[:, None]
+        w = (ds / h)[:, None]
+        xyz = self.xyz[i] + w * (self.xyz[i + 1] - self.xyz[i])
+        return self.s[i] + ds, sd, u, self.a[i] + off, rates, accel, xyz
+
+    def at_knots(self) -> tuple[np.ndarray, np.ndarray]:
+        """(K, 6) rates and accelerations at the knots.
+
+        Each knot's acceleration is that of the interval leaving it; the last knot's, of the
+        one reaching it.
+        """
+        sd = np.sqrt(self.x)
+        m = np.vstack([self.m0, self.m1[-1:]])
+        h = np.diff(self.s)[:, None]
+        d = np.diff(self.a, axis=0) / h
+        _, _, d2 = _hermite(h, d, self.m0, self.m1, np.zeros_like(h))
+        _, _, d2_end = _hermite(h[-1:], d[-1:], self.m0[-1:], self.m1[-1:], h[-1:])
+        d2 = np.vstack([d2, d2_end])
+        u = np.append(self.u, self.u[-1])
+        return m * sd[:, None], m * u[:, None] + d2 * self.x[:, None]
+
+    def rows(self) -> np.ndarray:
+        """trajectory.csv's samples of the law: (R, 11) t, a (6), TCP (3), line.
+
+        Every knot (twice at a dwell: arriving and leaving), and between knots rows no more
+        than ROW_GAP apart, closer where an actuator's acceleration r·A_j is near its limit
+        (``ROW_GAP · sqrt(2·ROW_ERROR / r)``, 1 ms at least), so that a 10 ms finite
+        difference of the rows' linear interpolation differs from the law's by at most
+        ROW_ERROR of the limit.
+        """
+        leave = self.arrive + self.hold
+        dt = self.arrive[1:] - leave[:-1]
+        _, accel = self.at_knots()
+        r = np.maximum(np.abs(accel[:-1]), np.abs(accel[1:])) / self.accel_limit
+        r = r.max(axis=1)
+        with np.errstate(divide="ignore"):
+            gap = np.clip(ROW_GAP * np.sqrt(2 * ROW_ERROR / r), 1e-3, ROW_GAP)
+        extra = np.maximum(np.ceil(dt / gap).astype(int) - 1, 0)
+        frac = np.concatenate([np.arange(1, e + 1) / (e + 1) for e in extra]) if extra.sum() \
+            else np.zeros(0)
+        owner = np.repeat(np.arange(len(dt)), extra)
+        t_extra = leave[owner] + frac * dt[owner]
+        times = np.concatenate([self.arrive, leave[self.hold > 0], t_extra])
+        lines = np.concatenate([self.line, self.line[self.hold > 0], self.line[owner + 1]])
+        order = np.argsort(times, kind="stable")
+        times, lines = times[order], lines[order]
+        _, _, _, a, _, _, xyz = self.state(times)
+        at_knot = order < len(self.s)  # the knots themselves: their exact values
+        a[at_knot], xyz[at_knot] = self.a[order[at_knot]], self.xyz[order[at_knot]]
+        return np.column_stack([times, a, xyz, lines])
+
+
+def _one_sided(v: np.ndarray, at: np.ndarray, step: int, far: np.ndarray) -> np.ndarray:
+    """Tangents (M, k) of the curve through the rows of ``v`` at ``at``, towards ``at + step``.
+
+    ``step`` ±1. Three-point (second order, so a sampled arc's true tangent) where ``far``
+    (the second row out is on the same move), else the chord.
+    """
+    p0, p1 = v[at], v[at + step]
+    out = p1 - p0
+    if far.any():
+        p2 = v[at[far] + 2 * step]
+        out[far] = 4 * p1[far] - 3 * p0[far] - p2
+    return out * step
+
+
+def _stops(path, keep: np.ndarray, a: np.ndarray, vel: np.ndarray) -> np.ndarray:
+    """(K,) which knots are stops: start, end, dwells and the sharp junctions of moves.
+
+    A junction is sharp when the TCP's tangent, or the actuators' rates scaled by their
+    limits, turn by more than CORNER_ANGLE across it (each side's tangent of second order).
+    """
+    pts = path.points[keep]
+    move = path.move[keep]
+    n = len(pts)
+    rest = np.zeros(n, bool)
+    rest[[0, -1]] = True
+    rest |= path.dwell[keep] > 0
+    if n < 3:
+        return rest
+    junction = np.flatnonzero(move[1:-1] != move[2:]) + 1  # the last knot of a move
+    pad = np.append(move, -1)
+    back_far = (junction >= 2) & (move[np.maximum(junction - 2, 0)] == move[junction])
+    ahead_far = pad[np.minimum(junction + 2, n)] == move[junction + 1]
+    for v in (pts, a / vel):
+        before = _one_sided(v, junction, -1, back_far)
+        after = _one_sided(v, junction, 1, ahead_far)
+        nb, na = np.linalg.norm(before, axis=1), np.linalg.norm(after, axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = np.sum(before * after, axis=1) / (nb * na)
+        rest[junction[~(cos >= math.cos(CORNER_ANGLE))]] = True
+    return rest
+
+
+def _effort_terms(robot, rapid, q, wrench_tool, rotations):
+    """|c| (K, 6) and the actuated inertia M_a (K, 6, 6) at each knot.
+
+    c: the statics of the process wrench (none on ``rapid`` knots) and gravity. M_a and
+    gravity at INERTIA_SAMPLES knots at most, each knot taking its nearest sample's.
+    """
+    from ..dynamics import actuated_inertia
+
+    k = len(q)
+    count = min(k, max(8, min(INERTIA_SAMPLES, k // 500)))
+    picks = np.unique(np.linspace(0, k - 1, count).round().astype(int))
+    pairs = [actuated_inertia(robot, q[i]) for i in picks]
+    m = np.array([p[0] for p in pairs])
+    g = np.array([p[1] for p in pairs])
+    nearest = np.searchsorted(0.5 * (picks[1:] + picks[:-1]), np.arange(k))
+    w = np.zeros((k, 6))
+    feed = ~rapid
+    w[feed, :3] = np.einsum("nij,j->ni", rotations[feed], wrench_tool[:3])
+    w[feed, 3:] = np.einsum("nij,j->ni", rotations[feed], wrench_tool[3:])
+    static = robot.actuator_efforts(q, w)
+    return np.abs(static + g[nearest]), m[nearest]
+
+
+def _causes(terms: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The smallest of named bounds (n,) each: the bound and its name's index."""
+    names = list(terms)
+    stack = np.vstack([terms[n] for n in names])
+    which = np.argmin(stack, axis=0)
+    return stack[which, np.arange(stack.shape[1])], which
+
+
+@dataclass
+class _Knots:
+    """The knots of a law being built, and the data of the intervals between them.
+
+    Per knot (K,): s, a (K, 6), xyz (K, 3), line, rest (a stop), hold. Per interval (K-1,):
+    m0, m1 (Hermite slopes), c (the effort headroom's |c| bound, (K-1, 6)), mass (the
+    inertia used, (K-1, 6, 6)), cap (the F or rapid speed).
+    """
+
+    s: np.ndarray
+    a: np.ndarray
+    xyz: np.ndarray
+    line: np.ndarray
+    rest: np.ndarray
+    hold: np.ndarray
+    m0: np.ndarray
+    m1: np.ndarray
+    c: np.ndarray
+    mass: np.ndarray
+    cap: np.ndarray
+
+    def split(self, where: np.ndarray, at: np.ndarray) -> np.ndarray:
+        """Split intervals ``where`` at arc lengths ``at`` on the Hermite curve itself.
+
+        ``where`` ascending, each ``at`` inside its interval. Returns where the old knots went.
+        """
+        h = np.diff(self.s)[where]
+        sigma = (at - self.s[where])[:, None]
+        d = (self.a[where + 1] - self.a[where]) / h[:, None]
+        off, slope, _ = _hermite(h[:, None], d, self.m0[where], self.m1[where], sigma)
+        w = sigma / h[:, None]
+        pos = where + 1
+        old = np.arange(len(self.s)) + np.searchsorted(where, np.arange(len(self.s)), "left")
+        self.s = np.insert(self.s, pos, at)
+        self.a = np.insert(self.a, pos, self.a[where] + off, axis=0)
+        self.xyz = np.insert(self.xyz, pos, self.xyz[where] + w * (self.xyz[where + 1]
+                                                                  - self.xyz[where]), axis=0)
+        self.line = np.insert(self.line, pos, self.line[where + 1])
+        self.rest = np.insert(self.rest, pos, False)
+        self.hold = np.insert(self.hold, pos, 0.0)
+        m1 = self.m1.copy()
+        m1[where] = slope  # the left part ends at the split, with the curve's slope
+        self.m1 = np.insert(m1, pos, self.m1[where], axis=0)
+        self.m0 = np.insert(self.m0, pos, slope, axis=0)
+        for name in ("c", "mass", "cap"):  # the parent's bounds hold on both parts
+            v = getattr(self, name)
+            setattr(self, name, np.insert(v, pos, v[where], axis=0))
+        return old
+
+
+def _limits(k: _Knots, vel, acc, effort):
+    """Each interval's ceiling on ṡ² and bound on |s̈|, with the names of what sets them."""
+    h = np.diff(k.s)
+    d = np.diff(k.a, axis=0) / h[:, None]
+    _, _, q0 = _hermite(h[:, None], d, k.m0, k.m1, 0.0)
+    _, _, q1 = _hermite(h[:, None], d, k.m0, k.m1, h[:, None])
+    big_q = np.maximum(np.abs(q0), np.abs(q1))  # |a''| on the interval: it is linear
+    big_b = np.maximum(np.abs(k.m0), np.abs(k.m1)) + 0.5 * h[:, None] * big_q  # ≥ |a'|
+    room = EFFORT_SHARE * (effort - k.c)  # the effort headroom
+    a_eff = np.einsum("nij,nj->ni", np.abs(k.mass), big_b)  # ≥ |M_a a'|
+    b_eff = np.einsum("nij,nj->ni", np.abs(k.mass), big_q)  # ≥ |M_a a''|
+    names = list(ACTUATED_NAMES)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ceilings = {"feed": k.cap**2}
+        for j, n in enumerate(names):
+            ceilings[f"{n} velocity"] = (vel[j] / big_b[:, j]) ** 2
+            ceilings[f"{n} acceleration"] = CURVE_SHARE * acc[j] / big_q[:, j]
+            ceilings[f"{n} effort"] = CURVE_SHARE * room[:, j] / b_eff[:, j]
+        ceiling, ceiling_cause = _causes(ceilings)
+        ramps = {}
+        for j, n in enumerate(names):
+            ramps[f"{n} acceleration"] = (acc[j] - big_q[:, j] * ceiling) / big_b[:, j]
+            ramps[f"{n} effort"] = (room[:, j] - b_eff[:, j] * ceiling) / a_eff[:, j]
+        ramp, ramp_cause = _causes(ramps)
+    return ceiling, ramp, ceiling_cause, len(ceilings) + ramp_cause, \
+        np.array(list(ceilings) + list(ramps))
+
+
+def _profile(k: _Knots, ceiling: np.ndarray, ramp: np.ndarray) -> np.ndarray:
+    """The fastest ṡ² (K,) under the ceilings, with |Δx| ≤ 2 U Δs, at rest at the stops."""
+    top = np.minimum(np.append(ceiling, 0.0), np.insert(ceiling, 0, 0.0))
+    top[k.rest] = 0.0
+    steps = 2 * ramp * np.diff(k.s)
+    forward = np.concatenate([[0.0], np.cumsum(steps)])
+    fwd = forward + np.minimum.accumulate(top - forward)
+    backward = np.concatenate([[0.0], np.cumsum(steps[::-1])])
+    bwd = (backward + np.minimum.accumulate(top[::-1] - backward))[::-1]
+    return np.clip(np.minimum(fwd, bwd), 0.0, top)
+
+
+#: passes of :func:`_refine`: each puts a knot where a ramp meets its ceiling inside an interval
+REFINE_PASSES = 3
+
+
+def _refine(k: _Knots, x, ceiling, ramp) -> np.ndarray | None:
+    """Where ramps meet their ceilings inside intervals: the intervals and arc lengths.
+
+    With ṡ² linear in s on an interval, a ramp that reaches its ceiling part way loses the
+    rest of the interval; a knot there makes the profile the exact continuous one.
+    """
+    h = np.diff(k.s)
+    fill = 0.98 * ceiling
+    rise = (x[:-1] < fill) | (x[1:] < fill)  # not cruising at the ceiling
+    s_up = k.s[:-1] + (ceiling - x[:-1]) / (2 * ramp)  # accelerating from the left end
+    s_dn = k.s[1:] - (ceiling - x[1:]) / (2 * ramp)  # braking into the right end
+    pick = []
+    for cand in (s_up, s_dn):
+        ok = rise & (cand > k.s[:-1] + 1e-3 * h) & (cand < k.s[1:] - 1e-3 * h)
+        pick.append((np.flatnonzero(ok), cand[ok]))
+    where = np.concatenate([pick[0][0], pick[1][0]])
+    at = np.concatenate([pick[0][1], pick[1][1]])
+    if not len(where):
+        return None
+    order = np.lexsort((at, where))
+    where, at = where[order], at[order]
+    first = np.concatenate([[True], where[1:] != where[:-1]])  # one split an interval a pass
+    return where[first], at[first]
 
 
 def time_path(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray) -> bool:
-    """TOPP-RA along the arc length under the actuators' limits, the TCP speed at most F.
+    """The time law of ``res``'s path under every actuator limit, the TCP speed at most F.
 
-    Velocity, acceleration and force limits (the description's ``effort``). False when no
-    timing exists (an effort beyond its limit even at rest).
+    Sets ``res.law``, ``res.times`` (each point's arrival), ``res.cycle_time``, the share of
+    the path F sets the speed on, the slow lines and their runs. False when no law exists
+    (an effort beyond its limit at rest).
     """
-    import toppra as ta
-    import toppra.algorithm as algo
-    import toppra.constraint as constraint
-
     path = res.path
-    s = np.cumsum(path.lengths)
-    keep = np.concatenate([[True], np.diff(s) > 1e-9])  # strictly increasing knots
-    s, a = s[keep], res.joints[keep][:, ACTUATED_COLUMNS]
+    s_all = np.cumsum(path.lengths)
+    keep = np.concatenate([[True], np.diff(s_all) > 1e-9])  # one knot a distinct point
+    knot_of_point = np.cumsum(keep) - 1
+    s, a = s_all[keep], res.joints[keep][:, ACTUATED_COLUMNS]
+    hold = np.bincount(knot_of_point, weights=path.dwell, minlength=len(s))
     if len(s) < 2:
-        res.cycle_time, res.times = 0.0, np.zeros(len(res.positions))
-        _add_dwells(res)
+        res.law = None
+        res.cycle_time, res.times = float(hold.sum()), np.zeros(len(res.positions))
+        res.feed_limited, res.actuator_limited_lines, res.slow_runs = 1.0, [], []
         return True
-    cap = np.where(path.rapid, rapid_speed, path.speed)[keep]
-    way = np.column_stack([a, s])  # s itself is a coordinate: its speed is the TCP speed
-    spline = ta.SplineInterpolator(s, way)
-    vel = np.abs(robot.model.velocityLimit[robot.v_index[ACTUATED_COLUMNS]])
+    vel = LIMIT_SHARE * np.abs(robot.model.velocityLimit[robot.v_index[ACTUATED_COLUMNS]])
     d = robot.design
-    acc = np.array([d.leg_accel_limit] * 3 + [d.wrist_accel_limit] * 3)
-
-    def vlim(x):  # the cap of the moves at arc length x (the smaller one at a junction)
-        lo = min(max(int(np.searchsorted(s, x, "left")), 1), len(s) - 1)
-        hi = min(max(int(np.searchsorted(s, x, "right")), 1), len(s) - 1)
-        c = float(min(cap[lo], cap[hi]))
-        return np.column_stack([-np.append(vel, c), np.append(vel, c)])
-
+    acc = LIMIT_SHARE * np.array([d.leg_accel_limit] * 3 + [d.wrist_accel_limit] * 3)
     effort = np.abs(robot.model.effortLimit[robot.v_index[ACTUATED_COLUMNS]])
-    inv_dyn = _efforts_along(robot, s, path.rapid[keep], wrench_tool)
-    taulim = np.column_stack([-np.append(effort, 1e12), np.append(effort, 1e12)])
-    cons = [constraint.JointVelocityConstraintVarying(vlim),
-            constraint.JointAccelerationConstraint(np.column_stack(
-                [-np.append(acc, 1e6), np.append(acc, 1e6)])),
-            constraint.SecondOrderConstraint.joint_torque_constraint(inv_dyn, taulim,
-                                                                     np.zeros(7))]
-    grid = s if MIN_GRID <= len(s) <= FORCE_GRID else np.linspace(
-        s[0], s[-1], min(max(len(s), MIN_GRID), FORCE_GRID))
-    solver = algo.TOPPRA(cons, spline, gridpoints=grid, parametrizer="ParametrizeConstAccel")
-    with np.errstate(all="ignore"):
-        traj = solver.compute_trajectory()
-    if traj is None or not math.isfinite(traj.duration):
+    rest = _stops(path, keep, a, vel)
+    _, _, m0, m1 = _slopes(s, a, rest)
+    c_abs, mass = _effort_terms(robot, path.rapid[keep], res.q[keep], wrench_tool,
+                                res.rotations[keep])
+    cap = np.where(path.rapid, rapid_speed, path.speed)[keep][1:]
+    k = _Knots(s, a, res.positions[keep], path.line[keep], rest, hold, m0, m1,
+               np.maximum(c_abs[:-1], c_abs[1:]), mass[1:], cap)
+    if not (k.c < effort).all():
         return False
-    tt = np.linspace(0, traj.duration, max(2, len(grid)))
-    s_t = traj(tt)[:, -1]
-    res.cycle_time = float(traj.duration)
-    res.times = np.interp(np.cumsum(path.lengths), s_t, tt)
-    rates = traj(tt, 1)
-    speed = rates[:, -1]
-    on = np.clip(np.searchsorted(s, s_t, "left"), 1, len(s) - 1)
-    limited = speed < 0.99 * cap[on]
-    res.feed_limited = float(np.mean(~limited))
-    at_points = np.interp(np.cumsum(path.lengths), s_t, limited.astype(float)) > 0.5
-    moving = path.lengths > 0
-    res.actuator_limited_lines = sorted({int(x) for x in path.line[at_points & moving]})
-
-    def effort_ratios(samples: np.ndarray) -> np.ndarray:  # (k, 6) |effort| / limit
-        q, qd, qdd = traj(tt[samples]), rates[samples], traj(tt[samples], 2)
-        return np.array([np.abs(inv_dyn(q[i], qd[i], qdd[i])[:6]) / effort
-                         for i in range(len(samples))]).reshape(-1, 6)
-
-    # each actuator's velocity and acceleration over its limit, at each sample
-    ratios = np.concatenate([np.abs(rates[:, :6]) / vel, np.abs(traj(tt, 2)[:, :6]) / acc],
-                            axis=1)
-    res.slow_runs = _slow_runs(res, rapid_speed, path.line[keep][on], limited, ratios,
-                               effort_ratios)
-    _add_dwells(res)
+    # a section of one interval between two stops gets a midpoint: it needs room to ramp
+    lone = np.flatnonzero(rest[:-1] & rest[1:])
+    if len(lone):
+        knot_of_point = k.split(lone, 0.5 * (s[lone] + s[lone + 1]))[knot_of_point]
+    for attempt in range(REFINE_PASSES + 1):
+        ceiling, ramp, ceiling_cause, ramp_cause, cause_names = _limits(k, vel, acc, effort)
+        if not (np.isfinite(ceiling).all() and (ramp > 0).all()):
+            return False
+        ramp = np.minimum(ramp, 1e9)
+        x = _profile(k, ceiling, ramp)
+        more = _refine(k, x, ceiling, ramp) if attempt < REFINE_PASSES else None
+        if more is None:
+            break
+        knot_of_point = k.split(*more)[knot_of_point]
+    h = np.diff(k.s)
+    sd = np.sqrt(x)
+    dt = 2 * h / (sd[:-1] + sd[1:])
+    arrive = np.concatenate([[0.0], np.cumsum(dt + k.hold[:-1])])
+    res.law = TimeLaw(k.s, k.a, k.xyz, k.line, k.m0, k.m1, x, k.hold, arrive, knot_of_point,
+                      acc / LIMIT_SHARE, k.cap)
+    res.cycle_time = res.law.duration
+    res.times = arrive[knot_of_point]
+    at_cap = np.minimum(sd[:-1], sd[1:]) >= 0.99 * k.cap
+    res.feed_limited = float(dt[at_cap].sum() / dt.sum())
+    near_top = np.maximum(x[:-1], x[1:]) >= 0.98 * ceiling
+    cause = np.where(near_top & (ceiling_cause > 0), ceiling_cause, ramp_cause)  # 0: F
+    res.slow_runs = _slow_runs(res, rapid_speed, k.line[1:], dt, at_cap, cause_names[cause])
     return True
-
-
-#: the columns of the ratios :func:`_slow_runs` reads: velocities, then accelerations
-RATIO_NAMES = tuple(f"{n} {kind}" for kind in ("velocity", "acceleration")
-                    for n in ACTUATED_NAMES)
 
 
 def _runs(lines: list[int]) -> list[list[int]]:
@@ -138,39 +476,42 @@ def _runs(lines: list[int]) -> list[list[int]]:
     return out
 
 
-def _slow_runs(res: NcResult, rapid_speed: float, sample_lines: np.ndarray,
-               limited: np.ndarray, ratios: np.ndarray, effort_ratios) -> list[dict]:
-    """The runs of lines the actuators hold below their programmed speed.
+#: a line is slower than programmed when its time exceeds the programmed one by this share,
+#: and by SLOW_SECONDS: the ramps at a move's start and end alone are not worth a line
+SLOW_SHARE = 0.02
+SLOW_SECONDS = 0.005
 
-    Each with its share of that speed (programmed time over achieved time of its points)
-    and its cause: the actuator velocity, acceleration or effort nearest its limit where the
-    speed is held down (efforts at up to 20 of those samples). A run where none comes within
-    10 % of its limit is only starting or stopping at rest, as every path does: not listed.
-    ``ratios``: (samples, 12), the columns of :data:`RATIO_NAMES`; ``effort_ratios``: the
-    (k, 6) efforts over their limits at k given samples. Before the dwells are added.
+
+def _slow_runs(res: NcResult, rapid_speed: float, lines: np.ndarray, dt: np.ndarray,
+               at_cap: np.ndarray, causes: np.ndarray) -> list[dict]:
+    """The runs of lines that take longer than programmed, with their share and cause.
+
+    A line is slow when its time (moving, dwells apart) exceeds its programmed time by
+    SLOW_SHARE and SLOW_SECONDS. Each run's cause is the bound holding the speed below F
+    longest on it: an actuator's velocity, acceleration or effort. ``lines``, ``dt``,
+    ``at_cap``, ``causes``: per interval of the law, its line, duration, whether it runs at
+    F, and the bound that holds it (the ceiling's when at it, else the ramp's).
     """
     path = res.path
     programmed = path.programmed_steps(rapid_speed)
-    dt = np.diff(res.times, prepend=0.0)
+    uniq = np.unique(lines)
+    achieved = np.array([dt[lines == ln].sum() for ln in uniq])
+    planned = np.array([programmed[path.line == ln].sum() for ln in uniq])
+    slow = (achieved > planned * (1 + SLOW_SHARE) + SLOW_SECONDS)
+    res.actuator_limited_lines = [int(x) for x in uniq[slow]]
     out = []
     for run in _runs(res.actuator_limited_lines):
-        pts = np.isin(path.line, run) & (path.lengths > 0)
-        achieved, planned = float(dt[pts].sum()), float(programmed[pts].sum())
-        at = np.flatnonzero(limited & np.isin(sample_lines, run))
-        if not len(at) or achieved <= 0:
+        on = np.isin(lines, run) & ~at_cap
+        if not on.any():
             continue
-        worst = ratios[at].max(axis=0)
-        cause = RATIO_NAMES[int(np.argmax(worst))] if worst.max() >= 0.9 else None
-        if cause is None:
-            pick = at[np.linspace(0, len(at) - 1, min(20, len(at))).astype(int)]
-            push = effort_ratios(pick).max(axis=0)
-            cause = f"{ACTUATED_NAMES[int(np.argmax(push))]} effort" if push.max() >= 0.9 \
-                else None
-        if cause is None:
-            continue
+        names, where = np.unique(causes[on], return_inverse=True)
+        weight = np.bincount(where, weights=dt[on])
+        cause = str(names[int(np.argmax(weight))])
+        inside = np.isin(uniq, run)
         words = sorted({str(x) for x in path.n[np.isin(path.line, run)] if str(x)})
         out.append({"lines": [run[0], run[-1]], "n": [words[0], words[-1]] if words else None,
-                    "percent": 100.0 * planned / achieved, "cause": cause})
+                    "percent": 100.0 * float(planned[inside].sum() / achieved[inside].sum()),
+                    "cause": cause})
     return out
 
 
@@ -189,10 +530,3 @@ def slow_line(res: NcResult, most: int = 3) -> str | None:
     more = len(res.slow_runs) - most
     return ("slower than programmed: " + "; ".join(parts)
             + (f"; and {more} more runs (summary.json)" if more > 0 else ""))
-
-
-def _add_dwells(res: NcResult) -> None:
-    """The dwells into the timed path: each holds the tool at its point, the rest later."""
-    dwell = res.path.dwell
-    res.times = res.times + np.concatenate([[0.0], np.cumsum(dwell)[:-1]])
-    res.cycle_time += float(dwell.sum())

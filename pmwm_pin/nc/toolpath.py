@@ -45,6 +45,8 @@ class ToolPath:
         moves: number of moves (blocks that move).
         source: the program's path.
         dwell: (N,) seconds the tool stays at each point (G4, the dwell of G82/G89).
+        move: (N,) the index of the move reaching each point (a CSV: of its row's line);
+            the first point, program zero, counts as the first move's.
     """
 
     points: np.ndarray
@@ -56,6 +58,7 @@ class ToolPath:
     moves: int
     source: str = ""
     dwell: np.ndarray | None = None
+    move: np.ndarray | None = None
     lengths: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
@@ -63,6 +66,8 @@ class ToolPath:
         self.lengths = np.concatenate([[0.0], seg])  # length of the segment ending at each point
         if self.dwell is None:
             self.dwell = np.zeros(len(self.points))
+        if self.move is None:  # one move a line
+            self.move = np.cumsum(np.concatenate([[0], np.diff(self.line) != 0]))
 
     def programmed_steps(self, rapid_speed: float) -> np.ndarray:
         """(N,) time [s] of the segment ending at each point at its programmed speed."""
@@ -128,7 +133,7 @@ class _Builder:
     def _emit(self, pts: np.ndarray, call: Call, rapid: bool, speed: float) -> None:
         pts = _within_reach(pts, self.where(call))
         for p in pts:
-            self.out.append((p, call.line, call.n or "", rapid, speed))
+            self.out.append((p, call.line, call.n or "", rapid, speed, self.moves))
         self.pos = pts[-1].copy()
         self.moves += 1
 
@@ -228,8 +233,8 @@ def from_calls(calls: list[Call], *, tolerance: float = 1e-5, step: float = 0.00
     b.run(calls)
     if not b.out:
         raise InvalidInput(source or "program", "no motion: nothing to analyse")
-    _, line, n, rapid, speed = b.out[0]  # the path starts at program zero, in its first move
-    b.out.insert(0, (np.zeros(3), line, n, rapid, speed))
+    _, line, n, rapid, speed, move = b.out[0]  # the path starts at zero, in its first move
+    b.out.insert(0, (np.zeros(3), line, n, rapid, speed, move))
     pts = np.array([o[0] for o in b.out])
     axes = np.tile([0.0, 0.0, -1.0], (len(pts), 1))
     dwell = np.zeros(len(pts))
@@ -237,7 +242,7 @@ def from_calls(calls: list[Call], *, tolerance: float = 1e-5, step: float = 0.00
         dwell[k] += seconds
     return ToolPath(pts, axes, np.array([o[1] for o in b.out]), np.array([o[2] for o in b.out]),
                     np.array([o[3] for o in b.out]), np.array([o[4] for o in b.out], float),
-                    b.moves, source, dwell)
+                    b.moves, source, dwell, np.array([o[5] for o in b.out]))
 
 
 def load_path(program: str | os.PathLike, *, tolerance: float = 1e-5,
@@ -306,7 +311,8 @@ def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:
             speed.append(feed[k])
     count = len(pts)
     return ToolPath(np.array(pts), np.array(ax), np.array(line), np.full(count, ""),
-                    np.zeros(count, bool), np.array(speed), len(xyz), str(p))
+                    np.zeros(count, bool), np.array(speed), len(xyz), str(p),
+                    move=np.array(line) - 2)
 
 
 def _text(data: bytes) -> str:

@@ -1,15 +1,22 @@
-"""pmwm nc end to end: a 3-D finishing program of BLOCKS blocks, against a per-point baseline.
+"""pmwm nc end to end, against two baselines measured in the same run.
 
-Prints the seconds of each stage (interpreter, discretisation, solve and checks, timing,
-loads), the points per second for 1/4, 1/2 and all of the blocks (linear growth), and the
-ratio to a baseline that solves the same points one by one with the single-pose IK.
-Target: 5,000 blocks (about 10^5 points) in at most 30 s on a 2-core machine.
+1. A program of a few moves through the command itself (``pmwm nc``, a fresh process, the
+   median of REPEATS runs) against ``pmwm urdf --case II`` the same way: target ≤ 2×.
+2. A 3-D finishing program of BLOCKS blocks: the seconds of each stage (interpreter,
+   discretisation, solve, checks, timing and loads, the results folder), the points per
+   second for 1/4, 1/2 and all of the blocks (cost linear in points), and the ratio to a
+   baseline that solves the same points one by one with the single-pose IK. Target: 5,000
+   blocks (about 10^5 points) in at most 10 s on a 2-core machine.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -43,7 +50,42 @@ def run(robot, blocks: int, folder: Path) -> tuple[dict, nc.NcResult]:
     t = time.perf_counter()
     res = nc.analyse(robot, path)
     stages["solve, check, time, load"] = time.perf_counter() - t
+    t = time.perf_counter()
+    nc.write_results(res, folder / f"out{blocks}")
+    stages["results folder"] = time.perf_counter() - t
     return stages, res
+
+
+SHORT = "G21 G90\nG0 X0 Y0 Z2\nG1 Z0 F600\nG2 X20 Y0 I10 J0 F1200\nG1 Y10\nM2\n"
+REPEATS = 5
+
+
+def command_seconds(args: list[str], cwd: Path) -> float:
+    """The median wall time [s] of ``pmwm ARGS`` in a fresh process, over REPEATS runs.
+
+    As an installed package runs: bytecode cached (a first run, not timed, writes it where
+    PYTHONDONTWRITEBYTECODE had kept it from being written).
+    """
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    times = []
+    for k in range(REPEATS + 1):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "pmwm_pin.cli", *args], cwd=cwd, check=True,
+                       stdout=subprocess.DEVNULL, env=env)
+        if k:
+            times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def short_program(folder: Path) -> None:
+    """Section 1: a few moves through ``pmwm nc`` against ``pmwm urdf --case II``."""
+    (folder / "short.ngc").write_text(SHORT)
+    urdf = command_seconds(["urdf", "--case", "II", "--output", "u.urdf"], folder)
+    short = command_seconds(["nc", "short.ngc", "--output", "short", "--quiet"], folder)
+    ratio = short / urdf
+    print(f"a program of 4 moves: pmwm nc {short:.2f} s, pmwm urdf --case II {urdf:.2f} s "
+          f"(medians of {REPEATS}): {ratio:.2f}× (target ≤ 2×: "
+          f"{'met' if ratio <= 2 else 'MISSED'})")
 
 
 def main() -> None:
@@ -51,6 +93,8 @@ def main() -> None:
     parser.add_argument("--blocks", type=int, default=5000)
     parser.add_argument("--baseline-n", type=int, default=2000)
     args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        short_program(Path(tmp))
     robot = pmwm_pin.load("II")
     robot.q0  # noqa: B018 - the working placement, outside the timings
     with tempfile.TemporaryDirectory() as tmp:
@@ -77,7 +121,7 @@ def main() -> None:
           f"({per_point * points:.2f} s for the {points} points, IK alone)")
     print(f"end to end {total:.2f} s for {blocks} blocks, every check and the timing included; "
           f"the baseline's IK alone would take {per_point * points / total:.2f}× that; "
-          f"target ≤ 30 s: {'met' if total <= 30 else 'MISSED'}")
+          f"target ≤ 10 s: {'met' if total <= 10 else 'MISSED'}")
 
 
 if __name__ == "__main__":

@@ -76,16 +76,20 @@ def save_figure(fig, path: str | Path) -> Path:
     """
     empty = empty_axes(fig)
     if empty:
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
+        _close(fig)
         raise FigureError(f"{path}: panels without data: {', '.join(empty)}")
     buf = io.BytesIO()
     fig.savefig(buf, format=figure_format(path), dpi=110)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
+    _close(fig)
     return write_atomic(path, buf.getvalue())
+
+
+def _close(fig) -> None:
+    """Release ``fig`` from pyplot, when pyplot made it (a bare ``Figure`` needs nothing)."""
+    if getattr(fig.canvas, "manager", None) is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
 
 
 def _plane(ax, prob: Problem, pts: np.ndarray, u: np.ndarray, v: np.ndarray, shape,

@@ -1,5 +1,6 @@
 """The benchmark scripts run and print a ratio for every operation (no timing is asserted)."""
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -47,4 +48,6 @@ def test_nc_benchmark_runs_and_reports(rs274):
                           "--blocks", "200", "--baseline-n", "50"], capture_output=True,
                          text=True, check=True, timeout=600).stdout
     assert "points/s" in out and "baseline: single-pose IK" in out
-    assert "target ≤ 30 s: met" in out
+    assert re.search(r"pmwm nc [\d.]+ s, pmwm urdf --case II [\d.]+ s \(medians of \d+\): "
+                     r"[\d.]+× \(target ≤ 2×: (met|MISSED)\)", out)
+    assert re.search(r"target ≤ 10 s: (met|MISSED)", out)

@@ -120,8 +120,14 @@ def test_cli_runs_a_program_and_writes_its_results(tmp_path, rs274, capsys, monk
     header = (tmp_path / "out" / "trajectory.csv").read_text().splitlines()[0]
     assert header.startswith("t,l1,l2,l3,theta4,theta5,theta6,x,y,z")
     html = (tmp_path / "out" / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 2  # the path and the actuators
+    assert "data:image/png" not in html and "--figures" in html  # drawn on request only
+    assert not (tmp_path / "out" / "figures").exists()
     assert "cycle time" in (tmp_path / "out" / "report.md").read_text().lower()
+    assert main(["nc", "p.ngc", "--output", "out", "--figures", "--quiet"]) == 0
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == 2  # the path and the actuators
+    assert {p.name for p in (tmp_path / "out" / "figures").iterdir()} == {"path.png",
+                                                                          "actuators.png"}
     program(tmp_path, "G21\nG1 X1 Y\n", "bad.ngc")
     assert main(["nc", "bad.ngc", "--output", "out2"]) == 2
     err = capsys.readouterr().err

@@ -218,7 +218,7 @@ def nc(args: argparse.Namespace) -> int:
                                 rapid_speed=rapid, collision=not args.no_collision,
                                 wrench=wrench, bar=bar)
         bar.set_postfix_str("results")
-        folder = machining.write_results(res, args.output)
+        folder = machining.write_results(res, args.output, figures=args.figures)
         bar.update()
     for line in machining.analysis.failure_lines(res):
         print(line)

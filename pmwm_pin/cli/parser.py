@@ -143,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tolerance", type=float, default=0.01, help="chordal tolerance of arcs "
                    "[mm]; default 0.01")
     p.add_argument("--tool-table", metavar="FILE", help="LinuxCNC tool table (.tbl: T, P, D, "
-                   "X-W offsets, ...); default one tool, T1 P1 D0.5 Z0")
+                   "X-W offsets, ...); default one tool, T1 P1 D10 Z0 (mm)")
     p.add_argument("--subroutine-path", metavar="DIR", action="append", help="folder where "
                    "o<name> call finds name.ngc (repeatable); default the program's folder")
     p.add_argument("--rapid", type=float, default=0.5, help="rapid speed of the TCP [m/s]; "
@@ -153,6 +153,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "moves, tool frame [N, N·m]; default 0 0 10000 0 0 0")
     p.add_argument("--no-collision", action="store_true", help="skip the coal checks "
                    "(default: checked)")
+    p.add_argument("--figures", action="store_true", help="draw figures/path.png and "
+                   "figures/actuators.png into the results and the report (matplotlib: about "
+                   "1.5 s more; default: not drawn)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
     p.set_defaults(func=commands.nc)
 

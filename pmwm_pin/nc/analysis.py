@@ -329,8 +329,11 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
                  "max_contour_error_line": int(path.line[kc]), "effort_samples": len(picks)}
 
 
-def write_results(res: NcResult, folder: str | os.PathLike) -> Path:
-    """The output folder (owned, swapped in): summary.json, trajectory.csv, report.md."""
+def write_results(res: NcResult, folder: str | os.PathLike, *, figures: bool = False) -> Path:
+    """The output folder (owned, swapped in): summary.json, trajectory.csv, report.md/html.
+
+    ``figures``: draw figures/path.png and figures/actuators.png into it and the report.
+    """
     from ..files import built_folder, write_atomic
 
     with built_folder(folder, "nc") as tmp:
@@ -338,9 +341,10 @@ def write_results(res: NcResult, folder: str | os.PathLike) -> Path:
                                                       allow_nan=False) + "\n")
         if res.times is not None:
             write_atomic(tmp / "trajectory.csv", _trajectory_csv(res))
-        (tmp / "figures").mkdir()
-        blocks = _blocks(res, tmp / "figures")
-        from ..study import report as rp
+        if figures:
+            (tmp / "figures").mkdir()
+        blocks = _blocks(res, tmp / "figures" if figures else None)
+        from .. import report as rp
 
         write_atomic(tmp / "report.md", rp.to_markdown(blocks))
         write_atomic(tmp / "report.html", rp.to_html(blocks, tmp, Path(res.path.source).name))
@@ -355,15 +359,16 @@ def _trajectory_csv(res: NcResult) -> str:
         rows = np.column_stack([res.times, res.joints[:, ACTUATED_COLUMNS], res.positions,
                                 res.path.line])
     header = "t,l1,l2,l3,theta4,theta5,theta6,x,y,z,line\n"
-    numbers = np.char.mod("%.12g", rows[:, :10])
-    text = [",".join(r) for r in numbers]
-    return header + "\n".join(f"{r},{int(ln)}" for r, ln in zip(text, rows[:, 10],
-                                                                 strict=True)) + "\n"
+    fmt = ",".join(["%.12g"] * 10) + ",%d"
+    return header + "\n".join([fmt % tuple(r) for r in rows.tolist()]) + "\n"
 
 
-def _blocks(res: NcResult, figures: Path) -> list:
-    """The report: the verdict, the failures or the timing and loads, and the figures."""
-    from ..study import report as rp
+def _blocks(res: NcResult, figures: Path | None) -> list:
+    """The report: the verdict, the failures or the timing and loads, and the figures.
+
+    The figures are drawn into ``figures``; None gives a line saying how to get them.
+    """
+    from .. import report as rp
     from .figures import actuators_figure, path_figure
 
     s = res.summary()
@@ -396,9 +401,14 @@ def _blocks(res: NcResult, figures: Path) -> list:
             f"{ld['max_deflection_m'] * 1e3:.3f} mm (line {ld['max_deflection_line']}), "
             f"largest contour error {ld['max_contour_error_m'] * 1e3:.3f} mm (line "
             f"{ld['max_contour_error_line']})."))
+    if figures is None:
+        out.append(rp.Paragraph("Figures of the path and of the actuators against time: run "
+                                "again with --figures."))
+        return out
     path_figure(res, figures / "path.png")
-    out.append(rp.Figure("figures/path.png", "The tool path in the workpiece frame, coloured "
-                         "by the TCP deflection and by the smallest joint-range margin"))
+    out.append(rp.Figure("figures/path.png", "The tool path in the workpiece frame, from "
+                         "above and from the side, coloured by the TCP deflection and by the "
+                         "smallest joint-range margin"))
     if res.times is not None:
         actuators_figure(res, figures / "actuators.png")
         out.append(rp.Figure("figures/actuators.png", "Actuator positions, speeds and efforts "

@@ -52,11 +52,10 @@ LIMIT_SHARE = 0.999
 EFFORT_SHARE = 0.9
 #: the most points M_a and gravity are computed at (one every 500 points, 8 at least)
 INERTIA_SAMPLES = 64
-#: trajectory.csv's largest time between rows [s]; where an actuator accelerates near its
-#: limit, rows are closer (:meth:`TimeLaw.rows`), down to 1 ms
+#: the time step [s] of the finite differences trajectory.csv's rows are spaced for
 ROW_GAP = 0.010
-#: the relative error that linear interpolation of the rows may add to a 10 ms finite
-#: difference of an acceleration (:meth:`TimeLaw.rows`)
+#: the share of an acceleration limit that linear interpolation of the rows may add to a
+#: finite difference of the file over ROW_GAP (:meth:`TimeLaw.rows`)
 ROW_ERROR = 0.02
 #: causes a slowdown can have, per interval: the ceiling's and the ramp's (:func:`_causes`)
 KINDS = ("velocity", "acceleration", "effort")
@@ -184,11 +183,13 @@ class TimeLaw:
     def rows(self) -> np.ndarray:
         """trajectory.csv's samples of the law: (R, 11) t, a (6), TCP (3), line.
 
-        Every knot (twice at a dwell: arriving and leaving), and between knots rows no more
-        than ROW_GAP apart, closer where an actuator's acceleration r·A_j is near its limit
-        (``ROW_GAP · sqrt(2·ROW_ERROR / r)``, 1 ms at least), so that a 10 ms finite
-        difference of the rows' linear interpolation differs from the law's by at most
-        ROW_ERROR of the limit.
+        Every knot (twice at a dwell: arriving and leaving), and between knots rows at most
+        ``ROW_GAP · sqrt(2·ROW_ERROR / r)`` apart (1 ms at least), r·A_j the largest
+        acceleration on the interval: linear interpolation between rows h apart errs by
+        h²|ä|/8, which a second difference over ROW_GAP turns into at most
+        (h/ROW_GAP)²·|ä|/2, so the file's 10 ms finite differences exceed the law's
+        accelerations by at most ROW_ERROR of the limit. Where the actuators barely
+        accelerate (cruising along a line) the knots alone are enough.
         """
         leave = self.arrive + self.hold
         dt = self.arrive[1:] - leave[:-1]
@@ -196,11 +197,11 @@ class TimeLaw:
         r = np.maximum(np.abs(accel[:-1]), np.abs(accel[1:])) / self.accel_limit
         r = r.max(axis=1)
         with np.errstate(divide="ignore"):
-            gap = np.clip(ROW_GAP * np.sqrt(2 * ROW_ERROR / r), 1e-3, ROW_GAP)
-        extra = np.maximum(np.ceil(dt / gap).astype(int) - 1, 0)
-        frac = np.concatenate([np.arange(1, e + 1) / (e + 1) for e in extra]) if extra.sum() \
-            else np.zeros(0)
+            gap = np.maximum(ROW_GAP * np.sqrt(2 * ROW_ERROR / r), 1e-3)
+        extra = np.maximum(np.ceil(dt / gap), 1).astype(int) - 1  # rows inside each interval
         owner = np.repeat(np.arange(len(dt)), extra)
+        first = np.cumsum(extra) - extra  # the first extra row of each interval
+        frac = (np.arange(len(owner)) - first[owner] + 1) / (extra[owner] + 1)
         t_extra = leave[owner] + frac * dt[owner]
         times = np.concatenate([self.arrive, leave[self.hold > 0], t_extra])
         lines = np.concatenate([self.line, self.line[self.hold > 0], self.line[owner + 1]])

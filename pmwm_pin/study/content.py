@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import report as rp
 from ..design import CASES, Design
 from ..drives import motor_torques
-from . import report as rp
 from .config import StudyConfig
 
 PAPER_TABLE_II = {"r_B": 0.500, "r_P": 0.250, "l_min": 0.900, "l_max": 1.700, "stroke": 0.800}

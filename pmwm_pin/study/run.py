@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from .. import report as rp
 from ..design import Design
 from ..files import built_folder, file_name_part, inside, write_atomic
-from . import report as rp
 from .config import StudyConfig
 from .content import CaseResult, report_blocks, summary
 

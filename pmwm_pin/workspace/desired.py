@@ -130,7 +130,8 @@ def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
                 height: float = DESIRED_HEIGHT, resolution: float = 0.001,
                 scan_step: float = 0.01, sigma_threshold: float = SIGMA_THRESHOLD,
                 collision: bool = True, progress: bool = False,
-                explain: bool = True, smallest_margin: bool = False) -> DesiredFit:
+                explain: bool = True, smallest_margin: bool = False,
+                margins: bool = True) -> DesiredFit:
     """Find the bands of centre depths at which the desired cylinder fits.
 
     ``design_or_model``: a :class:`~pmwm_pin.model.PmwmModel`, a :class:`Design` or a case
@@ -151,6 +152,7 @@ def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
     ``smallest_margin``: only the smallest of the working margins is wanted (the design
     search): self-collision's distance is then found only where it is below every other
     margin, and left out of ``working.distances`` elsewhere (it is at least their smallest).
+    ``margins``: False when only the bands are wanted (the working depth): no working check.
     """
     from tqdm import tqdm
 
@@ -179,6 +181,9 @@ def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
     bands = sorted(found.found)
     widest = max(bands, key=lambda b: b[1] - b[0])
     mid = 0.5 * (widest[0] + widest[1])
+    if not margins:
+        return DesiredFit(True, widest, bands, mid, resolution, None, found.found[widest],
+                          radius, height)
     # the band is verified, self-collision included: the working check is for the margins,
     # and self-collision's margin is the smallest body distance (which coal finds anyway)
     working = check_cylinder(model, prob, mid, radius=radius, height=height,
@@ -230,7 +235,7 @@ def working_depth(model) -> float | None:
     :func:`desired_fit` on ``model`` itself (no other model is built).
     """
     if model.design not in _DEPTHS:
-        _DEPTHS[model.design] = desired_fit(model).working_depth
+        _DEPTHS[model.design] = desired_fit(model, margins=False).working_depth
     return _DEPTHS[model.design]
 
 

@@ -1,7 +1,8 @@
 """A small document model rendered to Markdown and to self-contained HTML.
 
-The study report is built once as a list of blocks; both files are rendered from it, so they
-carry the same numbers. HTML embeds the figures as data URIs (one file to send around).
+A report (the study's, a machining program's) is built once as a list of blocks; both files
+are rendered from it, so they carry the same numbers. HTML embeds the figures as data URIs
+(one file to send around).
 """
 
 from __future__ import annotations

@@ -103,8 +103,8 @@ def test_the_tool_length_offset_lifts_the_tcp_by_the_tool(tmp_path, rs274):
     ("G21 F600\nG38.2 Z-5\nM2\n", 2, "G38 probing cannot be simulated"),
     ("G21 F600 S100 M3\nG33 Z-5 K1\nM2\n", 2, "spindle-synchronised motion"),
     ("G21 F600 S100 M3\nG33.1 Z-5 K1\nM2\n", 2, "spindle-synchronised motion"),
-    ("G21 F600\nG5 I0 J3 P0 Q-3 X1 Y1\nM2\n", 2, "G5/G5.1/G5.2 splines cannot be followed"),
-    ("G21 F600\nG5.1 X1 Y1 I0 J1\nM2\n", 2, "G5/G5.1/G5.2 splines cannot be followed"),
+    ("G21 F600 S1000 M3\nG87 X1 Y1 Z-1 R1 I1 J1 K1\nG80\nG5 P0 Q1 X3 Y3\nM2\n", 4,
+     "G5 without I and J takes LinuxCNC's cycle"),
     ("G21 F600\nG1 X1 A10\nM2\n", 2, "A, B and C words cannot be used"),
     ("G21 F600\nG1 X1\nG2 X3 Y0 I1 J0 B5\nM2\n", 3, "A, B and C words cannot be used"),
     ("G21 F600\nG10 L2 P1 C30\nG1 X1 C0\nM2\n", 3, "A, B and C words cannot be used"),
@@ -149,7 +149,7 @@ def test_the_longest_line_is_the_one_rs274_takes_alone(tmp_path, rs274):
 def test_every_command_rs274_prints_is_classified():
     from pmwm_pin.nc import canon
 
-    groups = [canon.MOTIONS, canon.STATE, canon.INERT, set(canon.REFUSED)]
+    groups = [canon.MOTIONS, canon.SPLINES, canon.STATE, canon.INERT, set(canon.REFUSED)]
     names = set().union(*groups)
     assert sum(len(g) for g in groups) == len(names)  # in one group each
     # the canonical calls the standalone interpreter can print (its saicanon), by name
@@ -209,6 +209,9 @@ AWKWARD = {
     "a canned cycle and a subroutine": b"G21 F600\no100 sub\nG1 X#1\no100 endsub\n"
                                        b"G81 X1 Y1 Z-1 R1\nG80\no100 call [4]\nM2\n",
     "cutter compensation": b"G21 F600 T1 M6\nG41 G1 X10 Y0\nG1 X10 Y10\nG40 G1 X0 Y0\nM2\n",
+    "splines with expressions": b"G21 F600\n#1=2\nG5 I[#1*2] J 0 P-1 Q[0] X 5 Y1\n"
+                                b"G5.1 I1 J1 X7 Y#1 (G5.3 in a comment)\nG5.2 X8 Y3 P1 L3\n"
+                                b"X9 Y4 P[#1]\n/X10 Y2 P1\nG5.3\nM2\n",
 }
 
 
@@ -217,9 +220,10 @@ def test_the_marking_changes_no_motion_of_a_valid_program(tmp_path, rs274, name)
     """What pmwm runs is what plain rs274 makes of the program: call for call."""
     data = AWKWARD[name]
     ours = nc.canonical(_write(tmp_path, data))
-    assert [(c.name, c.args) for c in ours if c.name not in _NOT_COMPARED] == \
-        _plain(tmp_path, data)
-    motions = [c for c in ours if c.name in ("STRAIGHT_FEED", "ARC_FEED", "STRAIGHT_TRAVERSE")]
+    assert [(c.name, c.args) for c in ours if c.name not in _NOT_COMPARED
+            and "pmwm-spline" not in "".join(c.args)] == _plain(tmp_path, data)
+    motions = [c for c in ours if c.name in ("STRAIGHT_FEED", "ARC_FEED", "STRAIGHT_TRAVERSE",
+                                             "NURBS_FEED")]
     assert motions and all(c.line > 0 for c in motions)
 
 

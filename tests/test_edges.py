@@ -133,12 +133,16 @@ def _trajectory(folder: Path) -> np.ndarray:
                                               ("G21 F600\nG1 X0\nM2\n", 2),
                                               ("G21 F600\nG1 X3\nM2\n", 3)])
 def test_short_programs_are_timed(rs274, in_tmp, text, points):
-    """One or two points and a zero-length move: timed, finite, at most F (10 mm/s)."""
+    """One or two points and a zero-length move: timed, finite, at most F (10 mm/s).
+
+    trajectory.csv holds every point (and the time law's rows between them, if any).
+    """
     M.write_input(in_tmp / "p.ngc", text)
     code, out, err = M.run_cli(["nc", "p.ngc", "--output", "nc", "--quiet"])
     assert code == 0, err
     t = _trajectory(in_tmp / "nc")
-    assert t.shape[0] == points and np.isfinite(t).all()
+    assert t.shape[0] >= points and np.isfinite(t).all()
+    assert np.all(np.diff(t[:, 0]) >= 0)
     length = float(np.abs(t[-1, 7:10] - t[0, 7:10]).max())
     assert t[-1, 0] >= length / 0.01 - 1e-9  # not faster than F
 

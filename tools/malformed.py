@@ -257,6 +257,12 @@ NC_PROGRAMS: list[tuple[str, str | bytes]] = [
                       "o1 endwhile\nM2\n"),
     ("deep", "G21 F600\nG1 X-0.5 Y-0.5 Z-300\nM2\n"),
     ("no end", "G21 F600\nG1 X1\n"),
+    ("a cubic spline", "G21 F600\nG5 I0 J3 P0 Q-3 X5 Y5\nM2\n"),
+    ("a spline without P and Q", "G21 F600\nG5 I0 J3 X5 Y5\nM2\n"),
+    ("a NURBS without its end", "G21 F600\nG5.2 X1 Y1 P1 L3\nX2 Y0 P1\nM2\n"),
+    ("a NURBS of weight 0", "G21 F600\nG5.2 X1 Y1 P1\nX2 Y0 P0\nX3 Y1 P1\nG5.3\nM2\n"),
+    ("a spline word by an expression", "G21 F600\n#1=2\nG5.1 I[#1] J[SIN[30]] X4 Y0\nM2\n"),
+    ("a spline in the XZ plane", "G21 F600\nG18\nG5 I0 J1 P1 Q0 X1 Z1\nM2\n"),
 ]
 
 #: CAM point files.

@@ -12,7 +12,8 @@ program's length units of the moment they are set. The model's TCP is the gauge 
 tool of length zero, so a tool length offset moves the TCP along z_P, away from the work,
 by the tool's length, as it moves a 3-axis machine's spindle nose.
 
-Every canonical call rs274 can print is classified here: it moves the tool (:data:`MOTIONS`),
+Every canonical call rs274 can print is classified here: it moves the tool (:data:`MOTIONS`;
+:data:`SPLINES` along a G5, G5.1 or G5.2 spline, :mod:`.spline`),
 sets state the path uses (:data:`STATE`), does not move the tool nor change the timing
 (:data:`INERT`: coolant, spindle on/off, tool selection, messages, overrides ...), or is
 refused with the reason (:data:`REFUSED`). A call in none of them is refused as unknown.
@@ -25,6 +26,7 @@ import math
 import numpy as np
 
 MOTIONS = frozenset({"STRAIGHT_TRAVERSE", "STRAIGHT_FEED", "ARC_FEED"})
+SPLINES = frozenset({"NURBS_FEED"})
 STATE = frozenset({"USE_LENGTH_UNITS", "SET_FEED_RATE", "SET_FEED_MODE", "SELECT_PLANE",
                    "SET_G5X_OFFSET", "SET_G92_OFFSET", "SET_XY_ROTATION",
                    "USE_TOOL_LENGTH_OFFSET", "SET_SPINDLE_SPEED", "DWELL"})
@@ -50,8 +52,6 @@ REFUSED = {
     "RIGID_TAP": "spindle-synchronised motion (G33, G33.1, G76) is not simulated",
     "START_SPEED_FEED_SYNCH": "spindle-synchronised motion (G33, G33.1, G76) is not simulated",
     "START_SPEED_FEED_SYNC": "spindle-synchronised motion (G33, G33.1, G76) is not simulated",
-    "NURBS_FEED": "G5/G5.1/G5.2 splines cannot be followed: rs274 does not print their "
-                  "control points",
     "NURBS_G5_FEED": "G5.2 NURBS cannot be followed: rs274 does not print their control "
                      "points",
     "NURBS_G6_FEED": "G6.2 NURBS cannot be followed: rs274 does not print their control "

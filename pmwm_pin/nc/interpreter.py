@@ -28,7 +28,7 @@ from pathlib import Path
 
 from ..exceptions import InvalidInput, PmwmError
 from ..files import read_input
-from .canon import MOTIONS
+from .canon import MOTIONS, SPLINES
 
 UNPACKED = Path("/opt/pmwm-linuxcnc")  #: where tools/install_rs274.sh unpacks linuxcnc-uspace
 HOW_TO_GET = ("LinuxCNC's rs274 interpreter is not installed: run tools/install_rs274.sh as "
@@ -81,17 +81,48 @@ def marked(data: bytes) -> bytes:
     """The program with a line ``(pmwm-line N)`` before each of its non-blank lines N.
 
     Not before ``%`` lines (a first ``%`` must stay the program's first line); a UTF-8
-    byte-order mark is dropped. The lines themselves are kept byte for byte.
+    byte-order mark is dropped. The lines themselves are kept byte for byte. A spline's
+    lines (G5, G5.1, G5.2 and its control points, G5.3) and G87 get, after their mark, the
+    lines that print their words (:func:`.spline.capture_lines`).
     """
     if data.startswith(b"\xef\xbb\xbf"):
         data = data[3:]
     out = []
+    nurbs = False  # between a G5.2 and its G5.3, in the text's order
     for number, line in enumerate(data.split(b"\n"), start=1):
         stripped = line.strip()
         if stripped and not stripped.startswith(b"%"):
             out.append(f"({_MARK} {number})".encode())
+            captured, nurbs = _spline_capture(line.decode("latin-1"), nurbs)
+            out.extend(c.encode() for c in captured)
         out.append(line)
     return b"\n".join(out) + (b"" if data.endswith(b"\n") else b"\n")
+
+
+_SPLINE_HINT = re.compile(r"g0*(5(\.[123])?|87)(?![0-9])")
+
+
+def _spline_capture(line: str, nurbs: bool) -> tuple[list[str], bool]:
+    """The capture lines of a program line, and whether a G5.2 NURBS goes on after it."""
+    from . import spline
+
+    code = spline.code_of(line)
+    if not (nurbs or _SPLINE_HINT.search(code)):
+        return [], nurbs
+    try:
+        words = spline.block_words(code)
+    except ValueError:  # not a block pmwm can split: its spline, if any, is refused
+        return [], nurbs
+    kind = spline.spline_code(words)
+    if any(w == "g" and v.lstrip("0") == "87" for w, v in words):
+        return [f"(DEBUG, {spline.TAG} G87 inc 0)"], nurbs
+    if kind in ("5", "5.1"):
+        return spline.capture_lines(code, kind), nurbs
+    if kind == "5.2" or (nurbs and kind is None and any(w in "xyp" for w, _ in words)):
+        return spline.capture_lines(code, "5.2"), True
+    if kind == "5.3":
+        return spline.capture_lines(code, "5.3"), False
+    return [], nurbs
 
 
 #: The bounds of one interpretation: a program that would pass any is stopped, and named.
@@ -99,7 +130,7 @@ TIMEOUT = 120.0  #: seconds of rs274
 MAX_OUTPUT = 200 * 2**20  #: bytes of canonical calls (read from a pipe: nothing on disk)
 MAX_MOTIONS = 1_000_000  #: motion calls (each gives the path a point at least)
 #: the calls that move the tool, the ones refused included (each is a point at least)
-_MOTIONS = MOTIONS | {"STRAIGHT_PROBE", "RIGID_TAP", "NURBS_FEED", "NURBS_G5_FEED"}
+_MOTIONS = MOTIONS | SPLINES | {"STRAIGHT_PROBE", "RIGID_TAP", "NURBS_G5_FEED"}
 
 
 DEFAULT_TOOLS = "T1 P1 D10 Z0 ; pmwm's default: tool 1, 10 mm across, no length\n"

@@ -24,7 +24,8 @@ import numpy as np
 from ..exceptions import InvalidInput
 from ..files import read_input
 from ..validation import MAX_FEED, MAX_LENGTH, MAX_SAMPLES, MIN_FEED
-from .canon import INERT, MOTIONS, REFUSED, ROTARY_ZERO, STATE, Canon
+from . import spline
+from .canon import INERT, MOTIONS, REFUSED, ROTARY_ZERO, SPLINES, STATE, Canon
 from .interpreter import Call, canonical
 
 #: plane -> indices (in x, y, z) of its first, second and normal axes
@@ -125,6 +126,7 @@ class _Builder:
         self.out: list[tuple] = []
         self.dwell: dict[int, float] = {}  # point index -> seconds spent there
         self.moves = 0
+        self.splines = spline.Splines()
 
     def where(self, call: Call) -> str:
         """The program and line of ``call``, for an error."""
@@ -204,10 +206,35 @@ class _Builder:
         else:
             self.arc(call, self._feed(call))
 
+    def spline(self, call: Call) -> None:
+        """A G5, G5.1 or G5.2 spline (``NURBS_FEED``) from its captured words (:mod:`.spline`)."""
+        scale = self.canon.scale
+        start = self.canon.program(self.pos) / scale  # program coordinates and units
+        pts, weights, order = self.splines.control_points(int(float(call.args[0])),
+                                                          start[:2], self.where(call))
+        speed = self._feed(call)
+        xy = spline.sample(pts, weights, order, self.tolerance / scale, self.step / scale)
+        n = _budget(len(xy), len(self.out), 0.0, self.where(call), self.step)
+        prog = np.column_stack([xy[:n], np.full(n, start[2])]) * scale
+        self._emit(self.canon.machine(prog), call, False, speed)
+
+    def _message(self, call: Call) -> None:
+        capture = spline.parse_capture(call.args[0].strip('" ') if call.args else "")
+        if capture is None:
+            return
+        if capture.kind == "87":
+            self.splines.g87()
+        else:
+            self.splines.pending.append(capture)
+
     def run(self, calls: list[Call]) -> None:
         for call in calls:
             if call.name in MOTIONS:
                 self._motion(call)
+            elif call.name in SPLINES:
+                self.spline(call)
+            elif call.name == "MESSAGE":
+                self._message(call)
             elif call.name == "SELECT_PLANE":
                 self.plane = PLANES.get(call.args[0], self.plane)
             elif call.name in STATE:

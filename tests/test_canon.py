@@ -4,6 +4,7 @@ Each command against a hand derivation of what LinuxCNC's ``emccanon`` makes of 
 line marking against plain rs274 on awkward programs (the same motions, call for call).
 """
 
+import re
 import subprocess
 
 import numpy as np
@@ -178,7 +179,11 @@ def test_every_command_rs274_prints_is_classified():
 
 # ---------------------------------------------------------------------------- the marking
 def _plain(tmp_path, data: bytes, tools: str = "T1 P1 D0.3937 Z0\n") -> list[tuple]:
-    """The motions (name, arguments) plain rs274 prints for the program as it is."""
+    """The calls (name, arguments) plain rs274 prints for the program as it is.
+
+    What a PRINT comment writes among the calls comes as the MESSAGE pmwm has for it (its
+    copy turns PRINT into DEBUG, whose text rs274 prints as a MESSAGE call).
+    """
     exe, env = find_rs274()
     work = tmp_path / "plain"
     work.mkdir(exist_ok=True)
@@ -187,8 +192,17 @@ def _plain(tmp_path, data: bytes, tools: str = "T1 P1 D0.3937 Z0\n") -> list[tup
     out = subprocess.run([exe, "-t", "t.tbl", "-n", "0", "-g", "p.ngc"], cwd=work, env=env,
                          capture_output=True, timeout=60, stdin=subprocess.DEVNULL)
     assert b"executing" in out.stderr and len(out.stderr.split(b"\n")) <= 3, out.stderr
-    return [(c.name, c.args) for c in parse_calls(out.stdout.decode("latin-1"))
+    return [_message(c) for c in parse_calls(out.stdout.decode("latin-1"))
             if c.name not in _NOT_COMPARED]
+
+
+def _message(call) -> tuple:
+    """A call as compared: a MESSAGE by its text, a line that is no call (a PRINT's) too."""
+    if call.name == "MESSAGE":
+        return "MESSAGE", call.args[0].strip('" ')
+    if not re.fullmatch(r"[A-Z][A-Z_0-9.]*", call.name):
+        return "MESSAGE", call.name.strip()
+    return call.name, call.args
 
 
 #: inert calls that differ between runs: the marks, and rs274's last reset at its exit
@@ -209,6 +223,8 @@ AWKWARD = {
     "a canned cycle and a subroutine": b"G21 F600\no100 sub\nG1 X#1\no100 endsub\n"
                                        b"G81 X1 Y1 Z-1 R1\nG80\no100 call [4]\nM2\n",
     "cutter compensation": b"G21 F600 T1 M6\nG41 G1 X10 Y0\nG1 X10 Y10\nG40 G1 X0 Y0\nM2\n",
+    "the line's own number": b"G21 F600\n\nG1 X#<_line> (DEBUG, at #<_LINE>)\n"
+                              b"(PRINT, %.2f #< _line >)\nG1 Y[#<_line> * 2] ; #<_line>\nM2\n",
     "splines with expressions": b"G21 F600\n#1=2\nG5 I[#1*2] J 0 P-1 Q[0] X 5 Y1\n"
                                 b"G5.1 I1 J1 X7 Y#1 (G5.3 in a comment)\nG5.2 X8 Y3 P1 L3\n"
                                 b"X9 Y4 P[#1]\n/X10 Y2 P1\nG5.3\nM2\n",
@@ -220,11 +236,18 @@ def test_the_marking_changes_no_motion_of_a_valid_program(tmp_path, rs274, name)
     """What pmwm runs is what plain rs274 makes of the program: call for call."""
     data = AWKWARD[name]
     ours = nc.canonical(_write(tmp_path, data))
-    assert [(c.name, c.args) for c in ours if c.name not in _NOT_COMPARED
+    assert [_message(c) for c in ours if c.name not in _NOT_COMPARED
             and "pmwm-spline" not in "".join(c.args)] == _plain(tmp_path, data)
     motions = [c for c in ours if c.name in ("STRAIGHT_FEED", "ARC_FEED", "STRAIGHT_TRAVERSE",
                                              "NURBS_FEED")]
     assert motions and all(c.line > 0 for c in motions)
+
+
+def test_an_error_names_the_programs_own_lines(tmp_path, rs274):
+    """rs274's own line numbers in a message are the program's, not its marked copy's."""
+    with pytest.raises(pmwm_pin.InvalidInput, match=r"line 4: EOF in file:p\.ngc seeking "
+                                                    r"o-word: o<100> from line: 4$"):
+        nc.canonical(_write(tmp_path, b"G21 F600\n\nG1 X1\no100 call\nM2\n"))
 
 
 def _write(tmp_path, data: bytes):

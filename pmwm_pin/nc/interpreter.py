@@ -77,26 +77,74 @@ def find_rs274() -> tuple[str, dict[str, str]]:
     raise InterpreterMissing()
 
 
-def marked(data: bytes) -> bytes:
+def marked(data: bytes) -> tuple[bytes, list[int]]:
     """The program with a line ``(pmwm-line N)`` before each of its non-blank lines N.
 
     Not before ``%`` lines (a first ``%`` must stay the program's first line); a UTF-8
-    byte-order mark is dropped. The lines themselves are kept byte for byte. A spline's
-    lines (G5, G5.1, G5.2 and its control points, G5.3) and G87 get, after their mark, the
-    lines that print their words (:func:`.spline.capture_lines`).
+    byte-order mark is dropped. The lines themselves are kept byte for byte, but for
+    ``#<_line>`` (the line's own number, which the copy would change: :func:`_own_line`).
+    A spline's lines (G5, G5.1, G5.2 and its control points, G5.3) and G87 get, after their
+    mark, the lines that print their words (:func:`.spline.capture_lines`). Returns the
+    copy and, for each of its lines, the program's line it stands for.
     """
     if data.startswith(b"\xef\xbb\xbf"):
         data = data[3:]
-    out = []
+    out, origin = [], []
     nurbs = False  # between a G5.2 and its G5.3, in the text's order
     for number, line in enumerate(data.split(b"\n"), start=1):
         stripped = line.strip()
         if stripped and not stripped.startswith(b"%"):
-            out.append(f"({_MARK} {number})".encode())
-            captured, nurbs = _spline_capture(line.decode("latin-1"), nurbs)
-            out.extend(c.encode() for c in captured)
+            text = line.decode("latin-1")
+            captured, nurbs = _spline_capture(text, nurbs)
+            added = [f"({_MARK} {number})".encode(), *(c.encode() for c in captured)]
+            out.extend(added)
+            origin.extend([number] * len(added))
+            if _LINE.search(text) or _PRINT.search(text):
+                line = _own_line(text, number).encode("latin-1")
         out.append(line)
-    return b"\n".join(out) + (b"" if data.endswith(b"\n") else b"\n")
+        origin.append(number)
+    return b"\n".join(out) + (b"" if data.endswith(b"\n") else b"\n"), origin
+
+
+_LINE = re.compile(r"#\s*<\s*_\s*l\s*i\s*n\s*e\s*>", re.IGNORECASE)
+_SUBSTITUTING = re.compile(r"\(\s*(debug|print|log)\s*,", re.IGNORECASE)
+_PRINT = re.compile(r"\(\s*print\s*,", re.IGNORECASE)
+_FORMAT = re.compile(r"%\.(\d)f")
+
+
+def _own_line(text: str, number: int) -> str:
+    """A line as its copy must read for rs274 to do what it does with the line itself.
+
+    ``#<_line>`` is replaced by the line's number in the program: ``[N]`` in its code,
+    and N as rs274 prints a parameter (``%f``, or a comment's own ``%.<d>f``) in the
+    comments it substitutes (DEBUG, PRINT, LOG). A ``(PRINT, …)`` comment becomes
+    ``(DEBUG, …)`` (the same length): rs274 writes PRINT's text where it writes its errors,
+    DEBUG's as a MESSAGE call, which moves nothing.
+    """
+    out, i = [], 0
+    while i < len(text):
+        if text[i] == "(":
+            end = text.find(")", i)
+            end = len(text) if end < 0 else end + 1
+            comment = text[i:end]
+            if _SUBSTITUTING.match(comment):
+                digits = _FORMAT.search(comment)
+                shown = f"{number:.{int(digits.group(1))}f}" if digits else f"{number:f}"
+                comment = _LINE.sub(shown, comment)
+            if _PRINT.match(comment):
+                at = comment.lower().index("print")
+                comment = comment[:at] + "DEBUG" + comment[at + 5:]
+            out.append(comment)
+            i = end
+        elif text[i] == ";":
+            out.append(text[i:])
+            break
+        else:
+            end = min((k for k in (text.find("(", i), text.find(";", i)) if k >= 0),
+                      default=len(text))
+            out.append(_LINE.sub(f"[{number}]", text[i:end]))
+            i = end
+    return "".join(out)
 
 
 _SPLINE_HINT = re.compile(r"g0*(5(\.[123])?|87)(?![0-9])")
@@ -176,10 +224,14 @@ def canonical(program: str | os.PathLike, *, timeout: float | None = None,
         (work / "tool.tbl").write_text(tools)
         (work / "pmwm.ini").write_text("[RS274NGC]\nSUBROUTINE_PATH = " + ":".join(
             str(f.resolve()) for f in folders) + "\n")
-        (work / "program.ngc").write_bytes(marked(data))
+        copy, origin = marked(data)
+        (work / "program.ngc").write_bytes(copy)
         error, output = _run(exe, env, work, timeout)
-    if error:  # rs274 names its copy of the program: the user's file instead
-        raise InvalidInput(str(path), error.replace("program.ngc", path.name))
+    if error:  # rs274 names its copy of the program and its lines: the user's instead
+        error = re.sub(r"(from line: )(\d+)", lambda m: m.group(1) + str(
+            origin[int(m.group(2)) - 1] if 0 < int(m.group(2)) <= len(origin) else m.group(2)),
+            error.replace("program.ngc", path.name))
+        raise InvalidInput(str(path), error)
     return parse_calls(output)
 
 

@@ -225,7 +225,7 @@ def nc(args: argparse.Namespace) -> int:
     if res.reachable:
         print(f"runs: {res.path.moves} moves, cycle time {res.cycle_time:.2f} s (programmed "
               f"{res.programmed_time:.2f} s); results in {folder}")
-        slow = machining.timing.slow_line(res)
+        slow = machining.slow.slow_line(res)
         if slow:
             print(slow)
         return 0

@@ -4,7 +4,8 @@
 :mod:`.canon` is LinuxCNC's canonical layer for them (offsets, units, feeds, dwells, what is
 refused); :mod:`.toolpath` discretises them (or a CSV of CAM points) in the workpiece frame
 {P}; :mod:`.analysis` places the part, solves every point and checks it and writes the
-results; :mod:`.timing` times the path.
+results; :mod:`.timing` builds the time law (:mod:`.law`) under every limit, :mod:`.slow`
+reports where it is slower than programmed; :mod:`.spline` follows G5, G5.1 and G5.2.
 """
 
 from .analysis import NcResult, analyse, write_results

@@ -28,7 +28,9 @@ import numpy as np
 
 from ..kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES, COLUMN, JOINT_NAMES
 from ..task import WORKING_FORCE, working_rotation
-from .timing import TimeLaw, slow_line, time_path
+from .law import TimeLaw
+from .slow import slow_line
+from .timing import time_path
 from .toolpath import ToolPath
 
 RAPID_SPEED = 0.5  #: default rapid speed of the TCP [m/s]

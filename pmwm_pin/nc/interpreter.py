@@ -4,12 +4,10 @@
 arcs in any plane, parameters and expressions, O-word subroutines, canned cycles) and prints
 one canonical machining call a line: ``STRAIGHT_TRAVERSE``, ``STRAIGHT_FEED``, ``ARC_FEED``,
 ``SET_FEED_RATE``, ``USE_LENGTH_UNITS``, ``SELECT_PLANE``, ``COMMENT`` …. It does not print
-the source line, so a copy of the program has a comment line ``(pmwm-line N)`` before each
-of its lines (the lines themselves untouched: a comment-only line does nothing, and a
-block keeps its length, its comments and its bytes); rs274 reports each comment as it
-executes it, which ties every call to its line (in a subroutine, to the subroutine's own
-line). Its messages go into the same stream, line-buffered (``stdbuf -oL``), so an error
-comes after the mark of the line that made it.
+the source line, so it runs a marked copy of the program (:mod:`.marking`: a comment line
+``(pmwm-line N)`` before each line N, which rs274 reports as it executes it, so every call
+is tied to its line). Its messages go into the same stream, line-buffered (``stdbuf -oL``),
+so an error comes after the mark of the line that made it.
 
 Where rs274 is looked for: ``$PMWM_RS274``; ``rs274`` on PATH (``apt-get install
 linuxcnc-uspace``); ``/opt/pmwm-linuxcnc/usr/bin/rs274`` (``tools/install_rs274.sh``: the
@@ -29,11 +27,11 @@ from pathlib import Path
 from ..exceptions import InvalidInput, PmwmError
 from ..files import read_input
 from .canon import MOTIONS, SPLINES
+from .marking import MARK, marked
 
 UNPACKED = Path("/opt/pmwm-linuxcnc")  #: where tools/install_rs274.sh unpacks linuxcnc-uspace
 HOW_TO_GET = ("LinuxCNC's rs274 interpreter is not installed: run tools/install_rs274.sh as "
               "root (or apt-get install linuxcnc-uspace), or set PMWM_RS274")
-_MARK = "pmwm-line"
 _CALL = re.compile(r"^\s*\d+\s+N(\S+)\s+([A-Za-z_0-9.]+)\((.*)\)\s*$")
 
 
@@ -75,102 +73,6 @@ def find_rs274() -> tuple[str, dict[str, str]]:
         env["LD_LIBRARY_PATH"] = lib + os.pathsep + env.get("LD_LIBRARY_PATH", "")
         return str(unpacked), env
     raise InterpreterMissing()
-
-
-def marked(data: bytes) -> tuple[bytes, list[int]]:
-    """The program with a line ``(pmwm-line N)`` before each of its non-blank lines N.
-
-    Not before ``%`` lines (a first ``%`` must stay the program's first line); a UTF-8
-    byte-order mark is dropped. The lines themselves are kept byte for byte, but for
-    ``#<_line>`` (the line's own number, which the copy would change: :func:`_own_line`).
-    A spline's lines (G5, G5.1, G5.2 and its control points, G5.3) and G87 get, after their
-    mark, the lines that print their words (:func:`.spline.capture_lines`). Returns the
-    copy and, for each of its lines, the program's line it stands for.
-    """
-    if data.startswith(b"\xef\xbb\xbf"):
-        data = data[3:]
-    out, origin = [], []
-    nurbs = False  # between a G5.2 and its G5.3, in the text's order
-    for number, line in enumerate(data.split(b"\n"), start=1):
-        stripped = line.strip()
-        if stripped and not stripped.startswith(b"%"):
-            text = line.decode("latin-1")
-            captured, nurbs = _spline_capture(text, nurbs)
-            added = [f"({_MARK} {number})".encode(), *(c.encode() for c in captured)]
-            out.extend(added)
-            origin.extend([number] * len(added))
-            if _LINE.search(text) or _PRINT.search(text):
-                line = _own_line(text, number).encode("latin-1")
-        out.append(line)
-        origin.append(number)
-    return b"\n".join(out) + (b"" if data.endswith(b"\n") else b"\n"), origin
-
-
-_LINE = re.compile(r"#\s*<\s*_\s*l\s*i\s*n\s*e\s*>", re.IGNORECASE)
-_SUBSTITUTING = re.compile(r"\(\s*(debug|print|log)\s*,", re.IGNORECASE)
-_PRINT = re.compile(r"\(\s*print\s*,", re.IGNORECASE)
-_FORMAT = re.compile(r"%\.(\d)f")
-
-
-def _own_line(text: str, number: int) -> str:
-    """A line as its copy must read for rs274 to do what it does with the line itself.
-
-    ``#<_line>`` is replaced by the line's number in the program: ``[N]`` in its code,
-    and N as rs274 prints a parameter (``%f``, or a comment's own ``%.<d>f``) in the
-    comments it substitutes (DEBUG, PRINT, LOG). A ``(PRINT, …)`` comment becomes
-    ``(DEBUG, …)`` (the same length): rs274 writes PRINT's text where it writes its errors,
-    DEBUG's as a MESSAGE call, which moves nothing.
-    """
-    out, i = [], 0
-    while i < len(text):
-        if text[i] == "(":
-            end = text.find(")", i)
-            end = len(text) if end < 0 else end + 1
-            comment = text[i:end]
-            if _SUBSTITUTING.match(comment):
-                digits = _FORMAT.search(comment)
-                shown = f"{number:.{int(digits.group(1))}f}" if digits else f"{number:f}"
-                comment = _LINE.sub(shown, comment)
-            if _PRINT.match(comment):
-                at = comment.lower().index("print")
-                comment = comment[:at] + "DEBUG" + comment[at + 5:]
-            out.append(comment)
-            i = end
-        elif text[i] == ";":
-            out.append(text[i:])
-            break
-        else:
-            end = min((k for k in (text.find("(", i), text.find(";", i)) if k >= 0),
-                      default=len(text))
-            out.append(_LINE.sub(f"[{number}]", text[i:end]))
-            i = end
-    return "".join(out)
-
-
-_SPLINE_HINT = re.compile(r"g0*(5(\.[123])?|87)(?![0-9])")
-
-
-def _spline_capture(line: str, nurbs: bool) -> tuple[list[str], bool]:
-    """The capture lines of a program line, and whether a G5.2 NURBS goes on after it."""
-    from . import spline
-
-    code = spline.code_of(line)
-    if not (nurbs or _SPLINE_HINT.search(code)):
-        return [], nurbs
-    try:
-        words = spline.block_words(code)
-    except ValueError:  # not a block pmwm can split: its spline, if any, is refused
-        return [], nurbs
-    kind = spline.spline_code(words)
-    if any(w == "g" and v.lstrip("0") == "87" for w, v in words):
-        return [f"(DEBUG, {spline.TAG} G87 inc 0)"], nurbs
-    if kind in ("5", "5.1"):
-        return spline.capture_lines(code, kind), nurbs
-    if kind == "5.2" or (nurbs and kind is None and any(w in "xyp" for w, _ in words)):
-        return spline.capture_lines(code, "5.2"), True
-    if kind == "5.3":
-        return spline.capture_lines(code, "5.3"), False
-    return [], nurbs
 
 
 #: The bounds of one interpretation: a program that would pass any is stopped, and named.
@@ -311,8 +213,8 @@ class _Output:
         call = _CALL.match(text)
         if call:
             self.motions += call.group(2) in _MOTIONS
-            if _MARK.encode() in raw:
-                mark = re.search(rf'COMMENT\("{_MARK} (\d+)"\)', text)
+            if MARK.encode() in raw:
+                mark = re.search(rf'COMMENT\("{MARK} (\d+)"\)', text)
                 self.line = int(mark.group(1)) if mark else self.line
             self.chunks.append(raw)
         elif text.strip() and text.strip() != "executing":
@@ -393,7 +295,7 @@ def parse_calls(text: str) -> list[Call]:
             continue
         n_word, name, args = m.groups()
         if name == "COMMENT":
-            mark = re.fullmatch(rf'"{_MARK} (\d+)"', args.strip())
+            mark = re.fullmatch(rf'"{MARK} (\d+)"', args.strip())
             if mark:
                 line = int(mark.group(1))
                 continue

@@ -1,4 +1,4 @@
-"""The time law of a tool path: every actuator limit kept at every instant, dwells, slow runs.
+"""The time law of a tool path (:mod:`.law`), built so that every limit holds at every instant.
 
 The path. Between the points of a path, each actuated coordinate a_j(s) (s the TCP's arc
 length) follows the cubic Hermite curve through the points' exact inverse kinematics, with
@@ -20,6 +20,9 @@ for the efforts with the headroom ``E_j - |c_j|``; X takes at most :data:`CURVE_
 each acceleration and effort headroom, U the rest. The fastest x under the ceilings and
 ``|Δx| ≤ 2 U Δs`` is the minimum of a forward and a backward pass, each a running minimum
 (``x = D + minimum.accumulate(C - D)``, D the cumulated ``2 U Δs``): closed form, O(n).
+Where a ramp meets its ceiling inside an interval a knot is put there (:func:`_refine`,
+REFINE_PASSES times), so a short move loses only its ramps. Where the law runs slower than
+programmed, :mod:`.slow` says where and why.
 The efforts neglect the velocity-product (Coriolis) terms and take M_a and gravity at
 :data:`INERTIA_SAMPLES` points at most, held between them: :data:`EFFORT_SHARE` of the
 headroom is used for that reason.
@@ -38,6 +41,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES
+from .law import TimeLaw, hermite
+from .slow import slow_runs
 
 if TYPE_CHECKING:
     from .analysis import NcResult
@@ -52,16 +57,9 @@ LIMIT_SHARE = 0.999
 EFFORT_SHARE = 0.9
 #: the most points M_a and gravity are computed at (one every 500 points, 8 at least)
 INERTIA_SAMPLES = 64
-#: the time step [s] of the finite differences trajectory.csv's rows are spaced for
-ROW_GAP = 0.010
-#: the share of an acceleration limit that linear interpolation of the rows may add to a
-#: finite difference of the file over ROW_GAP (:meth:`TimeLaw.rows`)
-ROW_ERROR = 0.02
-#: causes a slowdown can have, per interval: the ceiling's and the ramp's (:func:`_causes`)
-KINDS = ("velocity", "acceleration", "effort")
 
 
-def _slopes(s: np.ndarray, a: np.ndarray, rest: np.ndarray):
+def _slopes(s: np.ndarray, a: np.ndarray, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Hermite slopes at each interval's two ends, (n-1, k) each, by three-point differences.
 
     Interior knots take the centred weighted difference (the same on both sides); a stop
@@ -85,132 +83,7 @@ def _slopes(s: np.ndarray, a: np.ndarray, rest: np.ndarray):
         stop = rest[2:] & inner  # knot k+2 a stop, k+1 interior
         back = ((2 * h1 + h0) * d1 - h1 * d0) / (h0 + h1)
         right[1:][stop] = back[stop]
-    return h, d, left, right
-
-
-def _hermite(h, d, m0, m1, sigma):
-    """Value offset, first and second derivative of the Hermite curve at σ ∈ [0, h].
-
-    Returns the offset from the left value, a', a''; arrays broadcast over the intervals.
-    """
-    c2 = (3 * d - 2 * m0 - m1) / h
-    c3 = (m0 + m1 - 2 * d) / h**2
-    value = sigma * (m0 + sigma * (c2 + sigma * c3))
-    return value, m0 + sigma * (2 * c2 + 3 * sigma * c3), 2 * c2 + 6 * sigma * c3
-
-
-@dataclass
-class TimeLaw:
-    """A piecewise constant path acceleration along the knots of a path.
-
-    Attributes:
-        s: (K,) the knots' arc lengths [m], strictly increasing.
-        a: (K, 6) the actuated coordinates at the knots [m, rad].
-        xyz: (K, 3) the TCP at the knots, in {0} [m].
-        line: (K,) the program line of each knot.
-        m0, m1: (K-1, 6) the Hermite slopes at each interval's ends [1, rad/m].
-        x: (K,) ṡ² at the knots [m²/s²].
-        hold: (K,) the dwell at each knot [s].
-        arrive: (K,) when the TCP reaches each knot [s] (it leaves at ``arrive + hold``).
-        knot: (N,) the knot of each point of the path.
-        accel_limit: (6,) the actuators' acceleration limits [m/s², rad/s²].
-        cap: (K-1,) the TCP speed each interval may not exceed (F, or the rapid speed) [m/s].
-    """
-
-    s: np.ndarray
-    a: np.ndarray
-    xyz: np.ndarray
-    line: np.ndarray
-    m0: np.ndarray
-    m1: np.ndarray
-    x: np.ndarray
-    hold: np.ndarray
-    arrive: np.ndarray
-    knot: np.ndarray
-    accel_limit: np.ndarray
-    cap: np.ndarray
-
-    @property
-    def duration(self) -> float:
-        """The cycle time [s], dwells included."""
-        return float(self.arrive[-1] + self.hold[-1])
-
-    @property
-    def u(self) -> np.ndarray:
-        """(K-1,) the path acceleration s̈ on each interval [m/s²]."""
-        return np.diff(self.x) / (2 * np.diff(self.s))
-
-    def state(self, t: np.ndarray):
-        """The state at times ``t`` [s] (M,): s, ṡ, s̈ and a, ȧ, ä (M, 6), and the TCP (M, 3).
-
-        Inside a dwell the tool is at its knot, at rest.
-        """
-        t = np.clip(np.asarray(t, float), 0.0, self.duration)
-        leave = self.arrive + self.hold
-        i = np.clip(np.searchsorted(leave, t, "right") - 1, 0, len(self.s) - 2)
-        sigma_t = np.maximum(t - leave[i], 0.0)
-        u = self.u[i]
-        sd0 = np.sqrt(self.x[i])
-        dt = self.arrive[i + 1] - leave[i]
-        sigma_t = np.minimum(sigma_t, dt)
-        h = np.diff(self.s)[i]
-        ds = np.clip(sd0 * sigma_t + 0.5 * u * sigma_t**2, 0.0, h)
-        sd = np.sqrt(np.maximum(self.x[i] + 2 * u * ds, 0.0))
-        d = (self.a[i + 1] - self.a[i]) / h[:, None]
-        off, d1, d2 = _hermite(h[:, None], d, self.m0[i], self.m1[i], ds[:, None])
-        rates = d1 * sd[:, None]
-        accel = d1 * u[:, None] + d2 * (sd**2)[:, None]
-        w = (ds / h)[:, None]
-        xyz = self.xyz[i] + w * (self.xyz[i + 1] - self.xyz[i])
-        return self.s[i] + ds, sd, u, self.a[i] + off, rates, accel, xyz
-
-    def at_knots(self) -> tuple[np.ndarray, np.ndarray]:
-        """(K, 6) rates and accelerations at the knots.
-
-        Each knot's acceleration is that of the interval leaving it; the last knot's, of the
-        one reaching it.
-        """
-        sd = np.sqrt(self.x)
-        m = np.vstack([self.m0, self.m1[-1:]])
-        h = np.diff(self.s)[:, None]
-        d = np.diff(self.a, axis=0) / h
-        _, _, d2 = _hermite(h, d, self.m0, self.m1, np.zeros_like(h))
-        _, _, d2_end = _hermite(h[-1:], d[-1:], self.m0[-1:], self.m1[-1:], h[-1:])
-        d2 = np.vstack([d2, d2_end])
-        u = np.append(self.u, self.u[-1])
-        return m * sd[:, None], m * u[:, None] + d2 * self.x[:, None]
-
-    def rows(self) -> np.ndarray:
-        """trajectory.csv's samples of the law: (R, 11) t, a (6), TCP (3), line.
-
-        Every knot (twice at a dwell: arriving and leaving), and between knots rows at most
-        ``ROW_GAP · sqrt(2·ROW_ERROR / r)`` apart (1 ms at least), r·A_j the largest
-        acceleration on the interval: linear interpolation between rows h apart errs by
-        h²|ä|/8, which a second difference over ROW_GAP turns into at most
-        (h/ROW_GAP)²·|ä|/2, so the file's 10 ms finite differences exceed the law's
-        accelerations by at most ROW_ERROR of the limit. Where the actuators barely
-        accelerate (cruising along a line) the knots alone are enough.
-        """
-        leave = self.arrive + self.hold
-        dt = self.arrive[1:] - leave[:-1]
-        _, accel = self.at_knots()
-        r = np.maximum(np.abs(accel[:-1]), np.abs(accel[1:])) / self.accel_limit
-        r = r.max(axis=1)
-        with np.errstate(divide="ignore"):
-            gap = np.maximum(ROW_GAP * np.sqrt(2 * ROW_ERROR / r), 1e-3)
-        extra = np.maximum(np.ceil(dt / gap), 1).astype(int) - 1  # rows inside each interval
-        owner = np.repeat(np.arange(len(dt)), extra)
-        first = np.cumsum(extra) - extra  # the first extra row of each interval
-        frac = (np.arange(len(owner)) - first[owner] + 1) / (extra[owner] + 1)
-        t_extra = leave[owner] + frac * dt[owner]
-        times = np.concatenate([self.arrive, leave[self.hold > 0], t_extra])
-        lines = np.concatenate([self.line, self.line[self.hold > 0], self.line[owner + 1]])
-        order = np.argsort(times, kind="stable")
-        times, lines = times[order], lines[order]
-        _, _, _, a, _, _, xyz = self.state(times)
-        at_knot = order < len(self.s)  # the knots themselves: their exact values
-        a[at_knot], xyz[at_knot] = self.a[order[at_knot]], self.xyz[order[at_knot]]
-        return np.column_stack([times, a, xyz, lines])
+    return left, right
 
 
 def _one_sided(v: np.ndarray, at: np.ndarray, step: int, far: np.ndarray) -> np.ndarray:
@@ -315,7 +188,7 @@ class _Knots:
         h = np.diff(self.s)[where]
         sigma = (at - self.s[where])[:, None]
         d = (self.a[where + 1] - self.a[where]) / h[:, None]
-        off, slope, _ = _hermite(h[:, None], d, self.m0[where], self.m1[where], sigma)
+        off, slope, _ = hermite(h[:, None], d, self.m0[where], self.m1[where], sigma)
         w = sigma / h[:, None]
         pos = where + 1
         old = np.arange(len(self.s)) + np.searchsorted(where, np.arange(len(self.s)), "left")
@@ -340,8 +213,8 @@ def _limits(k: _Knots, vel, acc, effort):
     """Each interval's ceiling on ṡ² and bound on |s̈|, with the names of what sets them."""
     h = np.diff(k.s)
     d = np.diff(k.a, axis=0) / h[:, None]
-    _, _, q0 = _hermite(h[:, None], d, k.m0, k.m1, 0.0)
-    _, _, q1 = _hermite(h[:, None], d, k.m0, k.m1, h[:, None])
+    _, _, q0 = hermite(h[:, None], d, k.m0, k.m1, 0.0)
+    _, _, q1 = hermite(h[:, None], d, k.m0, k.m1, h[:, None])
     big_q = np.maximum(np.abs(q0), np.abs(q1))  # |a''| on the interval: it is linear
     big_b = np.maximum(np.abs(k.m0), np.abs(k.m1)) + 0.5 * h[:, None] * big_q  # ≥ |a'|
     room = EFFORT_SHARE * (effort - k.c)  # the effort headroom
@@ -428,7 +301,7 @@ def time_path(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray)
     acc = LIMIT_SHARE * np.array([d.leg_accel_limit] * 3 + [d.wrist_accel_limit] * 3)
     effort = np.abs(robot.model.effortLimit[robot.v_index[ACTUATED_COLUMNS]])
     rest = _stops(path, keep, a, vel)
-    _, _, m0, m1 = _slopes(s, a, rest)
+    m0, m1 = _slopes(s, a, rest)
     c_abs, mass = _effort_terms(robot, path.rapid[keep], res.q[keep], wrench_tool,
                                 res.rotations[keep])
     cap = np.where(path.rapid, rapid_speed, path.speed)[keep][1:]
@@ -462,72 +335,5 @@ def time_path(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray)
     res.feed_limited = float(dt[at_cap].sum() / dt.sum())
     near_top = np.maximum(x[:-1], x[1:]) >= 0.98 * ceiling
     cause = np.where(near_top & (ceiling_cause > 0), ceiling_cause, ramp_cause)  # 0: F
-    res.slow_runs = _slow_runs(res, rapid_speed, k.line[1:], dt, at_cap, cause_names[cause])
+    res.slow_runs = slow_runs(res, rapid_speed, k.line[1:], dt, at_cap, cause_names[cause])
     return True
-
-
-def _runs(lines: list[int]) -> list[list[int]]:
-    """Consecutive program lines grouped: [2, 3, 7] -> [[2, 3], [7]]."""
-    out: list[list[int]] = []
-    for line in lines:
-        if out and line == out[-1][-1] + 1:
-            out[-1].append(line)
-        else:
-            out.append([line])
-    return out
-
-
-#: a line is slower than programmed when its time exceeds the programmed one by this share,
-#: and by SLOW_SECONDS: the ramps at a move's start and end alone are not worth a line
-SLOW_SHARE = 0.02
-SLOW_SECONDS = 0.005
-
-
-def _slow_runs(res: NcResult, rapid_speed: float, lines: np.ndarray, dt: np.ndarray,
-               at_cap: np.ndarray, causes: np.ndarray) -> list[dict]:
-    """The runs of lines that take longer than programmed, with their share and cause.
-
-    A line is slow when its time (moving, dwells apart) exceeds its programmed time by
-    SLOW_SHARE and SLOW_SECONDS. Each run's cause is the bound holding the speed below F
-    longest on it: an actuator's velocity, acceleration or effort. ``lines``, ``dt``,
-    ``at_cap``, ``causes``: per interval of the law, its line, duration, whether it runs at
-    F, and the bound that holds it (the ceiling's when at it, else the ramp's).
-    """
-    path = res.path
-    programmed = path.programmed_steps(rapid_speed)
-    uniq = np.unique(lines)
-    achieved = np.array([dt[lines == ln].sum() for ln in uniq])
-    planned = np.array([programmed[path.line == ln].sum() for ln in uniq])
-    slow = (achieved > planned * (1 + SLOW_SHARE) + SLOW_SECONDS)
-    res.actuator_limited_lines = [int(x) for x in uniq[slow]]
-    out = []
-    for run in _runs(res.actuator_limited_lines):
-        on = np.isin(lines, run) & ~at_cap
-        if not on.any():
-            continue
-        names, where = np.unique(causes[on], return_inverse=True)
-        weight = np.bincount(where, weights=dt[on])
-        cause = str(names[int(np.argmax(weight))])
-        inside = np.isin(uniq, run)
-        words = sorted({str(x) for x in path.n[np.isin(path.line, run)] if str(x)})
-        out.append({"lines": [run[0], run[-1]], "n": [words[0], words[-1]] if words else None,
-                    "percent": 100.0 * float(planned[inside].sum() / achieved[inside].sum()),
-                    "cause": cause})
-    return out
-
-
-def slow_line(res: NcResult, most: int = 3) -> str | None:
-    """One line saying where and why the program runs slower than programmed, or None."""
-    if not res.slow_runs:
-        return None
-    parts = []
-    for run in res.slow_runs[:most]:
-        a, b = run["lines"]
-        where = f"line {a}" if a == b else f"lines {a}-{b}"
-        if run["n"]:
-            n0, n1 = run["n"]
-            where += f" (N{n0})" if n0 == n1 else f" (N{n0}-N{n1})"
-        parts.append(f"{where}: {run['percent']:.0f} % of the programmed speed, {run['cause']}")
-    more = len(res.slow_runs) - most
-    return ("slower than programmed: " + "; ".join(parts)
-            + (f"; and {more} more runs (summary.json)" if more > 0 else ""))

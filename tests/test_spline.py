@@ -143,3 +143,15 @@ def test_splines_in_a_loop_and_in_a_subroutine_of_the_program(tmp_path, rs274):
             if path.move[k] != path.move[k - 1] or k == len(path.points) - 1]
     assert path.moves == 3 and np.allclose(path.points[-1, :2] * 1e3, (6, 0))
     assert len(ends) >= 3
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(alphabet="gG5.123xyijpqlXYIJPQL0-9[]#<>_+-*/ ();,aAbs\t", max_size=60))
+def test_any_line_is_captured_or_left_alone(text):
+    """The marking reads every line without failing: a spline's words, or nothing."""
+    from pmwm_pin.nc.marking import marked
+
+    copy, origin = marked(f"G21 F600\n{text}\nM2\n".encode("latin-1"))
+    assert len(origin) == len(copy.split(b"\n"))  # a number for each line of the copy
+    assert text.encode("latin-1") in copy or "#<_line>" in text.lower() or "print" in \
+        text.lower()

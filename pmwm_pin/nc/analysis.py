@@ -28,10 +28,10 @@ import numpy as np
 
 from ..kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES, COLUMN, JOINT_NAMES
 from ..task import WORKING_FORCE, working_rotation
-from .law import TimeLaw
+from .law import TimeLaw, point_rates
 from .slow import slow_line
 from .timing import time_path
-from .toolpath import ToolPath
+from .toolpath import ToolPath, feed_wrenches
 
 RAPID_SPEED = 0.5  #: default rapid speed of the TCP [m/s]
 
@@ -237,25 +237,7 @@ def process_wrenches(res: NcResult, wrench_tool: np.ndarray) -> np.ndarray:
 
     ``wrench_tool`` (tool frame) turned by R06 on feed moves; zero on rapids.
     """
-    feed = ~res.path.rapid
-    w = np.zeros((len(res.q), 6))
-    w[feed, :3] = np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[:3])
-    w[feed, 3:] = np.einsum("nij,j->ni", res.rotations[feed], wrench_tool[3:])
-    return w
-
-
-def timed_rates(res: NcResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The actuated rates and accelerations of the time law at the path's distinct points.
-
-    Returns the indices of those points (M,), their rates (M, 6) and accelerations (M, 6).
-    """
-    if res.law is None:
-        kept = np.zeros(min(1, len(res.positions)), int)
-        zero = np.zeros((len(kept), 6))
-        return kept, zero, zero
-    kept = np.flatnonzero(np.concatenate([[True], np.diff(res.law.knot) > 0]))
-    rates, accel = res.law.at_knots()
-    return kept, rates[res.law.knot[kept]], accel[res.law.knot[kept]]
+    return feed_wrenches(res.rotations, res.path.rapid, wrench_tool)
 
 
 def _effort_failures(robot, res: NcResult, wrench_tool: np.ndarray) -> list[dict]:
@@ -312,7 +294,7 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
     across = defl - np.sum(defl * tangent, axis=1)[:, None] * tangent
     res.deflection = np.linalg.norm(defl, axis=1)
     contour = np.linalg.norm(across, axis=1)
-    kept, rates, accel = timed_rates(res)
+    kept, rates, accel = point_rates(res.law, len(res.positions))
     picks = np.unique(np.linspace(0, len(kept) - 1, min(samples, len(kept))).astype(int))
     efforts = np.array([inverse_dynamics(robot, complete_motion(robot, res.q[kept[i]],
                                                                 rates[i], accel[i]),

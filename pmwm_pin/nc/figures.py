@@ -72,11 +72,11 @@ def path_figure(res, path: str | Path) -> Path:
 def actuators_figure(res, path: str | Path) -> Path:
     """Actuator positions and speeds along the timed path, and the efforts at their samples."""
     from ..figures import save_figure as save
-    from .analysis import timed_rates
+    from .law import point_rates
 
     t = res.times
     a = res.joints[:, ACTUATED_COLUMNS]
-    kept, rates, _ = timed_rates(res)
+    kept, rates, _ = point_rates(res.law, len(res.positions))
     fig = _figure(13, 9)
     axes = fig.subplots(3, 2, sharex=True)
     fig.subplots_adjust(left=0.08, right=0.86, bottom=0.07, top=0.97, wspace=0.55, hspace=0.12)

@@ -143,3 +143,18 @@ class TimeLaw:
         at_knot = order < len(self.s)  # the knots themselves: their exact values
         a[at_knot], xyz[at_knot] = self.a[order[at_knot]], self.xyz[order[at_knot]]
         return np.column_stack([times, a, xyz, lines])
+
+
+def point_rates(law: TimeLaw | None, points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The actuated rates and accelerations of ``law`` at a path's distinct points.
+
+    Returns the indices of those points (M,), their rates (M, 6) and accelerations (M, 6);
+    a path of one point (no law, ``points`` its count) is at rest.
+    """
+    if law is None:
+        kept = np.zeros(min(1, points), int)
+        zero = np.zeros((len(kept), 6))
+        return kept, zero, zero
+    kept = np.flatnonzero(np.concatenate([[True], np.diff(law.knot) > 0]))
+    rates, accel = law.at_knots()
+    return kept, rates[law.knot[kept]], accel[law.knot[kept]]

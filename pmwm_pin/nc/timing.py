@@ -43,6 +43,7 @@ import numpy as np
 from ..kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES
 from .law import TimeLaw, hermite
 from .slow import slow_runs
+from .toolpath import feed_wrenches
 
 if TYPE_CHECKING:
     from .analysis import NcResult
@@ -143,11 +144,7 @@ def _effort_terms(robot, rapid, q, wrench_tool, rotations):
     m = np.array([p[0] for p in pairs])
     g = np.array([p[1] for p in pairs])
     nearest = np.searchsorted(0.5 * (picks[1:] + picks[:-1]), np.arange(k))
-    w = np.zeros((k, 6))
-    feed = ~rapid
-    w[feed, :3] = np.einsum("nij,j->ni", rotations[feed], wrench_tool[:3])
-    w[feed, 3:] = np.einsum("nij,j->ni", rotations[feed], wrench_tool[3:])
-    static = robot.actuator_efforts(q, w)
+    static = robot.actuator_efforts(q, feed_wrenches(rotations, rapid, wrench_tool))
     return np.abs(static + g[nearest]), m[nearest]
 
 

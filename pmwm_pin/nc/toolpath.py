@@ -81,6 +81,19 @@ class ToolPath:
         return float(self.programmed_steps(rapid_speed).sum() + self.dwell.sum())
 
 
+def feed_wrenches(rotations: np.ndarray, rapid: np.ndarray, wrench_tool: np.ndarray):
+    """(N, 6) the process wrench [F; M] at N points, in base axes.
+
+    ``wrench_tool`` (tool frame) turned by each point's R06 ``rotations`` (N, 3, 3) on feed
+    moves; zero where ``rapid``.
+    """
+    feed = ~np.asarray(rapid, bool)
+    w = np.zeros((len(rotations), 6))
+    w[feed, :3] = np.einsum("nij,j->ni", rotations[feed], wrench_tool[:3])
+    w[feed, 3:] = np.einsum("nij,j->ni", rotations[feed], wrench_tool[3:])
+    return w
+
+
 #: The largest |i|, |j|, |k| of a CAM tool axis (it is normalised; beyond this, a typo).
 MAX_AXIS_COMPONENT = 1e3
 

@@ -59,4 +59,4 @@ __all__ = [
     "urdf",
     "write_urdf",
 ]
-__version__ = "0.1.0"
+__version__ = "0.3.0"

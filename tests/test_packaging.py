@@ -20,3 +20,22 @@ def test_the_wheel_ships_the_description(tmp_path):
     assert meshes == expected and len(meshes) == 9
     modules = {str(p.relative_to(ROOT)) for p in (ROOT / "pmwm_pin").rglob("*.py")}
     assert modules <= names, sorted(modules - names)  # every subpackage ships
+
+
+def test_one_version_in_the_package_the_changelog_and_the_command():
+    """``pmwm --version``, ``pmwm_pin.__version__``, pyproject and the newest release of
+    CHANGELOG.md say the same version."""
+    import re
+
+    import pmwm_pin
+
+    project = re.search(r'^version = "([^"]+)"$', (ROOT / "pyproject.toml").read_text(),
+                        re.MULTILINE).group(1)
+    released = re.findall(r"^## \[(\d+\.\d+\.\d+)\] - \d{4}-\d{2}-\d{2}$",
+                          (ROOT / "CHANGELOG.md").read_text(), re.MULTILINE)
+    out = subprocess.run([sys.executable, "-m", "pmwm_pin.cli", "--version"],
+                         capture_output=True, text=True, check=True, timeout=120).stdout
+    assert out.strip() == f"pmwm {pmwm_pin.__version__}"
+    assert pmwm_pin.__version__ == project == released[0]
+    assert released == sorted(released, key=lambda v: tuple(map(int, v.split("."))),
+                              reverse=True)

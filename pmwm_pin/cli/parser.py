@@ -34,6 +34,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog="pmwm", description="Design and analysis of the PMWM machining robot "
                      "(SI units: m, rad, N, N·m). Commands that write replace only what pmwm "
                      "made itself.")
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"pmwm {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     design, js = design_parent(), json_parent()
 

@@ -12,6 +12,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 
+from .bodies import check_sizes
 from .exceptions import InvalidDesign, SizelessBody
 from .validation import real
 
@@ -170,9 +171,7 @@ class Design:
             raise InvalidDesign("r_P", self.r_P, f"must be smaller than r_B={self.r_B}")
         if not 0.0 <= self.mount_tilt < math.pi / 2:
             raise InvalidDesign("mount_tilt", self.mount_tilt, "must be in [0, pi/2) rad")
-        from .template import check_sizes  # the description's bodies must all have a size
-
-        check_sizes(self)
+        check_sizes(self)  # the description's bodies must all have a size
 
     # ----------------------------------------------------------------- derived
     @property

@@ -1,0 +1,127 @@
+"""One way up: the import graph, derived from the code, against the README's layout table.
+
+Every ``import`` of the package is read from the source (function-level imports too; those
+under ``if TYPE_CHECKING:`` run never and are left out). Each module or subpackage imports
+only the rows above its own in the README's table, and no modules import each other in a
+cycle, inside a subpackage either.
+"""
+
+import ast
+import re
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "pmwm_pin"
+
+
+def _rows() -> dict[str, int]:
+    """The README table's units (``design``, ``nc`` …) and their row numbers, top first."""
+    text = (ROOT / "README.md").read_text()
+    table = text[text.index("One way up"):].split("\n## ")[0]
+    rank = {}
+    for k, line in enumerate(ln for ln in table.splitlines() if re.match(r"^\| `", ln)):
+        first = line.split("|")[1]
+        for name in re.findall(r"`([a-z_]+)(?:\.py|/)`", first):
+            rank[name] = k
+    return rank
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for f in sorted(PACKAGE.rglob("*.py")):
+        parts = f.relative_to(ROOT).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        out[name] = f
+    return out
+
+
+def _imports(name: str, path: Path) -> set[str]:
+    """The package's modules ``name`` imports (what it names, and the modules it takes from)."""
+    tree = ast.parse(path.read_text())
+    typing_only = {id(n) for block in ast.walk(tree) if isinstance(block, ast.If)
+                   and getattr(block.test, "id", "") == "TYPE_CHECKING"
+                   for n in ast.walk(block)}
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        if id(node) in typing_only:
+            continue
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = name.split(".")
+                if path.name != "__init__.py":
+                    base = base[:-1]
+                base = base[:len(base) - node.level + 1]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            out |= {module, *(f"{module}.{a.name}" for a in node.names)}
+        elif isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+    return {m for m in out if m.startswith("pmwm_pin")}
+
+
+def _graph() -> dict[str, set[str]]:
+    modules = _modules()
+    graph = defaultdict(set)
+    for name, path in modules.items():
+        for target in _imports(name, path) & set(modules):
+            if target != name and not name.startswith(target + "."):  # its own package
+                graph[name].add(target)
+    return graph
+
+
+def test_each_unit_imports_only_the_rows_above_it():
+    rank = _rows()
+    units = {name.split(".")[1] for name in _modules() if "." in name}
+    assert units <= set(rank), f"not in the README's table: {sorted(units - set(rank))}"
+    upward = [(name, target) for name, targets in _graph().items() for target in targets
+              if "." in name and "." in target and name.split(".")[1] != target.split(".")[1]
+              and rank[target.split(".")[1]] > rank[name.split(".")[1]]]
+    assert not upward, upward
+
+
+def test_no_modules_import_each_other_in_a_cycle():
+    graph = _graph()
+    seen: dict[str, int] = {}  # 1 on the path, 2 done
+
+    def walk(node: str, path: list[str]) -> list[str] | None:
+        seen[node] = 1
+        for nxt in sorted(graph[node]):
+            if seen.get(nxt) == 1:
+                return path + [node, nxt]
+            if nxt not in seen:
+                found = walk(nxt, path + [node])
+                if found:
+                    return found
+        seen[node] = 2
+        return None
+
+    for start in sorted(graph):
+        if start not in seen:
+            cycle = walk(start, [])
+            assert cycle is None, " -> ".join(cycle)
+
+
+def test_a_design_needs_numpy_alone():
+    """``pmwm_pin.design`` builds and checks a design without Pinocchio or coal."""
+    code = ("import sys; from pmwm_pin.design import Design; d = Design.case('II'); "
+            "print(sorted(m for m in ('pinocchio', 'coal', 'xacro') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, timeout=120).stdout
+    assert out.strip() == "[]"
+
+
+def test_the_checks_see_an_upward_import(tmp_path, monkeypatch):
+    """The derivation finds what it is meant to: a function-level import counts."""
+    fake = tmp_path / "pmwm_pin"
+    fake.mkdir()
+    (fake / "__init__.py").write_text("")
+    (fake / "a.py").write_text("def f():\n    from . import b\n")
+    (fake / "b.py").write_text("from .a import f\n")
+    monkeypatch.setattr(sys.modules[__name__], "PACKAGE", fake)
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    graph = _graph()
+    assert graph["pmwm_pin.a"] == {"pmwm_pin.b"} and graph["pmwm_pin.b"] == {"pmwm_pin.a"}

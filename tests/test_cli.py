@@ -302,15 +302,13 @@ def test_malformed_command_lines_exit_2_with_one_line_and_write_nothing(
 
 
 def test_every_flag_has_a_help_text_with_its_default():
-    import argparse
 
     from pmwm_pin.cli import build_parser
 
     parser = build_parser()
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    for name, p in sub.choices.items():
-        for action in p._actions:
-            if isinstance(action, argparse._HelpAction):
+    for name, p in parser.commands.items():
+        for action in p.flags:
+            if "--help" in action.option_strings:
                 continue
             assert action.help, (name, action.option_strings)
             if not action.required:
@@ -396,3 +394,20 @@ def test_a_short_fuzz_of_the_command_line_finds_nothing(tmp_path, capsys):
     spec.loader.exec_module(fuzz)
     assert fuzz.run(seconds=4, seed=int(time.time()) % 1000 if not os.environ.get("CI")
                     else 3) == 0, capsys.readouterr().out
+
+
+def test_each_command_records_every_flag_it_takes():
+    """``Parser.flags`` (pmwm's record, not argparse's internals) holds each flag once, and
+    every flag the help shows."""
+    import re
+
+    from pmwm_pin.cli import build_parser
+
+    parser = build_parser()
+    assert set(parser.commands) == {"urdf", "ik", "fk", "workspace", "dynamics", "study",
+                                    "optimize", "export", "nc", "view"}
+    for name, p in parser.commands.items():
+        options = [o for action in p.flags for o in action.option_strings]
+        assert len(options) == len(set(options)), name
+        shown = set(re.findall(r"(?<![\w-])(--[A-Za-z][\w-]*)", p.format_help()))
+        assert shown <= set(options), (name, shown - set(options))

@@ -52,12 +52,11 @@ SLOW = {"workspace", "dynamics", "optimize", "study", "view", "export", "nc"}
 
 def _commands():
     parser = build_parser()
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     out = {}
-    for name, p in sub.choices.items():
+    for name, p in parser.commands.items():
         flags = []
-        for action in p._actions:
-            if not action.option_strings or isinstance(action, argparse._HelpAction):
+        for action in p.flags:
+            if not action.option_strings or "--help" in action.option_strings:
                 continue
             n = action.nargs if isinstance(action.nargs, int) else (0 if action.nargs == 0
                                                                     else 1)

@@ -126,9 +126,8 @@ def _signal_behind(exc: BaseException) -> BaseException | None:
 def _given_flags(parser: argparse.ArgumentParser, command: str,
                  argv: Sequence[str]) -> dict[str, str]:
     """Setting name -> flag, for the flags of ``command`` present in ``argv``."""
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     out = {}
-    for action in sub.choices[command]._actions:
+    for action in parser.commands[command].flags:
         for opt in action.option_strings:
             if any(tok == opt or tok.startswith(opt + "=") for tok in argv):
                 out[action.dest] = opt

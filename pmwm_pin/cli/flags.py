@@ -1,4 +1,9 @@
-"""The flags several commands share: the design parameters (``parents=``) and ``--json``."""
+"""The parser class of ``pmwm`` and the flags several commands share (``parents=``).
+
+:class:`Parser` keeps the flags it is given in ``flags`` (its parents', its own, its
+groups'), so what a command takes is read from pmwm's own record, not from argparse's
+private attributes.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +11,50 @@ import argparse
 from dataclasses import fields
 
 from ..design import CASES, Design
+from ..exceptions import UsageError
 from ..validation import real
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump, exit code 2) and its flags recorded.
+
+    ``flags``: every flag the parser takes (argparse Actions: parents' first), ``--help``
+    included; ``commands`` (on ``pmwm`` itself): each command's parser by name.
+    """
+
+    def __init__(self, *args, parents=(), **kwargs):
+        self.flags: list[argparse.Action] = []
+        self.commands: dict[str, Parser] = {}
+        super().__init__(*args, parents=parents, **kwargs)
+        for parent in parents:
+            self.flags.extend(getattr(parent, "flags", ()))
+
+    def error(self, message: str) -> None:  # noqa: D102 - argparse API
+        raise UsageError(message)
+
+    def add_argument(self, *args, **kwargs) -> argparse.Action:  # noqa: D102 - argparse API
+        action = super().add_argument(*args, **kwargs)
+        self.flags.append(action)
+        return action
+
+    def add_argument_group(self, *args, **kwargs):  # noqa: D102 - argparse API
+        return self._recorded(super().add_argument_group(*args, **kwargs))
+
+    def add_mutually_exclusive_group(self, **kwargs):  # noqa: D102 - argparse API
+        return self._recorded(super().add_mutually_exclusive_group(**kwargs))
+
+    def _recorded(self, group):
+        """``group`` with the flags added to it recorded in ``flags`` too."""
+        add = group.add_argument
+
+        def add_argument(*args, **kwargs) -> argparse.Action:
+            action = add(*args, **kwargs)
+            self.flags.append(action)
+            return action
+
+        group.add_argument = add_argument
+        return group
+
 
 _UNITS = {"mount_tilt": "rad"}
 
@@ -21,7 +69,7 @@ def _unit(name: str) -> str:
 
 def design_parent() -> argparse.ArgumentParser:
     """The design flags every command that builds a robot takes (``parents=``)."""
-    p = argparse.ArgumentParser(add_help=False)
+    p = Parser(add_help=False)
     p.add_argument("--case", default="II", help=f"design case of Table I ({', '.join(CASES)}); "
                    "default II")
     g = p.add_argument_group("design parameters (SI), overriding the case's")
@@ -45,7 +93,7 @@ def design_parent() -> argparse.ArgumentParser:
 
 def json_parent() -> argparse.ArgumentParser:
     """``--json``."""
-    p = argparse.ArgumentParser(add_help=False)
+    p = Parser(add_help=False)
     p.add_argument("--json", action="store_true", help="print JSON instead of tables "
                    "(default: tables)")
     return p

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 from ..design import CASES
-from ..exceptions import UsageError
 from ..optimize.space import (
     DEFAULT_BOUNDS,
     DEFAULT_PARAMETERS,
@@ -17,16 +16,7 @@ from ..optimize.space import (
 )
 from ..validation import MAX_FEED, MAX_FORCE
 from . import commands
-from .flags import design_parent, json_parent
-
-
-class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (no usage dump) and exit code 2."""
-
-    def error(self, message: str) -> None:  # noqa: D102 - argparse API
-        raise UsageError(message)
-
-
+from .flags import Parser, design_parent, json_parent
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -38,6 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser.add_argument("--version", action="version", version=f"pmwm {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    parser.commands = sub.choices  # name -> the command's Parser, as they are added
     design, js = design_parent(), json_parent()
 
     p = sub.add_parser("urdf", help="write the URDF of a design", parents=[design])

@@ -307,9 +307,10 @@ def test_the_command_shows_its_steps_unless_quiet(tmp_path, capsys):
     assert capsys.readouterr().err == ""
     csv.write_text("x,y,z\n0,0,0\n5000,0,0\n")  # out of reach: neither timed nor loaded
     assert main(["nc", str(csv), "--output", str(tmp_path / "c")]) == 1
-    states = [(int(a), int(b)) for a, b in re.findall(r"nc:[^\r\n]*?(\d+)/(\d+)",
-                                                      capsys.readouterr().err)]
-    assert states[-1][1] == 2 and all(n <= t for n, t in states)
+    err = capsys.readouterr().err
+    states = [(int(a), int(b)) for a, b in re.findall(r"nc:[^\r\n]*?(\d+)/(\d+)", err)]
+    assert {t for _, t in states} == {4} and "time, loads skipped" in err  # the total stays
+    assert [n for n, _ in states] == sorted(n for n, _ in states) and states[-1][0] >= 3
 
 
 def test_a_program_slower_than_programmed_says_where_and_why(tmp_path, rs274, robots, capsys,

@@ -204,9 +204,10 @@ def test_progress_bars_count_the_work_truly(tmp_path, capsys):
     run_study(StudyConfig.from_mapping({**QUICK, "output": tmp_path / "s", "cases": ["I", "II"],
                                         "collision": False}), progress=True)
     states = _bar_states(capsys.readouterr().err, "study")
-    # case I (no band) counts 4 steps, case II 7: one at a time, to the end
-    assert states[-1] == (11, 11)
-    assert all(b[0] - a[0] in (0, 1) for a, b in zip(states, states[1:], strict=False))
+    # 7 steps a design, the total fixed: case I (no band) skips its last 3 at once
+    assert states[-1] == (14, 14) and {t for _, t in states} == {14}
+    jumps = [b[0] - a[0] for a, b in zip(states, states[1:], strict=False)]
+    assert all(j >= 0 for j in jumps) and max(jumps) == 4
 
 
 def test_the_study_folder_lists_what_it_made(study):

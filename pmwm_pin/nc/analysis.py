@@ -184,7 +184,7 @@ def analyse(robot, path: ToolPath, *, origin=(0.0, 0.0, 0.0), rotate: float = 0.
 
     ``wrench``: the process wrench [F; M] the tool applies to the work on feed moves, in the
     tool frame (default the 10 kN push along the tool axis). ``bar``: a tqdm bar advanced
-    once per step of :data:`STEPS` (the steps a path skips are taken off its total).
+    once per step of :data:`STEPS` (the steps a path skips count as done, its total stays).
     """
     from ..collision import in_collision_batch
     from ..workspace import SIGMA_THRESHOLD, Problem, point_measures
@@ -226,9 +226,9 @@ def analyse(robot, path: ToolPath, *, origin=(0.0, 0.0, 0.0), rotate: float = 0.
             done += 1
         else:
             res.failures = _effort_failures(robot, res, w)
-    if bar is not None:
-        bar.total -= len(STEPS) - done
-        bar.refresh()
+    if bar is not None and done < len(STEPS):  # skipped steps count as done: the total stays
+        bar.set_postfix_str(f"{', '.join(STEPS[done:])} skipped")
+        bar.update(len(STEPS) - done)
     return res
 
 

@@ -31,7 +31,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     """Compute one design and write its URDF and figures into ``folder``.
 
     ``bar``: a tqdm bar advanced once per step of :data:`STAGES` (a design that does not
-    meet the desired workspace takes the last three off its total).
+    meet the desired workspace counts its last three as done, skipped: the total stays).
     """
     from .. import figures
     from .. import workspace as ws
@@ -87,9 +87,11 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
                              wrench=working_wrench(force=config.force))
         figures.stiffness_figure(smap, inside(folder, "figures", f"stiffness_{name}.png"),
                                  name=name)
-    if bar is not None:
-        bar.total -= len(STAGES) - done[0]  # the steps a design without a band skips
-        bar.update(1)
+    if bar is not None:  # the steps a design without a band skips count as done
+        skipped = len(STAGES) - done[0]
+        if skipped:
+            bar.set_postfix_str(f"{name}: no band, {', '.join(STAGES[-skipped:])} skipped")
+        bar.update(1 + skipped)
     return CaseResult(name, design, fit, sweep, motion, peaks, dynamics, smap, singular)
 
 

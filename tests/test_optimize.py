@@ -433,3 +433,25 @@ def test_a_zero_hypervolume_says_which_reference_point_no_design_beats(tmp_path,
     assert ("(no design beats the reference point on every objective: margin 0.0 mm, peak "
             "leg force 1.00 kN, deflection 10.000 mm, peak motor torque 50.00 N·m; "
             "--reference moves it)") in out
+
+
+def test_a_local_cluster_is_quiet_when_dasks_default_port_is_taken(tmp_path):
+    """Another cluster's dashboard on 8787: ``--quiet`` still prints nothing on stderr."""
+    import socket
+    import subprocess
+    import sys
+
+    held = socket.socket()
+    try:
+        held.bind(("127.0.0.1", 8787))
+        held.listen()
+    except OSError:  # already taken by something else: the case at hand all the same
+        pass
+    try:
+        out = subprocess.run([sys.executable, "-m", "pmwm_pin.cli", "optimize", "--method", "lhs",
+                              "--evaluations", "2", "--workers", "1", "--no-study", "--quiet",
+                              "--output", str(tmp_path / "o")], capture_output=True, text=True,
+                             timeout=600)
+    finally:
+        held.close()
+    assert out.returncode == 0 and out.stderr == "", out.stderr

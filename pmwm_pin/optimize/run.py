@@ -83,8 +83,11 @@ def local_client(workers: int = 2):
         # a worker they restart gets it too, after this block has restored Dask's settings
         config = dask.config.merge(dask.config.config)
         with _workers_ignore_ctrl_c():
+            # no dashboard; the scheduler's HTTP server (health, metrics) on a free port,
+            # not Dask's default 8787 (another cluster there made it warn through --quiet)
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, config=config)
+                                   dashboard_address=None, config=config,
+                                   scheduler_kwargs={"dashboard_address": ":0"})
     return Client(cluster)
 
 

@@ -178,6 +178,25 @@ def test_an_nsga2_search_given_more_evaluations_continues(serial, tmp_path):
     assert same(fewer.records, full.records[:6]) and len(evaluated) == 8
 
 
+def test_more_evaluations_continue_a_search_of_the_default_population(tmp_path):
+    """The default population follows the budget (200 -> 20, 400 -> 40): given more, the
+    search keeps the population it was started with, as the README promises."""
+    path = tmp_path / "results.jsonl"
+    started = config(evaluations=200, population=None)
+    opt.ResultsFile(path, started.fingerprint())  # the file a first run leaves
+    more = opt.continuing(config(evaluations=400, population=None), path)
+    assert more.pop_size == started.pop_size == 20 and more.evaluations == 400
+    assert opt.ResultsFile.check(path, more.fingerprint()) == {}  # the same search
+    other = opt.continuing(config(evaluations=400, population=None, seed=9), path)
+    assert other.population is None  # another search stays another
+    with pytest.raises(InvalidInput, match="another search"):
+        opt.ResultsFile.check(path, other.fingerprint())
+    given = config(evaluations=400, population=30)
+    assert opt.continuing(given, path) is given  # a population given is the user's
+    assert opt.continuing(config(evaluations=400, population=None), tmp_path / "none") \
+        .population is None
+
+
 def test_a_record_with_other_parameters_is_refused(serial, tmp_path):
     cfg, _, source = serial
     lines = source.read_text().splitlines()

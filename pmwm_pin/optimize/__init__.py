@@ -25,6 +25,7 @@ from .results import ResultsFile, order
 from .run import (
     SearchResult,
     close_client,
+    continuing,
     dask_runner,
     local_client,
     score,
@@ -46,7 +47,7 @@ from .space import (
 
 __all__ = ["DEFAULT_BOUNDS", "DEFAULT_PARAMETERS", "IDEAL_POINT", "METHODS", "OBJECTIVES",
            "PARAMETERS", "REFERENCE_POINT", "UNITS", "EvaluationSettings", "ResultsFile",
-           "SearchConfig", "SearchResult", "close_client",
+           "SearchConfig", "SearchResult", "close_client", "continuing",
            "dask_runner", "design_of", "evaluate_candidate",
            "hypervolume", "lhs_candidates", "local_client", "order", "pareto", "read_bounds",
            "score", "search", "serial_runner", "write_outputs"]

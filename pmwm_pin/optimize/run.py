@@ -186,6 +186,30 @@ def score(config: SearchConfig, record: dict) -> float:
     return -value if OBJECTIVES[config.objective] == "max" else value
 
 
+def continuing(config: SearchConfig, results_path: Path) -> SearchConfig:
+    """The config that continues the NSGA-II search stored in ``results_path``.
+
+    Without ``population`` the population follows the budget (evaluations / 10, within 20 to
+    100), so more ``--evaluations`` would make another search: when the stored search is
+    this one with another default population, that population is kept and the search goes
+    on. Any other config is returned as it is (and checked against the file later).
+    """
+    import dataclasses
+    import json
+
+    if config.method != "nsga2" or config.population is not None or not results_path.is_file():
+        return config
+    try:
+        with open(results_path, "rb") as f:
+            stored = json.loads(json.loads(f.readline())["search"])
+        population = int(stored["population"])
+        candidate = dataclasses.replace(config, population=population)
+    except (ValueError, KeyError, TypeError, InvalidInput, OSError):
+        return config  # not a search pmwm can continue: the check says so
+    return candidate if candidate.fingerprint() == json.dumps(stored, sort_keys=True) \
+        else config
+
+
 def search(config: SearchConfig, results_path: Path, runner: Runner,
            progress: Callable[[dict], None] | None = None) -> SearchResult:
     """Run (or resume) the search, writing every record to ``results_path``.

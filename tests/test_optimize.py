@@ -474,3 +474,25 @@ def test_a_local_cluster_is_quiet_when_dasks_default_port_is_taken(tmp_path):
     finally:
         held.close()
     assert out.returncode == 0 and out.stderr == "", out.stderr
+
+
+def test_the_hypervolume_legend_names_only_what_is_drawn(tmp_path, monkeypatch):
+    """A Latin hypercube has no generations: no curve of them, none in the legend."""
+    import pmwm_pin.figures as figs
+    from pmwm_pin.optimize.report import hypervolume_figure
+
+    drawn = {}
+
+    def keep(fig, path):
+        drawn["legend"] = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+        drawn["lines"] = len(fig.axes[0].lines)
+        return path
+
+    monkeypatch.setattr(figs, "save_figure", keep)
+    rows = [{"evaluations": 100, "hypervolume": 0.2}, {"evaluations": 200, "hypervolume": 0.3}]
+    hypervolume_figure({"per_100_evaluations": rows, "per_generation": [], "final": 0.3},
+                       tmp_path / "hv.png")
+    assert drawn == {"legend": ["every 100 evaluations"], "lines": 1}
+    hypervolume_figure({"per_100_evaluations": rows, "per_generation": rows, "final": 0.3},
+                       tmp_path / "hv.png")
+    assert drawn["legend"] == ["after each generation", "every 100 evaluations"]

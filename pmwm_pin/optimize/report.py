@@ -122,8 +122,9 @@ def hypervolume_figure(hv: dict, path: Path) -> Path:
 
     rows, gens = hv["per_100_evaluations"], hv["per_generation"]
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    ax.plot([r["evaluations"] for r in gens], [r["hypervolume"] for r in gens], "-", lw=1,
-            label="after each generation")
+    if gens:  # NSGA-II's generations; a Latin hypercube has none
+        ax.plot([r["evaluations"] for r in gens], [r["hypervolume"] for r in gens], "-",
+                lw=1, label="after each generation")
     ax.plot([r["evaluations"] for r in rows], [r["hypervolume"] for r in rows], "o", ms=4,
             label="every 100 evaluations")
     ax.legend(fontsize=8)
@@ -150,15 +151,16 @@ def parallel_figure(config: SearchConfig, result: SearchResult, path: Path) -> P
     for k in config.parameters:
         lo, hi = config.range_of(k)
         columns.append((np.array([r["params"][k] for r in front]) - lo) / (hi - lo))
-        labels.append(f"{k}\n[{lo:.3g}, {hi:.3g}] {UNITS[k]}")
-    for k in OBJECTIVES:
+        labels.append(f"{k} [{UNITS[k]}]\n{lo:.3g} … {hi:.3g}")
+    for k, sense in OBJECTIVES.items():
         v = _shown(front, k)
         span = v.max() - v.min()
         columns.append((v - v.min()) / span if span > 0 else np.full(len(v), 0.5))
-        labels.append(f"{_SHOWN[k][0]}\n[{v.min():.3g}, {v.max():.3g}]")
+        better = "higher" if sense == "max" else "lower"
+        labels.append(f"{_SHOWN[k][0]}\n{v.min():.3g} … {v.max():.3g}\n({better} is better)")
     data = np.column_stack(columns)
     colour = _shown(front, config.objective)
-    fig, ax = plt.subplots(figsize=(max(8, 1.3 * data.shape[1]), 5))
+    fig, ax = plt.subplots(figsize=(max(10, 1.9 * data.shape[1]), 5.5))
     cmap = plt.get_cmap("viridis")
     span = np.ptp(colour) or 1.0
     x = np.broadcast_to(np.arange(data.shape[1], dtype=float), data.shape)

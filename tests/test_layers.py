@@ -1,8 +1,8 @@
-"""One way up: the import graph, derived from the code, against the README's layout table.
+"""One way up: the import graph, derived from the code, against docs/architecture.md's table.
 
 Every ``import`` of the package is read from the source (function-level imports too; those
 under ``if TYPE_CHECKING:`` run never and are left out). Each module or subpackage imports
-only the rows above its own in the README's table, and no modules import each other in a
+only the rows above its own in the table, and no modules import each other in a
 cycle, inside a subpackage either.
 """
 
@@ -18,8 +18,8 @@ PACKAGE = ROOT / "pmwm_pin"
 
 
 def _rows() -> dict[str, int]:
-    """The README table's units (``design``, ``nc`` …) and their row numbers, top first."""
-    text = (ROOT / "README.md").read_text()
+    """The table's units (``design``, ``nc`` …) and their row numbers, top first."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
     table = text[text.index("One way up"):].split("\n## ")[0]
     rank = {}
     for k, line in enumerate(ln for ln in table.splitlines() if re.match(r"^\| `", ln)):
@@ -76,7 +76,7 @@ def _graph() -> dict[str, set[str]]:
 def test_each_unit_imports_only_the_rows_above_it():
     rank = _rows()
     units = {name.split(".")[1] for name in _modules() if "." in name}
-    assert units <= set(rank), f"not in the README's table: {sorted(units - set(rank))}"
+    assert units <= set(rank), f"not in docs/architecture.md's table: {sorted(units - set(rank))}"
     upward = [(name, target) for name, targets in _graph().items() for target in targets
               if "." in name and "." in target and name.split(".")[1] != target.split(".")[1]
               and rank[target.split(".")[1]] > rank[name.split(".")[1]]]

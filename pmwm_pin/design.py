@@ -188,11 +188,6 @@ class Design:
         mid = self.l_min + self.stroke / 2
         return math.sqrt(max(mid * mid - (self.r_B - self.r_P) ** 2, 0.0))
 
-    @property
-    def leg_range(self) -> tuple[float, float]:
-        """Range of ``leg{i}_slide`` = leg length [m]."""
-        return (self.l_min, self.l_max)
-
     def parameters(self) -> dict[str, object]:
         """Every parameter by name (ranges as ``(lower, upper)`` tuples), SI units."""
         return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "name"}

@@ -19,7 +19,6 @@ import math
 import numpy as np
 
 from .design import Design
-from .kinematics import ACTUATED_NAMES
 
 
 def reductions(design: Design) -> np.ndarray:
@@ -47,4 +46,3 @@ def motor_speeds(design: Design, rates: np.ndarray) -> np.ndarray:
     return np.asarray(rates, float) * reductions(design)
 
 
-MOTOR_NAMES = tuple(f"{n}_motor" for n in ACTUATED_NAMES)  #: as the description names them

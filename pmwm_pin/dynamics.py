@@ -21,7 +21,7 @@ projection and the energy are reported.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -263,7 +263,6 @@ class Simulation:
     energy: np.ndarray
     drift: np.ndarray
     dt: float
-    notes: list[str] = field(default_factory=list)
 
 
 def project(robot, q: np.ndarray, v: np.ndarray, *, tol: float = 1e-12,

@@ -51,7 +51,6 @@ from .kinematics import COLUMN, Geometry
 
 SINGULAR_TOL = 1e-9  #: smallest scaled singular value below which a matrix is singular
 LEG_JOINTS = ("sx", "sy", "sz", "slide", "ux", "uy")
-SLIDE_ROW = LEG_JOINTS.index("slide")
 
 
 # ---------------------------------------------------------------------------- rotations

@@ -125,3 +125,16 @@ def test_the_checks_see_an_upward_import(tmp_path, monkeypatch):
     monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
     graph = _graph()
     assert graph["pmwm_pin.a"] == {"pmwm_pin.b"} and graph["pmwm_pin.b"] == {"pmwm_pin.a"}
+
+
+def test_no_dead_code():
+    """vulture finds nothing unused in the package, its users being the tests, tools,
+    benchmarks and notebooks (and tools/vulture_whitelist.py, whose names say why)."""
+    out = subprocess.run([sys.executable, "-m", "vulture", "pmwm_pin", "tests", "tools",
+                          "benchmarks", "notebooks", "tools/vulture_whitelist.py",
+                          "--min-confidence", "60"], cwd=ROOT, capture_output=True, text=True,
+                         timeout=300)
+    dead = [line for line in out.stdout.splitlines() if line.startswith("pmwm_pin")]
+    assert not dead, "\n".join(dead)
+    assert out.returncode in (0, 3), out.stderr  # 3: findings, in the tests' fixtures only
+

@@ -220,7 +220,7 @@ def nc(args: argparse.Namespace) -> int:
         bar.set_postfix_str("results")
         folder = machining.write_results(res, args.output, figures=args.figures)
         bar.update()
-    for line in machining.analysis.failure_lines(res):
+    for line in machining.results.failure_lines(res):
         print(line)
     if res.reachable:
         print(f"runs: {res.path.moves} moves, cycle time {res.cycle_time:.2f} s (programmed "
@@ -281,7 +281,7 @@ def _program_motion(robot, program: str, frames: int):
 
     res = machining.analyse(robot, machining.load_path(program), collision=False)
     if not res.reachable:
-        first = machining.analysis.failure_lines(res)[0]
+        first = machining.results.failure_lines(res)[0]
         raise InvalidInput(program, f"the robot cannot run it ({first}); see pmwm nc")
     t = np.linspace(0.0, res.times[-1], frames)
     pick = np.minimum(np.searchsorted(res.times, t), len(res.times) - 1)

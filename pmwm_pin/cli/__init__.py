@@ -3,7 +3,9 @@
 Every input and output is SI (m, rad, N, N·m). Errors print one line ``pmwm: error: …`` on
 stderr and exit with code 2; nothing is written on error (files are written atomically, and
 destinations are checked before the work). :mod:`.parser` builds the parser from
-:mod:`.flags` (the shared flags) and :mod:`.commands` (one function a command).
+:mod:`.flags` (the parser class, the shared flags) and one module a command (:mod:`.urdf`,
+:mod:`.ik`, :mod:`.fk`, :mod:`.workspace`, :mod:`.dynamics`, :mod:`.study`, :mod:`.optimize`,
+:mod:`.export`, :mod:`.nc`, :mod:`.view`), which print through :mod:`.output`.
 """
 
 from __future__ import annotations

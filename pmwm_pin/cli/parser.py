@@ -15,7 +15,7 @@ from ..optimize.space import (
     UNITS,
 )
 from ..validation import MAX_FEED, MAX_FORCE
-from . import commands
+from . import dynamics, export, fk, ik, nc, optimize, study, urdf, view, workspace
 from .flags import Parser, design_parent, json_parent
 
 
@@ -33,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("urdf", help="write the URDF of a design", parents=[design])
     p.add_argument("-o", "--output", help="output file (written atomically); default: stdout")
-    p.set_defaults(func=commands.urdf)
+    p.set_defaults(func=urdf.urdf)
 
     p = sub.add_parser("ik", help="inverse kinematics of a TCP pose in {0}", parents=[design, js])
     p.add_argument("--position", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
@@ -43,14 +43,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help="tool rotation R06, 9 numbers row by row; default: Ry(45°)")
     rot.add_argument("--rpy", nargs=3, type=float, metavar=("ROLL", "PITCH", "YAW"),
                      help="tool rotation as roll, pitch, yaw [rad]; default: (0, π/4, 0)")
-    p.set_defaults(func=commands.ik)
+    p.set_defaults(func=ik.ik)
 
     p = sub.add_parser("fk", help="forward kinematics of actuated coordinates",
                        parents=[design, js])
     p.add_argument("--actuated", nargs=6, type=float, required=True,
                    metavar=("L1", "L2", "L3", "T4", "T5", "T6"),
                    help="leg lengths [m] and wrist angles [rad] (required)")
-    p.set_defaults(func=commands.fk)
+    p.set_defaults(func=fk.fk)
 
     p = sub.add_parser("workspace", help="workspace, singularities, collisions and the "
                        "desired-workspace test (Fig. 3)", parents=[design, js])
@@ -60,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: checked)")
     p.add_argument("--plot", help="write the Fig. 3-like figure here (.png, .pdf or .svg); "
                    "default: none")
-    p.set_defaults(func=commands.workspace)
+    p.set_defaults(func=workspace.workspace)
 
     p = sub.add_parser("dynamics", help="inverse dynamics of the screw motion at a feed rate",
                        parents=[design, js])
@@ -77,7 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="write the figure of the efforts here (.png, .pdf or .svg); "
                    "default: none")
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
-    p.set_defaults(func=commands.dynamics)
+    p.set_defaults(func=dynamics.dynamics)
 
     p = sub.add_parser("optimize", help="multi-objective design search (NSGA-II or a Latin "
                        "hypercube) over up to eight parameters", parents=[design])
@@ -114,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-study", action="store_true", help="skip the winner's study "
                    "(default: run it)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
-    p.set_defaults(func=commands.optimize)
+    p.set_defaults(func=optimize.optimize)
 
     p = sub.add_parser("export", help="write a relocatable description bundle (URDF, SRDF, "
                        "meshes, closures.yaml, MJCF)", parents=[design])
@@ -122,7 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "made it) (required)")
     p.add_argument("--no-mjcf", action="store_true", help="skip the MuJoCo model (default: "
                    "written)")
-    p.set_defaults(func=commands.export)
+    p.set_defaults(func=export.export)
 
     p = sub.add_parser("nc", help="run an RS274NGC program (LinuxCNC's rs274) or a CSV of CAM "
                        "points through the robot", parents=[design])
@@ -151,7 +151,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "figures/actuators.png into the results and the report (matplotlib: about "
                    "1.5 s more; default: not drawn)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
-    p.set_defaults(func=commands.nc)
+    p.set_defaults(func=nc.nc)
 
     p = sub.add_parser("view", help="meshcat: the robot playing the screw motion",
                        parents=[design])
@@ -171,7 +171,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: shown)")
     p.add_argument("--nc", metavar="PROGRAM", help="animate an NC program (or CAM points, "
                    ".csv) instead of the screw motion; default: the screw motion")
-    p.set_defaults(func=commands.view)
+    p.set_defaults(func=view.view)
 
     p = sub.add_parser("study", help="the design study of the paper (main job): report, "
                        "figures, URDFs, summary.json")
@@ -192,5 +192,5 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-collision", action="store_true", help="skip the coal checks "
                    "(default: checked)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
-    p.set_defaults(func=commands.study)
+    p.set_defaults(func=study.study)
     return parser

@@ -1,0 +1,64 @@
+"""``pmwm dynamics``: the closed chain's dynamics along the screw motion."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..exceptions import InvalidInput
+from ..validation import MAX_FEED, MAX_FORCE, MAX_LENGTH, MAX_MASS, integer
+from .flags import bounded, design_from
+from .output import print_json
+
+
+def dynamics(args: argparse.Namespace) -> int:
+    """``pmwm dynamics``: the efforts of the screw motion at a feed."""
+    from ..dynamics import Payload
+    from ..robot import load
+    from ..screw import screw_dynamics
+    from ..workspace import working_depth
+
+    feed = bounded("--feed", args.feed, 0.0, MAX_FEED, lo_open=True)
+    force = bounded("--force", args.force, -MAX_FORCE, MAX_FORCE)
+    samples = integer("--samples", args.samples, 2, 100_000)
+    payload = None
+    if args.payload is not None:
+        mass = bounded("--payload", args.payload, 0.0, MAX_MASS)
+        com = tuple(bounded("--payload-com", c, -MAX_LENGTH, MAX_LENGTH) for c in args.payload_com)
+        payload = Payload(mass, com) if mass > 0 else None
+    if args.plot:
+        from ..files import figure_target
+
+        figure_target(args.plot)
+    robot = load(design_from(args), q0="reference")
+    depth = working_depth(robot)
+    if depth is None:
+        raise InvalidInput("--case", f"design {robot.design.name} does not meet the desired "
+                           "workspace: no working placement for the screw motion")
+    dyn = screw_dynamics(robot, depth, feed=feed, force=force, payload=payload, samples=samples,
+                         progress=not args.quiet)
+    rep = dyn.report(robot.design.name, depth)
+    parts = rep["parts"]
+    if args.plot:
+        from ..figures import dynamics_figure
+
+        dynamics_figure(dyn, args.plot, name=robot.design.name)
+    if args.json:
+        print_json(rep)
+        return 0
+    print(f"design {rep['design']}: screw motion at {feed * 1e3:.0f} mm/s "
+          f"({rep['duration']:.1f} s), working depth {depth:.4f} m")
+    print(f"  {'effort':12s} " + " ".join(f"{n:>14s}" for n in
+                                            ("leg1 [N]", "leg2 [N]", "leg3 [N]", "roll [N·m]",
+                                             "pitch [N·m]", "tool [N·m]")))
+    for name, values in list(parts.items()) + [("total", rep["total"])]:
+        print(f"  {name + ' peak':12s} " + " ".join(f"{v:14.2f}" for v in values["peak"]))
+    req = rep["requirements"]
+    for leg, r in req["legs"].items():
+        print(f"  {leg}: peak force {r['peak_force'] / 1e3:.2f} kN, peak power "
+              f"{r['peak_power']:.1f} W, peak speed {r['peak_speed'] * 1e3:.1f} mm/s")
+    for joint, r in req["wrist"].items():
+        print(f"  {joint}: peak torque {r['peak_torque']:.3f} N·m, peak speed "
+              f"{r['peak_speed']:.3f} rad/s")
+    if args.plot:
+        print(f"figure: {args.plot}")
+    return 0

@@ -1,0 +1,26 @@
+"""``pmwm study``: the design study, the main job."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def study(args: argparse.Namespace) -> int:
+    """``pmwm study``: the design study (the main job)."""
+    from ..study import StudyConfig, first_screen, run_study
+
+    settings = {"cases": args.cases, "force": args.force, "turns": args.turns,
+                "feed": args.feed,
+                "samples": args.samples, "resolution": args.resolution,
+                "sweep_spacing": args.sweep_spacing, "figure_spacing": args.figure_spacing,
+                "output": args.output, "collision": False if args.no_collision else None}
+    if args.config:
+        config = StudyConfig.from_file(args.config, **settings)
+    else:
+        config = StudyConfig.from_mapping({k: v for k, v in settings.items() if v is not None})
+    path = run_study(config, progress=not args.quiet)  # checks its folder before the work
+    for line in first_screen(json.loads((path.parent / "summary.json").read_text())):
+        print(line)
+    print(f"report: {path}")
+    return 0

@@ -1,0 +1,23 @@
+"""``pmwm urdf``: the URDF of a design."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .flags import design_from
+
+
+def urdf(args: argparse.Namespace) -> int:
+    """``pmwm urdf``: the URDF of a design, to stdout or a file."""
+    from ..description import urdf, write_urdf
+    from ..files import file_target
+
+    design = design_from(args)
+    if args.output in (None, "-"):
+        sys.stdout.write(urdf(design))
+    else:
+        file_target(args.output, "URDF")
+        path = write_urdf(design, args.output)
+        print(f"wrote {path}")
+    return 0

@@ -33,7 +33,8 @@ from pathlib import Path
 from . import description
 from .design import Design
 from .exceptions import DescriptionError, InvalidInput, PmwmError
-from .files import TEMP_MARKER, built_folder, read_input, write_atomic
+from .files import read_input, write_atomic
+from .folders import TEMP_MARKER, built_folder
 from .kinematics import ACTUATED_NAMES
 
 URDF_NAME, SRDF_NAME, MJCF_NAME = "pmwm.urdf", "pmwm.srdf", "pmwm.xml"

@@ -189,7 +189,7 @@ def test_settings_and_results_that_are_not_regular_files_are_refused(in_tmp):
                            codes=(2,)) is None
     (in_tmp / "opt").mkdir()
     os.mkfifo(in_tmp / "opt" / "results.jsonl")
-    from pmwm_pin.files import write_manifest
+    from pmwm_pin.folders import write_manifest
 
     write_manifest(in_tmp / "opt", "optimize", ["results.jsonl"])
     code, _, err = M.run_cli(["optimize", "--serial", "--output", "opt", "--quiet"])
@@ -451,7 +451,7 @@ def test_a_short_fuzz_of_each_surface_finds_nothing(rs274, surface, capsys):
 
 def test_a_search_stopped_as_it_starts_leaves_a_folder_it_can_resume(tmp_path, monkeypatch):
     """The manifest is written before results.jsonl: a stop between them loses nothing."""
-    from pmwm_pin.files import check_output_folder
+    from pmwm_pin.folders import check_output_folder
     from pmwm_pin.optimize.results import ResultsFile
 
     out = tmp_path / "opt"

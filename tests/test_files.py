@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from pmwm_pin import Design, files
+from pmwm_pin import Design, files, folders
 from pmwm_pin.description import write_urdf
 from pmwm_pin.exceptions import InvalidInput, OutputError
 
@@ -109,45 +109,45 @@ def test_settings_files_must_be_tables_of_names(tmp_path, text, needle):
 
 # ---------------------------------------------------------------------------- owned folders
 def test_output_folder_rules(tmp_path):
-    assert files.check_output_folder(tmp_path / "new", "study", replace=True)
+    assert folders.check_output_folder(tmp_path / "new", "study", replace=True)
     (tmp_path / "empty").mkdir()
-    assert files.check_output_folder(tmp_path / "empty", "study", replace=True)
+    assert folders.check_output_folder(tmp_path / "empty", "study", replace=True)
     (tmp_path / "file").write_text("mine")
     with pytest.raises(OutputError, match="is not a folder"):
-        files.check_output_folder(tmp_path / "file", "study", replace=True)
+        folders.check_output_folder(tmp_path / "file", "study", replace=True)
     user = tmp_path / "user"
     user.mkdir()
     (user / "thesis.tex").write_text("mine")
     with pytest.raises(OutputError, match="did not make"):
-        files.check_output_folder(user, "study", replace=True)
+        folders.check_output_folder(user, "study", replace=True)
     with pytest.raises(OutputError, match="did not make"):
-        files.check_output_folder(user, "optimize", replace=False)
+        folders.check_output_folder(user, "optimize", replace=False)
     with pytest.raises(OutputError, match="does not exist"):
-        files.check_output_folder(tmp_path / "a" / "b", "study", replace=True)
+        folders.check_output_folder(tmp_path / "a" / "b", "study", replace=True)
     own = tmp_path / "own"
     own.mkdir()
     (own / "figures").mkdir()
     (own / "figures" / "f.png").write_text("made")
-    files.write_manifest(own, "study", ["figures/f.png"])
-    assert files.check_output_folder(own, "study", replace=True)
+    folders.write_manifest(own, "study", ["figures/f.png"])
+    assert folders.check_output_folder(own, "study", replace=True)
     (own / "figures" / "notes.txt").write_text("added by the user")
     with pytest.raises(OutputError, match="notes.txt"):
-        files.check_output_folder(own, "study", replace=True)
+        folders.check_output_folder(own, "study", replace=True)
     with pytest.raises(OutputError, match="was made by pmwm study, not pmwm optimize"):
-        files.check_output_folder(own, "optimize", replace=False)  # another command's
+        folders.check_output_folder(own, "optimize", replace=False)  # another command's
 
 
 def test_built_folder_swaps_in_and_replaces_only_its_own(tmp_path):
     out = tmp_path / "study"
-    with files.built_folder(out, "study") as tmp:
+    with folders.built_folder(out, "study") as tmp:
         (tmp / "report.md").write_text("one")
-    assert listing(out) == [files.MANIFEST, "report.md"]
-    manifest = json.loads((out / files.MANIFEST).read_text())
+    assert listing(out) == [folders.MANIFEST, "report.md"]
+    manifest = json.loads((out / folders.MANIFEST).read_text())
     assert manifest["entries"] == ["report.md"]
-    with files.built_folder(out, "study") as tmp:
+    with folders.built_folder(out, "study") as tmp:
         (tmp / "report.md").write_text("two")
     assert (out / "report.md").read_text() == "two" and listing(tmp_path) == ["study"]
-    with pytest.raises(KeyboardInterrupt), files.built_folder(out, "study") as tmp:
+    with pytest.raises(KeyboardInterrupt), folders.built_folder(out, "study") as tmp:
         (tmp / "report.md").write_text("three")
         raise KeyboardInterrupt
     assert (out / "report.md").read_text() == "two" and listing(tmp_path) == ["study"]
@@ -158,15 +158,15 @@ def test_the_working_directory_is_never_emptied(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for name in (".", "./", str(tmp_path), "..", "", " "):
         with pytest.raises(OutputError, match="working folder|empty folder name"), \
-                files.built_folder(name, "study"):
+                folders.built_folder(name, "study"):
             pass
     assert listing(tmp_path) == ["keep.txt"]
 
 
 def _killed_run(tmp_path):
     """A process that started a built folder beside tmp_path/study and was SIGKILLed."""
-    code = ("import os, sys; from pmwm_pin import files\n"
-            "with files.built_folder(sys.argv[1], 'study') as t:\n"
+    code = ("import os, sys; from pmwm_pin import folders\n"
+            "with folders.built_folder(sys.argv[1], 'study') as t:\n"
             "    (t / 'half.png').write_text('x'); os.kill(os.getpid(), 9)\n")
     subprocess.run([sys.executable, "-c", code, str(tmp_path / "study")], check=False)
 
@@ -181,9 +181,9 @@ def test_stale_temporaries_of_killed_runs_are_removed(tmp_path):
     foreign.mkdir()
     alive = tmp_path / ".study.pmwm-alive"  # a marker of a live process (this one)
     alive.mkdir()
-    (alive / files.TEMP_MARKER).write_text(json.dumps(
+    (alive / folders.TEMP_MARKER).write_text(json.dumps(
         {"pid": os.getpid(), "host": os.uname().nodename, "role": "new"}))
-    with files.built_folder(tmp_path / "study", "study") as tmp:
+    with folders.built_folder(tmp_path / "study", "study") as tmp:
         (tmp / "report.md").write_text("done")
     assert listing(tmp_path) == [".study.pmwm-alive", ".study.pmwm-user", "study"]
 
@@ -192,14 +192,14 @@ def test_a_previous_output_moved_aside_by_a_killed_run_comes_back(tmp_path):
     aside = tmp_path / ".study.pmwm-old-1"
     aside.mkdir()
     (aside / "report.md").write_text("previous")
-    files.write_manifest(aside, "study", ["report.md"])
+    folders.write_manifest(aside, "study", ["report.md"])
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
                           capture_output=True, text=True).stdout.strip()
-    (aside / files.TEMP_MARKER).write_text(json.dumps(
+    (aside / folders.TEMP_MARKER).write_text(json.dumps(
         {"pid": int(dead), "host": os.uname().nodename, "role": "previous"}))
-    files.remove_stale(tmp_path / "study")
+    folders.remove_stale(tmp_path / "study")
     assert listing(tmp_path) == ["study"]
-    assert listing(tmp_path / "study") == [files.MANIFEST, "report.md"]
+    assert listing(tmp_path / "study") == [folders.MANIFEST, "report.md"]
 
 
 @pytest.mark.parametrize("owner", ["study", "export", "nc", "optimize"])
@@ -212,7 +212,7 @@ def test_a_folder_is_refused_by_every_command_but_its_own(tmp_path, monkeypatch,
     out = tmp_path / "out"
     out.mkdir()
     (out / "report.md").write_text("made")
-    files.write_manifest(out, owner, ["report.md"])
+    folders.write_manifest(out, owner, ["report.md"])
     before = sorted((p.name, p.read_bytes()) for p in out.iterdir())
     argv = {"study": ["study", "--cases", "II"], "export": ["export"],
             "nc": ["nc", "p.csv"], "optimize": ["optimize", "--serial"]}
@@ -232,7 +232,7 @@ def test_a_search_never_overwrites_what_its_manifest_does_not_list(tmp_path, cap
 
     out = tmp_path / "opt"
     out.mkdir()
-    files.write_manifest(out, "optimize", ["notes.txt"])  # a search's folder, nothing written
+    folders.write_manifest(out, "optimize", ["notes.txt"])  # a search's folder, nothing written
     for name in ("summary.json", "winner.urdf", "pareto.png", "results.jsonl", "study"):
         (out / name).write_text("the user's")
         assert main(["optimize", "--serial", "--quiet", "--output", str(out)]) == 2

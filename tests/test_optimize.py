@@ -227,7 +227,7 @@ def test_a_foreign_results_file_is_refused_before_any_work(tmp_path, capsys):
     out = tmp_path / "o"
     out.mkdir()
     (out / "results.jsonl").write_text("not json\n")
-    from pmwm_pin.files import write_manifest
+    from pmwm_pin.folders import write_manifest
 
     write_manifest(out, "optimize", ["results.jsonl"])
     code = main(["optimize", "--serial", "--quiet", "--output", str(out)])

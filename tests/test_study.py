@@ -10,7 +10,7 @@ import pytest
 import pmwm_pin
 from pmwm_pin import InvalidInput
 from pmwm_pin.cli import main
-from pmwm_pin.files import write_manifest
+from pmwm_pin.folders import write_manifest
 from pmwm_pin.screw import screw_motion
 from pmwm_pin.study import StudyConfig, run_study
 from pmwm_pin.task import helix

@@ -17,7 +17,7 @@ def nc(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from .. import nc as machining
-    from ..files import check_output_folder
+    from ..folders import check_output_folder
     from ..robot import load
 
     tol = bounded("--tolerance", args.tolerance, 0.0, 10.0, lo_open=True) * 1e-3

@@ -84,7 +84,7 @@ def optimize(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from .. import optimize as opt
-    from ..files import check_output_folder
+    from ..folders import check_output_folder
 
     config = _search_config(args)
     workers = integer("--workers", args.workers, 1, 256)  # checked before any work

@@ -27,7 +27,8 @@ def write_results(res: NcResult, folder: str | os.PathLike, *, figures: bool = F
 
     ``figures``: draw figures/path.png and figures/actuators.png into it and the report.
     """
-    from ..files import built_folder, write_atomic
+    from ..files import write_atomic
+    from ..folders import built_folder
 
     with built_folder(folder, "nc") as tmp:
         write_atomic(tmp / "summary.json", json.dumps(res.summary(), indent=2,

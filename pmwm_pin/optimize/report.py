@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..files import add_to_manifest, check_output_folder, write_atomic
+from ..files import write_atomic
+from ..folders import add_to_manifest, check_output_folder
 from .evaluation import design_of
 from .front import history_marks, hypervolumes
 from .results import order

@@ -9,7 +9,8 @@ import re
 from pathlib import Path
 
 from ..exceptions import InvalidInput
-from ..files import add_to_manifest, read_input
+from ..files import read_input
+from ..folders import add_to_manifest
 from .space import OBJECTIVES
 
 _ID = re.compile(r"r(\d+)-(\d+)")

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from .. import report as rp
 from ..design import Design
-from ..files import built_folder, file_name_part, inside, write_atomic
+from ..files import file_name_part, inside, write_atomic
+from ..folders import built_folder
 from .config import StudyConfig
 from .content import CaseResult, report_blocks, summary
 
@@ -99,7 +100,7 @@ def run_study(config: StudyConfig | None = None, *, progress: bool = False) -> P
     """Run the study and write its folder; returns the path of ``report.md``.
 
     The folder is built beside ``config.output`` and swapped in when complete
-    (:func:`pmwm_pin.files.built_folder`: an existing folder is replaced only when pmwm
+    (:func:`pmwm_pin.folders.built_folder`: an existing folder is replaced only when pmwm
     made everything in it). ``progress`` shows a progress bar (tqdm) on stderr.
     """
     from tqdm import tqdm

@@ -37,6 +37,16 @@ _RANGE_LIMITS = {
 }
 
 
+def _parameter(default, unit: str, text: str):
+    """A design parameter: its default, unit ("1" for a pure number) and what it is."""
+    return field(default=default, metadata={"unit": unit, "help": text})
+
+
+def unit_of(name: str) -> str:
+    """The unit of design parameter ``name`` ("1": a pure number)."""
+    return {f.name: f.metadata.get("unit", "") for f in fields(Design)}[name]
+
+
 @dataclass(frozen=True)
 class Design:
     """Parameters of one PMWM design (SI units). Defaults are design case II.
@@ -69,37 +79,44 @@ class Design:
         wrist_accel_limit: largest wrist-joint acceleration [rad/s²] (20).
     """
 
-    r_B: float = 0.5
-    r_P: float = 0.25
-    l_min: float = 0.9
-    stroke: float = 0.8
-    d4: float = 0.10
-    d5: float = 0.20
-    d6: float = 0.25
-    mount_tilt: float = 45.0 * _DEG
-    spherical_range: tuple[float, float] = (-25.0 * _DEG, 25.0 * _DEG)
-    universal_range: tuple[float, float] = (-20.0 * _DEG, 20.0 * _DEG)
-    central_u_range: tuple[float, float] = (-25.0 * _DEG, 25.0 * _DEG)
-    central_slide_range: tuple[float, float] = (0.2, 2.6)
-    wrist_roll_range: tuple[float, float] = (-math.pi, math.pi)
-    wrist_pitch_range: tuple[float, float] = (-math.pi / 2, math.pi / 2)
-    tool_roll_range: tuple[float, float] = (-math.pi, math.pi)
-    m_housing: float = 12.0
-    m_rod: float = 6.0
-    m_joint: float = 0.8
-    m_central_tube: float = 15.0
-    m_central_rod: float = 8.0
-    m_platform: float = 25.0
-    m_wrist_roll: float = 8.0
-    m_wrist_pitch: float = 5.0
-    m_spindle: float = 12.0
-    leg_screw_lead: float = 0.01
-    leg_gear_ratio: float = 2.0
-    leg_efficiency: float = 0.9
-    wrist_gear_ratio: float = 100.0
-    wrist_efficiency: float = 0.85
-    leg_accel_limit: float = 5.0
-    wrist_accel_limit: float = 20.0
+    r_B: float = _parameter(0.5, "m", "radius of the base joint circle |O0 B_i|")
+    r_P: float = _parameter(0.25, "m", "radius of the platform joint circle |O3 P_i|")
+    l_min: float = _parameter(0.9, "m", "shortest leg length |B_i P_i|")
+    stroke: float = _parameter(0.8, "m", "actuator stroke (l_max = l_min + stroke)")
+    d4: float = _parameter(0.10, "m", "offset O3 -> O4 along z3")
+    d5: float = _parameter(0.20, "m", "offset O4 -> O5 (wrist centre) along z3")
+    d6: float = _parameter(0.25, "m", "offset O5 -> O6 (TCP) along z6")
+    mount_tilt: float = _parameter(45.0 * _DEG, "rad", "tilt of the base about y")
+    spherical_range: tuple[float, float] = _parameter((-25.0 * _DEG, 25.0 * _DEG), "rad",
+                                                      "range of leg{i}_sx/sy/sz")
+    universal_range: tuple[float, float] = _parameter((-20.0 * _DEG, 20.0 * _DEG), "rad",
+                                                      "range of leg{i}_ux/uy")
+    central_u_range: tuple[float, float] = _parameter((-25.0 * _DEG, 25.0 * _DEG), "rad",
+                                                      "range of central_ux/uy")
+    central_slide_range: tuple[float, float] = _parameter((0.2, 2.6), "m",
+                                                          "range of central_slide = |O0 O3|")
+    wrist_roll_range: tuple[float, float] = _parameter((-math.pi, math.pi), "rad",
+                                                       "range of wrist_roll")
+    wrist_pitch_range: tuple[float, float] = _parameter((-math.pi / 2, math.pi / 2), "rad",
+                                                        "range of wrist_pitch")
+    tool_roll_range: tuple[float, float] = _parameter((-math.pi, math.pi), "rad",
+                                                      "range of tool_roll")
+    m_housing: float = _parameter(12.0, "kg", "mass of each actuator tube")
+    m_rod: float = _parameter(6.0, "kg", "mass of each piston rod")
+    m_joint: float = _parameter(0.8, "kg", "mass of each small joint body")
+    m_central_tube: float = _parameter(15.0, "kg", "mass of the central tube")
+    m_central_rod: float = _parameter(8.0, "kg", "mass of the central rod")
+    m_platform: float = _parameter(25.0, "kg", "mass of the platform")
+    m_wrist_roll: float = _parameter(8.0, "kg", "mass of the wrist roll body")
+    m_wrist_pitch: float = _parameter(5.0, "kg", "mass of the wrist pitch body")
+    m_spindle: float = _parameter(12.0, "kg", "mass of the spindle")
+    leg_screw_lead: float = _parameter(0.01, "m/rev", "lead of each actuator's ball screw")
+    leg_gear_ratio: float = _parameter(2.0, "1", "motor turns per screw turn")
+    leg_efficiency: float = _parameter(0.9, "1", "efficiency of the screw and its stage")
+    wrist_gear_ratio: float = _parameter(100.0, "1", "motor turns per wrist-joint turn")
+    wrist_efficiency: float = _parameter(0.85, "1", "efficiency of the wrist gears")
+    leg_accel_limit: float = _parameter(5.0, "m/s²", "largest leg acceleration")
+    wrist_accel_limit: float = _parameter(20.0, "rad/s²", "largest wrist-joint acceleration")
     name: str = field(default="custom", compare=False)
 
     # ----------------------------------------------------------------- construction

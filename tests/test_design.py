@@ -151,3 +151,23 @@ def test_keys_must_be_names():
             Design.from_mapping(bad)
     with pytest.raises(InvalidDesign, match="expected a table"):
         Design.from_mapping([("r_B", 0.5)])
+
+
+def test_every_parameter_describes_itself_and_the_flags_say_it():
+    """Each Design field carries its unit and what it is; the CLI's help takes both from
+    there (a gear ratio is a pure number, an acceleration limit in m/s²)."""
+    from dataclasses import fields
+
+    from pmwm_pin.cli import build_parser
+    from pmwm_pin.design import Design, unit_of
+
+    params = [f for f in fields(Design) if f.name != "name"]
+    assert all(f.metadata["unit"] and f.metadata["help"] for f in params)
+    assert unit_of("leg_gear_ratio") == "1" and unit_of("leg_accel_limit") == "m/s²"
+    assert unit_of("central_slide_range") == "m" and unit_of("m_spindle") == "kg"
+    flags = {a.option_strings[0]: a.help for a in build_parser().commands["urdf"].flags
+             if a.option_strings}
+    assert "[m]" not in flags["--leg-gear-ratio"] and "[m]" not in flags["--leg-efficiency"]
+    assert "[m/s²]" in flags["--leg-accel-limit"] and "[rad/s²]" in flags["--wrist-accel-limit"]
+    for f in params:
+        assert f.metadata["help"] in flags["--" + f.name.replace("_", "-")]

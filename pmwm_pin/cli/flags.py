@@ -56,17 +56,6 @@ class Parser(argparse.ArgumentParser):
         return group
 
 
-_UNITS = {"mount_tilt": "rad"}
-
-
-def _unit(name: str) -> str:
-    if name.startswith("m_"):
-        return "kg"
-    if name.endswith("_range"):
-        return "m" if name == "central_slide_range" else "rad"
-    return _UNITS.get(name, "m")
-
-
 def design_parent() -> argparse.ArgumentParser:
     """The design flags every command that builds a robot takes (``parents=``)."""
     p = Parser(add_help=False)
@@ -79,15 +68,16 @@ def design_parent() -> argparse.ArgumentParser:
             continue
         flag = "--" + f.name.replace("_", "-")
         value = getattr(case_ii, f.name)
+        unit = f.metadata["unit"]  # the parameter's own description (design.py)
+        what = f"{f.metadata['help']} [{unit}]" if unit != "1" else f.metadata["help"]
         if f.name.endswith("_range"):
             g.add_argument(flag, dest=f"design_{f.name}", nargs=2, type=float,
                            metavar=("LOWER", "UPPER"), default=None,
-                           help=f"{f.name} [{_unit(f.name)}]; default from --case (II: "
+                           help=f"{what}; default from --case (II: "
                            f"{value[0]:.6g} {value[1]:.6g})")
         else:
             g.add_argument(flag, dest=f"design_{f.name}", type=float, metavar="X", default=None,
-                           help=f"{f.name} [{_unit(f.name)}]; default from --case (II: "
-                           f"{value:.6g})")
+                           help=f"{what}; default from --case (II: {value:.6g})")
     return p
 
 

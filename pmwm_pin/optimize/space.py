@@ -24,15 +24,17 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 
-from ..design import Design
+from ..design import Design, unit_of
 from ..exceptions import InvalidInput
 from ..files import read_settings
 from ..validation import MAX_LENGTH, integer, real
 from .evaluation import EvaluationSettings
 
 #: Every parameter a search can vary, with its unit.
-UNITS = {"r_B": "m", "r_P": "m", "l_min": "m", "stroke": "m", "d4": "m", "d5": "m",
-         "d6": "m", "spherical_limit": "rad"}
+#: the searchable parameters and their units: design parameters (units from their own
+#: description, :func:`pmwm_pin.design.unit_of`) and the spherical joints' symmetric limit
+UNITS = {**{k: unit_of(k) for k in ("r_B", "r_P", "l_min", "stroke", "d4", "d5", "d6")},
+         "spherical_limit": "rad"}
 PARAMETERS = tuple(UNITS)
 DEFAULT_PARAMETERS = ("r_B", "r_P", "l_min", "stroke")  #: the set a search varies by default
 DEFAULT_BOUNDS = {"r_B": (0.35, 0.65), "r_P": (0.15, 0.35), "l_min": (0.7, 1.4),

@@ -39,9 +39,11 @@ def slow_runs(res: NcResult, rapid_speed: float, lines: np.ndarray, dt: np.ndarr
     """
     path = res.path
     programmed = path.programmed_steps(rapid_speed)
-    uniq = np.unique(lines)
-    achieved = np.array([dt[lines == ln].sum() for ln in uniq])
-    planned = np.array([programmed[path.line == ln].sum() for ln in uniq])
+    uniq, interval_line = np.unique(lines, return_inverse=True)
+    achieved = np.bincount(interval_line, weights=dt, minlength=len(uniq))
+    at = np.minimum(np.searchsorted(uniq, path.line), len(uniq) - 1)  # each point's line
+    mine = uniq[at] == path.line
+    planned = np.bincount(at[mine], weights=programmed[mine], minlength=len(uniq))
     slow = (achieved > planned * (1 + SLOW_SHARE) + SLOW_SECONDS)
     res.actuator_limited_lines = [int(x) for x in uniq[slow]]
     out = []

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import re
 
+from .block import block_words, code_of, g_codes, segments
+
 MARK = "pmwm-line"  #: the marks' first word
 
 
@@ -61,29 +63,18 @@ def _own_line(text: str, number: int) -> str:
     ``(DEBUG, …)`` (the same length): rs274 writes PRINT's text where it writes its errors,
     DEBUG's as a MESSAGE call, which moves nothing.
     """
-    out, i = [], 0
-    while i < len(text):
-        if text[i] == "(":
-            end = text.find(")", i)
-            end = len(text) if end < 0 else end + 1
-            comment = text[i:end]
-            if _SUBSTITUTING.match(comment):
-                digits = _FORMAT.search(comment)
-                shown = f"{number:.{int(digits.group(1))}f}" if digits else f"{number:f}"
-                comment = _LINE.sub(shown, comment)
-            if _PRINT.match(comment):
-                at = comment.lower().index("print")
-                comment = comment[:at] + "DEBUG" + comment[at + 5:]
-            out.append(comment)
-            i = end
-        elif text[i] == ";":
-            out.append(text[i:])
-            break
-        else:
-            end = min((k for k in (text.find("(", i), text.find(";", i)) if k >= 0),
-                      default=len(text))
-            out.append(_LINE.sub(f"[{number}]", text[i:end]))
-            i = end
+    out = []
+    for kind, part in segments(text):
+        if kind == "code":
+            part = _LINE.sub(f"[{number}]", part)
+        elif kind == "comment" and _SUBSTITUTING.match(part):
+            digits = _FORMAT.search(part)
+            shown = f"{number:.{int(digits.group(1))}f}" if digits else f"{number:f}"
+            part = _LINE.sub(shown, part)
+            if _PRINT.match(part):
+                at = part.lower().index("print")
+                part = part[:at] + "DEBUG" + part[at + 5:]
+        out.append(part)
     return "".join(out)
 
 
@@ -94,20 +85,20 @@ def _spline_capture(line: str, nurbs: bool) -> tuple[list[str], bool]:
     """The capture lines of a program line, and whether a G5.2 NURBS goes on after it."""
     from . import spline
 
-    code = spline.code_of(line)
+    code = code_of(line)
     if not (nurbs or _SPLINE_HINT.search(code)):
         return [], nurbs
     try:
-        words = spline.block_words(code)
+        words = block_words(code)
     except ValueError:  # not a block pmwm can split: its spline, if any, is refused
         return [], nurbs
-    kind = spline.spline_code(words)
-    if any(w == "g" and v.lstrip("0") == "87" for w, v in words):
+    kind, deleted = spline.spline_code(words), code.startswith("/")
+    if 87 in g_codes(words):
         return [f"(DEBUG, {spline.TAG} G87 inc 0)"], nurbs
     if kind in ("5", "5.1"):
-        return spline.capture_lines(code, kind), nurbs
+        return spline.capture_lines(words, kind, deleted), nurbs
     if kind == "5.2" or (nurbs and kind is None and any(w in "xyp" for w, _ in words)):
-        return spline.capture_lines(code, "5.2"), True
+        return spline.capture_lines(words, "5.2", deleted), True
     if kind == "5.3":
-        return spline.capture_lines(code, "5.3"), False
+        return spline.capture_lines(words, "5.3", deleted), False
     return [], nurbs

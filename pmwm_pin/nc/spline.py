@@ -25,114 +25,34 @@ captured (in a subroutine file, after a G87) is refused, never guessed.
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..exceptions import InvalidInput
+from .block import g_codes
 
 TAG = "pmwm-spline"  #: the DEBUG message's first word
 #: the words a spline block may carry that the control points need
 WORDS = "ijpqxyl"
 _PARAM = "#<pmwm_spline_{}>"
-_FUNCTIONS = ("abs", "acos", "asin", "atan", "cos", "exp", "fix", "fup", "round", "ln",
-              "sin", "sqrt", "tan", "exists")
-_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)")
-
-
-def code_of(line: str) -> str:
-    """A program line's code as rs274 reads it: comments out, no blanks, lower case."""
-    out, depth = [], False
-    for ch in line:
-        if depth:
-            depth = ch != ")"
-        elif ch == "(":
-            depth = True
-        elif ch == ";":
-            break
-        elif not ch.isspace():
-            out.append(ch.lower())
-    return "".join(out)
-
-
-def _bracket_end(code: str, i: int) -> int:
-    """The index after the ``]`` closing the ``[`` at ``i``."""
-    depth = 0
-    for k in range(i, len(code)):
-        depth += {"[": 1, "]": -1}.get(code[k], 0)
-        if depth == 0:
-            return k + 1
-    raise ValueError("unbalanced [")
-
-
-def _value_end(code: str, i: int) -> int:
-    """The index after the real value starting at ``i``.
-
-    A number, parameter, expression or function, as rs274's ``read_real_value`` reads one.
-    """
-    if i >= len(code):
-        raise ValueError("a word without a value")
-    if code[i] in "+-":
-        return _value_end(code, i + 1)
-    if code[i] == "[":
-        return _bracket_end(code, i)
-    if code[i] == "#":
-        if code[i + 1:i + 2] == "<":
-            return code.index(">", i) + 1
-        return _value_end(code, i + 1)
-    for name in _FUNCTIONS:
-        if code.startswith(name + "[", i):
-            end = _bracket_end(code, i + len(name))
-            if name == "atan" and code.startswith("/[", end):
-                end = _bracket_end(code, end + 1)
-            return end
-    number = _NUMBER.match(code, i)
-    if not number:
-        raise ValueError(f"no value at {code[i:i + 10]!r}")
-    return number.end()
-
-
-def block_words(code: str) -> list[tuple[str, str]]:
-    """The words of a line's code (:func:`code_of`): (letter, value as written).
-
-    A leading block delete ``/`` and an N word are skipped like any other word.
-    """
-    i = 1 if code.startswith("/") else 0
-    out = []
-    while i < len(code):
-        letter = code[i]
-        if not letter.isalpha():
-            raise ValueError(f"no word at {code[i:i + 10]!r}")
-        end = _value_end(code, i + 1)
-        out.append((letter, code[i + 1:end]))
-        i = end
-    return out
-
-
 def spline_code(words: list[tuple[str, str]]) -> str | None:
     """'5', '5.1', '5.2' or '5.3' when the block has that G code (as a literal), else None."""
-    for letter, value in words:
-        if letter == "g" and _NUMBER.fullmatch(value):
-            g = round(float(value), 1)
-            for code in ("5", "5.1", "5.2", "5.3"):
-                if g == float(code):
-                    return code
-    return None
+    codes = g_codes(words)
+    return next((code for code in ("5", "5.1", "5.2", "5.3") if float(code) in codes), None)
 
 
-def capture_lines(code: str, kind: str) -> list[str]:
-    """The lines to put before a spline line whose code is ``code``.
+def capture_lines(words: list[tuple[str, str]], kind: str, deleted: bool) -> list[str]:
+    """The lines to put before a spline line of ``words`` (:func:`.block.block_words`).
 
     ``kind``: the spline it belongs to (``5``, ``5.1``, ``5.2`` for a G5.2 block or a
     control point after one, ``5.3``). Each of its WORDS into a named parameter, then one
     DEBUG comment printing them, the distance mode and any G90/G91 of the line itself.
-    Block-deleted lines get block-deleted captures (the same lines run).
+    A block-deleted line (``deleted``) gets block-deleted captures (the same lines run).
     """
-    words = block_words(code)
-    slash = "/" if code.startswith("/") else ""
+    slash = "/" if deleted else ""
     out = [f"{slash}{_PARAM.format(w)} = [{v}]" for w, v in words if w in WORDS]
-    mode = [float(v) for w, v in words if w == "g" and _NUMBER.fullmatch(v)]
+    mode = g_codes(words)
     inc = "1" if 91 in mode else "0" if 90 in mode else "#<_incremental>"
     shown = " ".join(f"{w} {_PARAM.format(w)}" for w, _ in words if w in WORDS)
     out.append(f"{slash}(DEBUG, {TAG} %.9f G{kind} inc {inc} {shown})")

@@ -77,7 +77,7 @@ def _distance_to_polyline(dense, poly):
 @pytest.mark.parametrize("tolerance", [0.1, 0.01, 0.001])
 def test_the_samples_keep_the_chordal_tolerance(tolerance):
     p = np.array([[0.0, 0.0], [0.0, 10.0], [20.0, -10.0], [10.0, 0.0]])
-    xy = spline.sample(p, np.ones(4), 4, tolerance, 2.0)
+    xy = spline.sample(p, np.ones(4), 4, tolerance, 2.0, most=10**6)
     poly = np.vstack([p[:1], xy])
     dense = spline.evaluate(p, np.ones(4), 4, np.linspace(0, 1, 100_001))
     err = _distance_to_polyline(dense, poly)
@@ -133,6 +133,19 @@ def test_a_spline_pmwm_cannot_read_is_refused(tmp_path, rs274):
         _path(tmp_path, "G21 F600\no<curve> call\nM2\n")
     with pytest.raises(pmwm_pin.InvalidInput, match="line 3: Splines must be in the XY plane"):
         _path(tmp_path, "G21 F600\nG18\nG5 I0 J1 P1 Q0 X1 Z1\nM2\n")
+
+
+def test_a_spline_beyond_the_paths_budget_or_reach_is_refused(tmp_path, rs274):
+    """Refused before its points are made: too many of them, or a control point 10 m out."""
+    with pytest.raises(ValueError):
+        spline.sample(np.array([[0.0, 0.0], [0.0, 10.0], [10.0, 0.0]]), np.ones(3), 3, 1e-9,
+                      2.0, most=1000)
+    with pytest.raises(pmwm_pin.InvalidInput, match=r"line 2: a move of .* m: the path "
+                                                    r"would need more than 1,000,000 points"):
+        _path(tmp_path, "G21 F600\nG5.1 I0 J3000 X9000 Y0\nM2\n", tolerance=1e-12)
+    with pytest.raises(pmwm_pin.InvalidInput, match="line 2: a control point: x = 2e\\+07 mm "
+                                                    "is beyond 10 m"):
+        _path(tmp_path, "G21 F600\nG5.1 I20000000 J0 X1 Y0\nM2\n")
 
 
 def test_splines_in_a_loop_and_in_a_subroutine_of_the_program(tmp_path, rs274):

@@ -201,14 +201,14 @@ def _chord_errors(probe: np.ndarray, u: np.ndarray, at: np.ndarray, ends: np.nda
 
 
 def sample(points: np.ndarray, weights: np.ndarray, order: int, tolerance: float,
-           step: float) -> np.ndarray:
+           step: float, most: int) -> np.ndarray:
     """Points (m, 2) on the curve after its start, up to its end, to the chordal tolerance.
 
     The spacing first follows the curvature κ along the curve (h = sqrt(8 tolerance / κ),
     at most ``step``, from a dense probe of PROBE parameter values a knot span); then every
     chord the probe finds farther than ``tolerance`` from the curve is halved in its
     parameter until none is. The points are exactly on the curve. Lengths in the points'
-    units.
+    units. More than ``most`` points raise ValueError(count, length) before they are made.
     """
     top = knots(len(points), order)[-1]
     u = np.linspace(0.0, top, max(2, int(PROBE * top)) + 1)
@@ -227,6 +227,9 @@ def sample(points: np.ndarray, weights: np.ndarray, order: int, tolerance: float
         h = np.minimum(step, np.sqrt(8 * tolerance / kappa))
     needed = np.concatenate([[0.0], np.cumsum(seg / h)])  # chords needed up to each probe
     count = max(1, math.ceil(needed[-1]))
+    length = float(seg.sum())
+    if count > most:
+        raise ValueError(count, length)
     at = np.concatenate([[0.0], np.interp(np.arange(1, count + 1) * needed[-1] / count,
                                           needed, u)])
     at[-1] = top
@@ -237,4 +240,6 @@ def sample(points: np.ndarray, weights: np.ndarray, order: int, tolerance: float
         if not bad.any():
             return ends[1:]
         k = np.flatnonzero(bad)
+        if len(at) - 1 + len(k) > most:
+            raise ValueError(len(at) - 1 + len(k), length)
         at = np.insert(at, k + 1, 0.5 * (at[k] + at[k + 1]))

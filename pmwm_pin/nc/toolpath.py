@@ -120,11 +120,16 @@ def _within_reach(pts: np.ndarray, where: str, first_row: int | None = None) -> 
     return pts
 
 
+def _too_many(length: float, where: str, step: float) -> InvalidInput:
+    """The error of a move of ``length`` [m] that would take the path past its budget."""
+    return InvalidInput(where, f"a move of {length:.6g} m: the path would need more than "
+                               f"{MAX_SAMPLES:,} points ({step * 1e3:g} mm apart)")
+
+
 def _budget(count: float, done: int, length: float, where: str, step: float) -> int:
     """The number of points of a move (``count``, rounded up), within the path's budget."""
     if not done + count <= MAX_SAMPLES:
-        raise InvalidInput(where, f"a move of {length:.6g} m: the path would need more than "
-                                  f"{MAX_SAMPLES:,} points ({step * 1e3:g} mm apart)")
+        raise _too_many(length, where, step)
     return max(1, math.ceil(count))
 
 
@@ -226,9 +231,15 @@ class _Builder:
         pts, weights, order = self.splines.control_points(int(float(call.args[0])),
                                                           start[:2], self.where(call))
         speed = self._feed(call)
-        xy = spline.sample(pts, weights, order, self.tolerance / scale, self.step / scale)
-        n = _budget(len(xy), len(self.out), 0.0, self.where(call), self.step)
-        prog = np.column_stack([xy[:n], np.full(n, start[2])]) * scale
+        where = self.where(call)
+        _within_reach(self.canon.machine(np.column_stack(  # the curve lies in their hull
+            [pts, np.full(len(pts), start[2])]) * scale), f"{where}: a control point")
+        try:
+            xy = spline.sample(pts, weights, order, self.tolerance / scale, self.step / scale,
+                               most=MAX_SAMPLES - len(self.out))
+        except ValueError as exc:  # more points than the path may have: refused, named
+            raise _too_many(exc.args[1] * scale, where, self.step) from None
+        prog = np.column_stack([xy, np.full(len(xy), start[2])]) * scale
         self._emit(self.canon.machine(prog), call, False, speed)
 
     def _message(self, call: Call) -> None:

@@ -124,9 +124,15 @@ class Splines:
         self.cycle = (-w.get("p", 0.0), -w.get("q", 0.0))
         return np.array([start, first, second, end]), np.ones(4), 4
 
-    def g87(self) -> None:
-        """A G87 set the cycle I, J to values pmwm does not read: a later G5 needs I, J."""
-        self.cycle = None
+    def take(self, capture: Capture) -> None:
+        """A capture printed by rs274, in the order it ran.
+
+        A G87 sets the cycle I, J to values pmwm does not read: a later G5 needs I, J.
+        """
+        if capture.kind == "87":
+            self.cycle = None
+        else:
+            self.pending.append(capture)
 
 
 def _nurbs(caps: list[Capture], start: np.ndarray, where: str):

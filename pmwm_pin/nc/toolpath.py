@@ -244,12 +244,8 @@ class _Builder:
 
     def _message(self, call: Call) -> None:
         capture = spline.parse_capture(call.args[0].strip('" ') if call.args else "")
-        if capture is None:
-            return
-        if capture.kind == "87":
-            self.splines.g87()
-        else:
-            self.splines.pending.append(capture)
+        if capture is not None:
+            self.splines.take(capture)
 
     def run(self, calls: list[Call]) -> None:
         for call in calls:

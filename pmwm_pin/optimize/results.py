@@ -57,6 +57,21 @@ def record_problem(rec: object) -> str | None:
     return None
 
 
+def stored_search(path: Path) -> dict | None:
+    """The search a results file holds (its first line's fingerprint, parsed), or None.
+
+    None when there is no regular file there, or its first line is not a fingerprint.
+    """
+    try:
+        if not path.is_file():
+            return None
+        with open(path, "rb") as f:
+            stored = json.loads(json.loads(f.readline())["search"])
+    except (ValueError, KeyError, TypeError, OSError):
+        return None
+    return stored if isinstance(stored, dict) else None
+
+
 class ResultsFile:
     """``results.jsonl``: one JSON record a line, appended and flushed as results arrive.
 

@@ -12,7 +12,7 @@ from ..exceptions import InvalidInput
 from . import methods
 from .evaluation import evaluate_candidate
 from .front import pareto
-from .results import ResultsFile, order
+from .results import ResultsFile, order, stored_search
 from .space import OBJECTIVES, SearchConfig
 
 Runner = Callable[[list[tuple[str, dict]], Callable[[dict], None]], None]
@@ -197,14 +197,12 @@ def continuing(config: SearchConfig, results_path: Path) -> SearchConfig:
     import dataclasses
     import json
 
-    if config.method != "nsga2" or config.population is not None or not results_path.is_file():
+    stored = stored_search(results_path)
+    if config.method != "nsga2" or config.population is not None or stored is None:
         return config
     try:
-        with open(results_path, "rb") as f:
-            stored = json.loads(json.loads(f.readline())["search"])
-        population = int(stored["population"])
-        candidate = dataclasses.replace(config, population=population)
-    except (ValueError, KeyError, TypeError, InvalidInput, OSError):
+        candidate = dataclasses.replace(config, population=int(stored["population"]))
+    except (ValueError, KeyError, TypeError, InvalidInput):
         return config  # not a search pmwm can continue: the check says so
     return candidate if candidate.fingerprint() == json.dumps(stored, sort_keys=True) \
         else config

@@ -211,9 +211,8 @@ def programs(draw):
 @given(programs())
 def test_random_programs_keep_every_limit_and_never_beat_the_programmed_time(robots, calls):
     res = nc.analyse(robots["II"], calls_path(calls), collision=False)
-    if not res.reachable:  # a random point out of reach is the solver's business
-        return
+    assert res.reachable, res.failures  # 25 mm about program zero: inside the workspace
     assert res.cycle_time >= res.programmed_time * (1 - 1e-12)
-    if res.law is not None:
+    if res.law is not None:  # None: no motion at all (only dwells, or zero-length moves)
         assert_law_keeps_limits(robots["II"], res)
         assert np.all(np.diff(res.times) >= 0)

@@ -74,22 +74,18 @@ def save_figure(fig, path: str | Path) -> Path:
     Raises:
         FigureError: a panel of the figure shows no data (a defect of the figure).
     """
-    empty = empty_axes(fig)
-    if empty:
-        _close(fig)
-        raise FigureError(f"{path}: panels without data: {', '.join(empty)}")
     buf = io.BytesIO()
-    fig.savefig(buf, format=figure_format(path), dpi=110)
-    _close(fig)
+    try:
+        empty = empty_axes(fig)
+        if empty:
+            raise FigureError(f"{path}: panels without data: {', '.join(empty)}")
+        fig.savefig(buf, format=figure_format(path), dpi=110)
+    finally:  # released from pyplot when pyplot made it (a bare Figure needs nothing)
+        if getattr(fig.canvas, "manager", None) is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
     return write_atomic(path, buf.getvalue())
-
-
-def _close(fig) -> None:
-    """Release ``fig`` from pyplot, when pyplot made it (a bare ``Figure`` needs nothing)."""
-    if getattr(fig.canvas, "manager", None) is not None:
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
 
 
 def _plane(ax, prob: Problem, pts: np.ndarray, u: np.ndarray, v: np.ndarray, shape,

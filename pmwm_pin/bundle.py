@@ -101,8 +101,7 @@ def export(design: Design, folder: str | os.PathLike, *, mjcf: bool = True) -> P
             from .mjcf import mjcf_xml
 
             write_atomic(tmp / MJCF_NAME, mjcf_xml(design, tmp / URDF_NAME, srdf_xml))
-        params = {k: (list(v) if isinstance(v, tuple) else v)
-                  for k, v in design.parameters().items()}
+        params = design.as_json()
         hashes = {p.relative_to(tmp).as_posix(): _sha256(p.read_bytes())
                   for p in sorted(tmp.rglob("*")) if p.is_file() and p.name != TEMP_MARKER}
         meta = {"name": design.name, "parameters": params, "files": hashes}

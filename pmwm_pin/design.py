@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, fields
 
 from .bodies import check_sizes
 from .exceptions import InvalidDesign, SizelessBody
-from .validation import real
+from .validation import MAX_LENGTH, real
 
 _DEG = math.pi / 180.0
 
@@ -25,26 +25,51 @@ CASES: dict[str, dict[str, float]] = {
     "III": {"r_B": 0.500, "r_P": 0.250, "l_min": 1.200, "stroke": 0.800},
 }
 
-#: Range parameters: name -> (lower bound of the field's admissible values, upper bound).
-_RANGE_LIMITS = {
-    "spherical_range": (-math.pi / 2, math.pi / 2),
-    "universal_range": (-math.pi / 2, math.pi / 2),
-    "central_u_range": (-math.pi / 2, math.pi / 2),
-    "central_slide_range": (0.0, 10.0),
-    "wrist_roll_range": (-math.pi, math.pi),
-    "wrist_pitch_range": (-math.pi, math.pi),
-    "tool_roll_range": (-math.pi, math.pi),
-}
+#: Physical bound of a body's mass [kg] (lengths: validation.MAX_LENGTH). A PMWM is a
+#: machine of a few metres; values beyond these are typing errors, not designs.
+MASS_LIMIT = 10_000.0
+_HALF_TURN = (-math.pi, math.pi)
+_QUARTER = (-math.pi / 2, math.pi / 2)
+_MASSES = (0.0, MASS_LIMIT)
 
 
-def _parameter(default, unit: str, text: str):
-    """A design parameter: its default, unit ("1" for a pure number) and what it is."""
-    return field(default=default, metadata={"unit": unit, "help": text})
+def _parameter(default, unit: str, text: str, limits: tuple[float, float], *,
+               closed: bool = False, search: tuple[float, float] | None = None):
+    """A design parameter, described once: everything else about it derives from this.
+
+    ``default`` (case II's value), ``unit`` ("1" for a pure number), ``text`` (what it is),
+    ``limits`` the physical bounds of its values (a range parameter: of both its ends; a
+    scalar: lower bound excluded unless ``closed``), ``search`` the default bounds of a
+    design search that varies it (a range parameter is searched as its symmetric half
+    width ``<stem>_limit``), None when a search does not vary it. The CLI's flags and help,
+    validation, the search space and the JSON of a design all read these.
+    """
+    return field(default=default, metadata={"unit": unit, "help": text, "limits": limits,
+                                            "closed": closed, "search": search})
 
 
 def unit_of(name: str) -> str:
     """The unit of design parameter ``name`` ("1": a pure number)."""
-    return {f.name: f.metadata.get("unit", "") for f in fields(Design)}[name]
+    return _FIELDS[name].metadata["unit"]
+
+
+def searchable() -> dict[str, tuple[str, tuple[float, float]]]:
+    """What a design search can vary: name -> (unit, default search bounds).
+
+    A scalar parameter by its own name; a range parameter ``<stem>_range`` as its symmetric
+    half width ``<stem>_limit`` (the range is then ±limit).
+    """
+    out = {}
+    for name, f in _FIELDS.items():
+        if f.metadata["search"] is not None:
+            key = name[: -len("_range")] + "_limit" if name.endswith("_range") else name
+            out[key] = (f.metadata["unit"], f.metadata["search"])
+    return out
+
+
+def limits_of(name: str) -> tuple[float, float]:
+    """The physical bounds of design parameter ``name`` (of each end of a range)."""
+    return _FIELDS[name].metadata["limits"]
 
 
 @dataclass(frozen=True)
@@ -79,44 +104,58 @@ class Design:
         wrist_accel_limit: largest wrist-joint acceleration [rad/s²] (20).
     """
 
-    r_B: float = _parameter(0.5, "m", "radius of the base joint circle |O0 B_i|")
-    r_P: float = _parameter(0.25, "m", "radius of the platform joint circle |O3 P_i|")
-    l_min: float = _parameter(0.9, "m", "shortest leg length |B_i P_i|")
-    stroke: float = _parameter(0.8, "m", "actuator stroke (l_max = l_min + stroke)")
-    d4: float = _parameter(0.10, "m", "offset O3 -> O4 along z3")
-    d5: float = _parameter(0.20, "m", "offset O4 -> O5 (wrist centre) along z3")
-    d6: float = _parameter(0.25, "m", "offset O5 -> O6 (TCP) along z6")
-    mount_tilt: float = _parameter(45.0 * _DEG, "rad", "tilt of the base about y")
+    r_B: float = _parameter(0.5, "m", "radius of the base joint circle |O0 B_i|",
+                              (0.0, MAX_LENGTH), search=(0.35, 0.65))
+    r_P: float = _parameter(0.25, "m", "radius of the platform joint circle |O3 P_i|",
+                              (0.0, MAX_LENGTH), search=(0.15, 0.35))
+    l_min: float = _parameter(0.9, "m", "shortest leg length |B_i P_i|", (0.0, MAX_LENGTH),
+                                search=(0.7, 1.4))
+    stroke: float = _parameter(0.8, "m", "actuator stroke (l_max = l_min + stroke)",
+                                 (0.0, MAX_LENGTH), search=(0.5, 1.0))
+    d4: float = _parameter(0.10, "m", "offset O3 -> O4 along z3", (0.0, MAX_LENGTH),
+                             search=(0.05, 0.2))
+    d5: float = _parameter(0.20, "m", "offset O4 -> O5 (wrist centre) along z3",
+                             (0.0, MAX_LENGTH), search=(0.1, 0.3))
+    d6: float = _parameter(0.25, "m", "offset O5 -> O6 (TCP) along z6", (0.0, MAX_LENGTH),
+                             search=(0.17, 0.35))
+    mount_tilt: float = _parameter(45.0 * _DEG, "rad", "tilt of the base about y",
+                                     (0.0, math.pi / 2), closed=True)
     spherical_range: tuple[float, float] = _parameter((-25.0 * _DEG, 25.0 * _DEG), "rad",
-                                                      "range of leg{i}_sx/sy/sz")
+                                                      "range of leg{i}_sx/sy/sz", _QUARTER,
+                                                      search=(20.0 * _DEG, 35.0 * _DEG))
     universal_range: tuple[float, float] = _parameter((-20.0 * _DEG, 20.0 * _DEG), "rad",
-                                                      "range of leg{i}_ux/uy")
+                                                      "range of leg{i}_ux/uy", _QUARTER)
     central_u_range: tuple[float, float] = _parameter((-25.0 * _DEG, 25.0 * _DEG), "rad",
-                                                      "range of central_ux/uy")
+                                                      "range of central_ux/uy", _QUARTER)
     central_slide_range: tuple[float, float] = _parameter((0.2, 2.6), "m",
-                                                          "range of central_slide = |O0 O3|")
+                                                          "range of central_slide = |O0 O3|",
+                                                          (0.0, MAX_LENGTH))
     wrist_roll_range: tuple[float, float] = _parameter((-math.pi, math.pi), "rad",
-                                                       "range of wrist_roll")
+                                                       "range of wrist_roll", _HALF_TURN)
     wrist_pitch_range: tuple[float, float] = _parameter((-math.pi / 2, math.pi / 2), "rad",
-                                                        "range of wrist_pitch")
+                                                        "range of wrist_pitch", _HALF_TURN)
     tool_roll_range: tuple[float, float] = _parameter((-math.pi, math.pi), "rad",
-                                                      "range of tool_roll")
-    m_housing: float = _parameter(12.0, "kg", "mass of each actuator tube")
-    m_rod: float = _parameter(6.0, "kg", "mass of each piston rod")
-    m_joint: float = _parameter(0.8, "kg", "mass of each small joint body")
-    m_central_tube: float = _parameter(15.0, "kg", "mass of the central tube")
-    m_central_rod: float = _parameter(8.0, "kg", "mass of the central rod")
-    m_platform: float = _parameter(25.0, "kg", "mass of the platform")
-    m_wrist_roll: float = _parameter(8.0, "kg", "mass of the wrist roll body")
-    m_wrist_pitch: float = _parameter(5.0, "kg", "mass of the wrist pitch body")
-    m_spindle: float = _parameter(12.0, "kg", "mass of the spindle")
-    leg_screw_lead: float = _parameter(0.01, "m/rev", "lead of each actuator's ball screw")
-    leg_gear_ratio: float = _parameter(2.0, "1", "motor turns per screw turn")
-    leg_efficiency: float = _parameter(0.9, "1", "efficiency of the screw and its stage")
-    wrist_gear_ratio: float = _parameter(100.0, "1", "motor turns per wrist-joint turn")
-    wrist_efficiency: float = _parameter(0.85, "1", "efficiency of the wrist gears")
-    leg_accel_limit: float = _parameter(5.0, "m/s²", "largest leg acceleration")
-    wrist_accel_limit: float = _parameter(20.0, "rad/s²", "largest wrist-joint acceleration")
+                                                      "range of tool_roll", _HALF_TURN)
+    m_housing: float = _parameter(12.0, "kg", "mass of each actuator tube", _MASSES)
+    m_rod: float = _parameter(6.0, "kg", "mass of each piston rod", _MASSES)
+    m_joint: float = _parameter(0.8, "kg", "mass of each small joint body", _MASSES)
+    m_central_tube: float = _parameter(15.0, "kg", "mass of the central tube", _MASSES)
+    m_central_rod: float = _parameter(8.0, "kg", "mass of the central rod", _MASSES)
+    m_platform: float = _parameter(25.0, "kg", "mass of the platform", _MASSES)
+    m_wrist_roll: float = _parameter(8.0, "kg", "mass of the wrist roll body", _MASSES)
+    m_wrist_pitch: float = _parameter(5.0, "kg", "mass of the wrist pitch body", _MASSES)
+    m_spindle: float = _parameter(12.0, "kg", "mass of the spindle", _MASSES)
+    leg_screw_lead: float = _parameter(0.01, "m/rev", "lead of each actuator's ball screw",
+                                         (0.0, 0.1))
+    leg_gear_ratio: float = _parameter(2.0, "1", "motor turns per screw turn", (0.0, 1000.0))
+    leg_efficiency: float = _parameter(0.9, "1", "efficiency of the screw and its stage",
+                                         (0.0, 1.0))
+    wrist_gear_ratio: float = _parameter(100.0, "1", "motor turns per wrist-joint turn",
+                                           (0.0, 10_000.0))
+    wrist_efficiency: float = _parameter(0.85, "1", "efficiency of the wrist gears", (0.0, 1.0))
+    leg_accel_limit: float = _parameter(5.0, "m/s²", "largest leg acceleration", (0.0, 1000.0))
+    wrist_accel_limit: float = _parameter(20.0, "rad/s²", "largest wrist-joint acceleration",
+                                            (0.0, 10_000.0))
     name: str = field(default="custom", compare=False)
 
     # ----------------------------------------------------------------- construction
@@ -209,6 +248,10 @@ class Design:
         """Every parameter by name (ranges as ``(lower, upper)`` tuples), SI units."""
         return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "name"}
 
+    def as_json(self) -> dict[str, object]:
+        """Every parameter by name as JSON holds it (ranges as [lower, upper]), SI units."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in self.parameters().items()}
+
     def xacro_args(self) -> dict[str, str]:
         """The xacro mappings for ``description/pmwm.urdf.xacro`` (strings, full precision)."""
         args: dict[str, str] = {}
@@ -222,36 +265,16 @@ class Design:
         return args
 
 
-#: Physical bounds of the scalar parameters: lengths [m], masses [kg]. A PMWM is a machine
-#: of a few metres; values beyond these are typing errors, not designs.
-LENGTH_LIMIT = 10.0
-MASS_LIMIT = 10_000.0
-
-
-#: Bounds of the drive-train parameters: (lower, excluded), (upper, included).
-_DRIVE_LIMITS = {"leg_screw_lead": (0.0, 0.1), "leg_gear_ratio": (0.0, 1000.0),
-                 "leg_efficiency": (0.0, 1.0), "wrist_gear_ratio": (0.0, 10_000.0),
-                 "wrist_efficiency": (0.0, 1.0), "leg_accel_limit": (0.0, 1000.0),
-                 "wrist_accel_limit": (0.0, 10_000.0)}
-
-
 def _check_positive(name: str, value: object) -> float:
-    if name in _DRIVE_LIMITS:
-        lo, hi = _DRIVE_LIMITS[name]
-        return real(name, value, lo, hi, lo_open=True, error=InvalidDesign)
-    if name == "mount_tilt":
-        x = real(name, value, 0.0, math.pi / 2, error=InvalidDesign)
-        if x == math.pi / 2:
-            raise InvalidDesign(name, value, "must be in [0, pi/2) rad")
-        return x
-    limit = MASS_LIMIT if name.startswith("m_") else LENGTH_LIMIT
-    return real(name, value, 0.0, limit, lo_open=True, error=InvalidDesign)
+    lo, hi = limits_of(name)
+    return real(name, value, lo, hi, lo_open=not _FIELDS[name].metadata["closed"],
+                error=InvalidDesign)
 
 
 def _check_range(name: str, value: object) -> tuple[float, float]:
     if isinstance(value, str | bytes) or not isinstance(value, Sequence) or len(value) != 2:
         raise InvalidDesign(name, value, "must be a pair (lower, upper) of numbers")
-    amin, amax = _RANGE_LIMITS[name]
+    amin, amax = limits_of(name)
     try:
         lo, hi = (real(name, v, error=InvalidDesign) for v in value)
     except InvalidDesign as exc:  # name the pair, not the entry
@@ -261,3 +284,6 @@ def _check_range(name: str, value: object) -> tuple[float, float]:
     if lo < amin - 1e-12 or hi > amax + 1e-12:
         raise InvalidDesign(name, value, f"must lie within [{amin:.6g}, {amax:.6g}]")
     return (lo, hi)
+
+
+_FIELDS = {f.name: f for f in fields(Design) if f.name != "name"}  #: each parameter's field

@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 
 from pmwm_pin import CASES, Design, InvalidDesign
 from pmwm_pin.description import URDF_XACRO
-from pmwm_pin.design import LENGTH_LIMIT, MASS_LIMIT
+from pmwm_pin.design import MASS_LIMIT
+from pmwm_pin.validation import MAX_LENGTH
 
 
 def test_cases_are_table_one():
@@ -128,7 +129,7 @@ def test_edge_a_scalar_parameter_is_a_bounded_real_or_invalid_design_naming_it(n
         assert err.parameter in (name, "r_P")  # r_P < r_B is checked after the fields
         return
     assert real and math.isfinite(float(value))
-    limit = MASS_LIMIT if name.startswith("m_") else LENGTH_LIMIT
+    limit = MASS_LIMIT if name.startswith("m_") else MAX_LENGTH
     assert 0 <= getattr(d, name) <= limit
 
 

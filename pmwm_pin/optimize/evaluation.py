@@ -52,12 +52,15 @@ class EvaluationSettings:
 def design_of(base: Design, params: Mapping[str, float]) -> Design:
     """The design of a candidate: ``base`` with the searched parameters replaced.
 
-    ``spherical_limit`` [rad] sets ``spherical_range`` to ±spherical_limit.
+    A ``<stem>_limit`` [its range's unit] sets ``<stem>_range`` to ±limit
+    (:func:`pmwm_pin.design.searchable`).
     """
-    changes = {k: v for k, v in params.items() if k != "spherical_limit"}
-    if "spherical_limit" in params:
-        s = params["spherical_limit"]
-        changes["spherical_range"] = (-s, s)
+    changes: dict[str, object] = {}
+    for key, value in params.items():
+        if key.endswith("_limit"):
+            changes[key[: -len("_limit")] + "_range"] = (-value, value)
+        else:
+            changes[key] = value
     return base.replace(**changes)
 
 

@@ -19,29 +19,30 @@ dominate).
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 
-from ..design import Design, unit_of
+from ..design import Design, limits_of, searchable
 from ..exceptions import InvalidInput
 from ..files import read_settings
-from ..validation import MAX_LENGTH, integer, real
+from ..validation import integer, real
 from .evaluation import EvaluationSettings
 
-#: Every parameter a search can vary, with its unit.
-#: the searchable parameters and their units: design parameters (units from their own
-#: description, :func:`pmwm_pin.design.unit_of`) and the spherical joints' symmetric limit
-UNITS = {**{k: unit_of(k) for k in ("r_B", "r_P", "l_min", "stroke", "d4", "d5", "d6")},
-         "spherical_limit": "rad"}
+#: Every parameter a search can vary -> its unit, and the default bounds of a search; both
+#: from the design parameters' own description (:func:`pmwm_pin.design.searchable`).
+UNITS = {key: unit for key, (unit, _) in searchable().items()}
+DEFAULT_BOUNDS = {key: bounds for key, (_, bounds) in searchable().items()}
 PARAMETERS = tuple(UNITS)
 DEFAULT_PARAMETERS = ("r_B", "r_P", "l_min", "stroke")  #: the set a search varies by default
-DEFAULT_BOUNDS = {"r_B": (0.35, 0.65), "r_P": (0.15, 0.35), "l_min": (0.7, 1.4),
-                  "stroke": (0.5, 1.0), "d4": (0.05, 0.2), "d5": (0.1, 0.3),
-                  "d6": (0.17, 0.35), "spherical_limit": (math.radians(20), math.radians(35))}
-#: Largest value of each parameter's bounds (lengths: the design's own limit).
-_UPPER = {key: MAX_LENGTH for key in UNITS} | {"spherical_limit": math.pi / 2}
+
+
+def _upper(key: str) -> float:
+    """Largest value of a searched parameter's bounds: the design's own physical limit."""
+    if key.endswith("_limit"):  # the half width of a range: within both its ends' limits
+        return min(abs(v) for v in limits_of(key[: -len("_limit")] + "_range"))
+    return limits_of(key)[1]
+
 
 OBJECTIVES = {"margin": "max", "force": "min", "deflection": "min", "torque": "min"}
 OBJECTIVE_UNITS = {"margin": "m", "force": "N", "deflection": "m", "torque": "N·m"}
@@ -56,7 +57,7 @@ def bound_pair(where: str, key: str, pair: object) -> tuple[float, float]:
     """A validated (lower, upper) pair of bounds of parameter ``key``."""
     if isinstance(pair, str | bytes) or not isinstance(pair, Sequence) or len(pair) != 2:
         raise InvalidInput(where, f"expected [lower, upper], got {pair!r}")
-    lo, hi = (real(where, v, 0.0, _UPPER[key], lo_open=True) for v in pair)
+    lo, hi = (real(where, v, 0.0, _upper(key), lo_open=True) for v in pair)
     if not lo < hi:
         raise InvalidInput(where, f"need lower < upper, got ({lo}, {hi})")
     return lo, hi
@@ -157,8 +158,7 @@ class SearchConfig:
         """
         data = {"method": self.method, "parameters": list(self.parameters),
                 "bounds": {k: list(self.bounds[k]) for k in self.parameters},
-                "base": {k: (list(v) if isinstance(v, tuple) else v)
-                         for k, v in self.base.parameters().items()},
+                "base": self.base.as_json(),
                 "seed": self.seed, "settings": asdict(self.settings)}
         if self.method == "nsga2":
             data["population"] = self.pop_size

@@ -38,8 +38,7 @@ def summary(results: list[CaseResult]) -> dict:
     for r in results:
         f = r.fit
         entry = {
-            "design": {k: (list(v) if isinstance(v, tuple) else v)
-                       for k, v in r.design.parameters().items()},
+            "design": r.design.as_json(),
             "meets_desired_workspace": bool(f.meets),
             "depth_band": list(f.depth_band) if f.depth_band else None,
             "working_depth": f.working_depth,

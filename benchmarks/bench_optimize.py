@@ -99,7 +99,7 @@ def routes(cfg: opt.SearchConfig) -> None:
         records = {}
         for route in ("today", "fast"):
             t0 = time.perf_counter()
-            records[route] = opt.evaluate_candidate(cid, params, cfg.base, cfg.settings,
+            records[route] = opt.evaluate_candidate(cid, params, cfg.base, cfg.task,
                                                     reference=route == "today")
             times[route].append(time.perf_counter() - t0)
         same += equal(records["fast"], records["today"])
@@ -119,7 +119,7 @@ def main() -> None:
     args = parser.parse_args()
     cfg = opt.SearchConfig(method="lhs", evaluations=args.samples, seed=7)
     for reference in (True, False):  # warm both routes (imports, the template model)
-        opt.evaluate_candidate("r0-00000", {}, cfg.base, cfg.settings, reference=reference)
+        opt.evaluate_candidate("r0-00000", {}, cfg.base, cfg.task, reference=reference)
     print(f"pmwm_pin design search benchmark: a Latin hypercube of {args.samples} candidates "
           f"over {', '.join(cfg.parameters)}")
     routes(cfg)
@@ -129,7 +129,7 @@ def main() -> None:
     t_serial = time.perf_counter() - t0
     client = opt.local_client(args.workers)
     try:
-        client.run(lambda: opt.evaluate_candidate("r0-00000", {}, cfg.base, cfg.settings))
+        client.run(lambda: opt.evaluate_candidate("r0-00000", {}, cfg.base, cfg.task))
         t0 = time.perf_counter()
         par = opt.search(cfg, folder / "dask.jsonl", opt.dask_runner(cfg, client))
         t_dask = time.perf_counter() - t0

@@ -25,7 +25,7 @@ from .exceptions import (
 #: first use, so that ``import pmwm_pin`` (and the ``pmwm`` command's start, where a Ctrl-C
 #: must already be handled) costs nothing.
 _LAZY = {"urdf": "description", "write_urdf": "description", "CASES": "design",
-         "Design": "design", "export": "bundle", "load_bundle": "bundle",
+         "Design": "design", "export": "bundle", "load_bundle": "robot",
          "register_with_example_robot_data": "registry", "Robot": "robot", "load": "robot"}
 
 

@@ -13,7 +13,7 @@ edited by hand), that still works after it is moved:
   ``closed_loop`` (frame pairs), ``type`` (``6d``) and ``name_mot`` (the actuated joints);
 - ``pmwm.xml``: an MJCF model for MuJoCo (see :mod:`pmwm_pin.mjcf`);
 - ``design.json``: the design's parameters, the SHA-256 of every other file (README aside)
-  and a hash of its own content: :func:`load_bundle` refuses a bundle any of whose files was
+  and a hash of its own content: :func:`read_bundle` refuses a bundle any of whose files was
   changed, cut or removed after export, naming the file;
 - ``README.md``: what each file is and how to load it.
 
@@ -121,12 +121,14 @@ def _design_hash(meta: dict) -> str:
     return _sha256(json.dumps(body, sort_keys=True, allow_nan=False).encode())
 
 
-def load_bundle(folder: str | os.PathLike, *, q0: str = "working"):
-    """The :class:`~pmwm_pin.robot.Robot` of a bundle written by :func:`export` (moved or not).
+def read_bundle(folder: str | os.PathLike) -> tuple[Design, str, str, Path]:
+    """The design, URDF, SRDF and root of a bundle written by :func:`export` (moved or not).
 
-    The bundle is checked whole first: design.json must be intact (its own hash), every file
-    it lists must be there with the hash it had at export (the URDF, the SRDF, the meshes,
-    closures.yaml, the MJCF), the meshes must be STL, and the robot must build.
+    The bundle is checked whole: design.json must be intact (its own hash), every file it
+    lists must be there with the hash it had at export (the URDF, the SRDF, the meshes,
+    closures.yaml, the MJCF), the meshes must be STL, and the URDF and SRDF must be what
+    this version makes of design.json's parameters. :func:`pmwm_pin.robot.load_bundle`
+    builds its robot.
 
     Raises:
         DescriptionError: naming the file and what is wrong with it; no other exception.
@@ -148,16 +150,7 @@ def load_bundle(folder: str | os.PathLike, *, q0: str = "working"):
         raise DescriptionError(f"{root / DESIGN_NAME}: parameters: {exc}") from None
     urdf_xml, srdf_xml = (_text(root / n, texts[n]) for n in (URDF_NAME, SRDF_NAME))
     _check_generated(root, design, urdf_xml, srdf_xml)
-    from .robot import Robot
-
-    try:
-        return Robot(design, q0=q0, urdf_xml=urdf_xml, srdf_xml=srdf_xml, mesh_dir=str(root))
-    except PmwmError as exc:
-        raise DescriptionError(f"{root}: the bundle does not build a PMWM: {exc}") from None
-    except Exception as exc:  # Pinocchio's and urdfdom's own errors on a foreign description
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-        raise DescriptionError(f"{root}: the bundle does not build a PMWM "
-                               f"({type(exc).__name__}: {first})") from None
+    return design, urdf_xml, srdf_xml, root
 
 
 _COMMENT = re.compile(r"<!--.*?-->", re.DOTALL)

@@ -46,3 +46,23 @@ def motor_speeds(design: Design, rates: np.ndarray) -> np.ndarray:
     return np.asarray(rates, float) * reductions(design)
 
 
+
+
+def peak_static_motor_torque(design: Design, efforts: np.ndarray) -> float:
+    """The peak static motor torque [N·m]: the largest |τ_motor| of the quasi-static efforts.
+
+    ``efforts`` (N, 6): the actuated efforts that balance the process wrench alone (no
+    inertia, no gravity; e.g. :attr:`pmwm_pin.screw.ScrewMotion.efforts`). The design
+    search's ``torque`` objective.
+    """
+    return float(np.abs(motor_torques(design, efforts)).max())
+
+
+def peak_dynamic_motor_torques(design: Design, efforts: np.ndarray) -> np.ndarray:
+    """(6,) the peak dynamic motor torque of each drive [N·m].
+
+    ``efforts`` (N, 6): the total actuated efforts of a timed motion (inertia, gravity and
+    the process wrench; e.g. :attr:`pmwm_pin.screw.ScrewDynamics.total`). The study's
+    ``peak_motor_torque``.
+    """
+    return np.abs(motor_torques(design, efforts)).max(axis=0)

@@ -7,31 +7,49 @@ the axes are in mm, angles in degrees, forces in kN (labelled).
 from __future__ import annotations
 
 import io
+import math
 from pathlib import Path
 
 import numpy as np
 
 from .exceptions import FigureError
 from .files import figure_format, write_atomic
-from .task import DESIRED_HEIGHT, DESIRED_RADIUS
+from .task import DEFAULT_TASK
 from .workspace import CONSTRAINTS, Problem, candidate_box, evaluate, sections
 
-#: constraint families shown in one colour each, in legend order
-FAMILIES: tuple[tuple[str, str], ...] = (
+#: the groups of binding constraints the workspace figures colour, in legend order: (group,
+#: colour); a joint group's label gets its range from the design (:func:`binding_labels`)
+BINDING_GROUPS: tuple[tuple[str, str], ...] = (
     ("leg length (l_min)", "#1f77b4"),
     ("leg length (l_max)", "#6baed6"),
-    ("spherical joint ±25°", "#2ca02c"),
-    ("universal joint ±20°", "#98df8a"),
-    ("central U joint ±25°", "#ff7f0e"),
+    ("spherical joint", "#2ca02c"),
+    ("universal joint", "#98df8a"),
+    ("central U joint", "#ff7f0e"),
     ("central slide", "#ffbb78"),
     ("wrist joint", "#9467bd"),
     ("singularity", "#d62728"),
     ("self-collision", "#8c564b"),
 )
+_GROUP_RANGE = {"spherical joint": "spherical_range", "universal joint": "universal_range",
+                "central U joint": "central_u_range"}
 
 
-def family(constraint: str) -> int:
-    """Index in :data:`FAMILIES` of a constraint name of :data:`CONSTRAINTS`."""
+def _degrees(pair: tuple[float, float]) -> str:
+    """A joint range as a reader reads it: ±25° when symmetric, else [-20°, 25°]."""
+    lo, hi = (math.degrees(v) for v in pair)
+    if math.isclose(-lo, hi, rel_tol=1e-9):
+        return f"±{hi:.3g}°"
+    return f"[{lo:.3g}°, {hi:.3g}°]"
+
+
+def binding_labels(design) -> list[str]:
+    """The legend's label of each group of :data:`BINDING_GROUPS`, joint ranges of ``design``."""
+    return [f"{name} {_degrees(getattr(design, _GROUP_RANGE[name]))}" if name in _GROUP_RANGE
+            else name for name, _ in BINDING_GROUPS]
+
+
+def binding_group(constraint: str) -> int:
+    """Index in :data:`BINDING_GROUPS` of a constraint name of :data:`CONSTRAINTS`."""
     name, _, side = constraint.rpartition(" ")
     if constraint.endswith("singularity"):
         return 7
@@ -50,7 +68,7 @@ def family(constraint: str) -> int:
     return 6
 
 
-FAMILY_OF = np.array([family(c) for c in CONSTRAINTS])
+GROUP_OF = np.array([binding_group(c) for c in CONSTRAINTS])
 
 
 def empty_axes(fig) -> list[str]:
@@ -97,11 +115,11 @@ def _plane(ax, prob: Problem, pts: np.ndarray, u: np.ndarray, v: np.ndarray, sha
     from matplotlib.colors import ListedColormap
 
     ev = evaluate(prob, pts)
-    fam = FAMILY_OF[ev.binding].astype(float)
-    fam[~ev.feasible] = len(FAMILIES)  # infeasible
-    colors = [c for _, c in FAMILIES] + ["#eeeeee"]
+    fam = GROUP_OF[ev.binding].astype(float)
+    fam[~ev.feasible] = len(BINDING_GROUPS)  # infeasible
+    colors = [c for _, c in BINDING_GROUPS] + ["#eeeeee"]
     ax.pcolormesh(u * 1e3, v * 1e3, fam.reshape(shape), cmap=ListedColormap(colors),
-                  vmin=-0.5, vmax=len(FAMILIES) + 0.5, shading="nearest", rasterized=True)
+                  vmin=-0.5, vmax=len(BINDING_GROUPS) + 0.5, shading="nearest", rasterized=True)
     sing = ev.singular & ev.reachable  # singular points the joint ranges would allow
     if sing.any():
         ax.plot(pts[sing, coords[0]] * 1e3, pts[sing, coords[1]] * 1e3, "kx", ms=3)
@@ -112,8 +130,9 @@ def _plane(ax, prob: Problem, pts: np.ndarray, u: np.ndarray, v: np.ndarray, sha
 
 
 def workspace_figure(robot, path: str | Path, *, working_depth: float | None = None,
-                     spacing: float = 0.006, radius: float = DESIRED_RADIUS,
-                     height: float = DESIRED_HEIGHT, n_rays: int = 180,
+                     spacing: float = DEFAULT_TASK.figure_spacing,
+                     radius: float = DEFAULT_TASK.radius,
+                     height: float = DEFAULT_TASK.height, n_rays: int = 180,
                      meets: bool = True) -> Path:
     """Fig. 3-like figure: horizontal sections and a vertical section of the workspace.
 
@@ -172,11 +191,13 @@ def workspace_figure(robot, path: str | Path, *, working_depth: float | None = N
     ax.set_title("vertical section y0 = 0 (z0 points down, toward the work)", fontsize=10)
     lax = fig.add_subplot(grid[1, 3])
     lax.axis("off")
-    handles = [Patch(color=c, label=f"binds: {n}") for n, c in FAMILIES]
+    handles = [Patch(color=c, label=f"binds: {n}") for n, (_, c) in
+               zip(binding_labels(robot.design), BINDING_GROUPS, strict=True)]
     handles.append(Patch(color="#eeeeee", label="unreachable"))
     where = "working depth" if meets else "depth where it misses least"
     handles.append(plt.Line2D([], [], color="k", lw=1.8, ls="-" if meets else "--",
-                              label=f"desired cylinder ⌀600×400 at its {where}"))
+                              label=f"desired cylinder ⌀{2e3 * radius:.0f}×{1e3 * height:.0f} "
+                              f"at its {where}"))
     handles.append(plt.Line2D([], [], color="#d62728", ls="--", lw=1.4,
                               label="wrist singularity locus (θ5 = 0)"))
     handles.append(plt.Line2D([], [], color="k", marker=".", ls="", label="boundary by rays"))
@@ -299,15 +320,15 @@ def joints_figure(motion, path: str | Path, *, name: str = "") -> Path:
         for j, ls in zip(("ux", "uy"), ("-", "--"), strict=True):
             axes[1].plot(t, deg[:, COLUMN[f"leg{i}_{j}"]], ls, color=f"C{i - 1}",
                          label=f"leg{i}_{j}")
-    for ax, lim in ((axes[0], 25), (axes[1], 20)):
-        ax.axhline(lim, color="k", lw=0.8)
-        ax.axhline(-lim, color="k", lw=0.8)
+    design = motion.robot.design
+    for ax, pair in ((axes[0], design.spherical_range), (axes[1], design.universal_range),
+                     (axes[2], design.central_u_range)):
+        for limit in np.degrees(pair):
+            ax.axhline(limit, color="k", lw=0.8)
     axes[0].set_ylabel("spherical joints [°]")
     axes[1].set_ylabel("universal joints [°]")
     axes[2].plot(t, deg[:, COLUMN["central_ux"]], label="central_ux (θ1)")
     axes[2].plot(t, deg[:, COLUMN["central_uy"]], label="central_uy (θ2)")
-    axes[2].axhline(25, color="k", lw=0.8)
-    axes[2].axhline(-25, color="k", lw=0.8)
     axes[2].set_ylabel("central U joint [°]")
     twin = axes[2].twinx()
     twin.plot(t, motion.joints[:, COLUMN["central_slide"]] * 1e3, "k--",

@@ -43,15 +43,19 @@ def build_spec(design: Design, urdf_path: str | os.PathLike, srdf_xml: str):
     """The ``mujoco.MjSpec`` of the design (see the module doc)."""
     import mujoco
 
-    from .robot import Robot
+    from .model import PmwmModel
+    from .workspace import working_placement
 
     spec = mujoco.MjSpec.from_file(str(urdf_path))
     spec.compiler.fusestatic = False
     spec.compiler.discardvisual = True
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     spec.compiler.balanceinertia = False
-    robot = Robot(design, urdf_xml=Path(urdf_path).read_text(), srdf_xml=srdf_xml,
-                  mesh_dir=os.path.dirname(os.path.abspath(urdf_path)))
+    robot = PmwmModel(design, urdf_xml=Path(urdf_path).read_text(), srdf_xml=srdf_xml,
+                      mesh_dir=os.path.dirname(os.path.abspath(urdf_path)))
+    working = working_placement(robot)  # the key q0: the working placement, if any
+    if working is not None:
+        robot.q0 = working
     spec.option.gravity = robot.model.gravity.linear.copy()
     for a, b in LOOPS:
         spec.body(a).add_site(name=f"{a}_site")

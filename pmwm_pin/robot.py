@@ -25,7 +25,8 @@ from .position import ForwardBatch, ForwardResult, InverseBatch, InverseResult
 
 _REFERENCE = "reference q0 of the SRDF (legs at mid-stroke)"
 
-__all__ = ["ForwardBatch", "ForwardResult", "InverseBatch", "InverseResult", "Robot", "load"]
+__all__ = ["ForwardBatch", "ForwardResult", "InverseBatch", "InverseResult", "Robot", "load",
+           "load_bundle"]
 
 
 class Robot(PmwmModel):
@@ -158,3 +159,25 @@ def load(case_or_design: str | Design = "II", *, q0: str = "working") -> Robot:
     """
     design = case_or_design if isinstance(case_or_design, Design) else Design.case(case_or_design)
     return Robot(design, q0=q0)
+
+
+def load_bundle(folder, *, q0: str = "working") -> Robot:
+    """The :class:`Robot` of a bundle written by :func:`pmwm_pin.bundle.export` (moved or not).
+
+    The bundle is checked whole first (:func:`pmwm_pin.bundle.read_bundle`), then built.
+
+    Raises:
+        DescriptionError: naming the file and what is wrong with it; no other exception.
+    """
+    from .bundle import read_bundle
+    from .exceptions import DescriptionError, PmwmError
+
+    design, urdf_xml, srdf_xml, root = read_bundle(folder)
+    try:
+        return Robot(design, q0=q0, urdf_xml=urdf_xml, srdf_xml=srdf_xml, mesh_dir=str(root))
+    except PmwmError as exc:
+        raise DescriptionError(f"{root}: the bundle does not build a PMWM: {exc}") from None
+    except Exception as exc:  # Pinocchio's and urdfdom's own errors on a foreign description
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        raise DescriptionError(f"{root}: the bundle does not build a PMWM "
+                               f"({type(exc).__name__}: {first})") from None

@@ -16,17 +16,8 @@ import numpy as np
 
 from .exceptions import Unreachable
 from .kinematics import peak_abs_angles, platform_configurations
-from .statics import CentralAxisWrench
-from .task import (
-    DESIRED_HEIGHT,
-    DESIRED_RADIUS,
-    WORKING_FORCE,
-    helix,
-    helix_at,
-    helix_length,
-    working_rotation,
-    working_wrench,
-)
+from .statics import CentralAxisWrench, actuator_efforts_at, central_axis_wrench_at
+from .task import DEFAULT_TASK, helix, helix_at, helix_length, working_rotation, working_wrench
 from .validation import MAX_FEED, MAX_FORCE, finite_result, real
 
 
@@ -56,7 +47,7 @@ class ScrewMotion:
     @functools.cached_property
     def central(self) -> CentralAxisWrench:
         """The wrench the central axis applies to the platform along the path."""
-        return self.robot.central_axis_wrench(self.q, self.wrench)
+        return central_axis_wrench_at(self.robot, self.q, self.wrench)
 
     @property
     def peak_leg_force(self) -> float:
@@ -89,9 +80,10 @@ def _require_reachable(robot, joints: np.ndarray, where) -> None:
         raise Unreachable(robot.violations(joints[k]), where(k))
 
 
-def screw_motion(robot, depth: float, *, force: float = WORKING_FORCE,
-                 radius: float = DESIRED_RADIUS, height: float = DESIRED_HEIGHT,
-                 turns: float = 2.0, samples: int = 401) -> ScrewMotion:
+def screw_motion(robot, depth: float, *, force: float = DEFAULT_TASK.force,
+                 radius: float = DEFAULT_TASK.radius, height: float = DEFAULT_TASK.height,
+                 turns: float = DEFAULT_TASK.turns,
+                 samples: int = DEFAULT_TASK.samples) -> ScrewMotion:
     """The screw motion at centre depth ``depth`` [m] under a push ``force`` [N] along z6.
 
     Raises:
@@ -105,7 +97,7 @@ def screw_motion(robot, depth: float, *, force: float = WORKING_FORCE,
     _require_reachable(robot, joints,
                        lambda k: f"screw motion sample {k} at O3 = {np.round(pts[k], 4).tolist()}")
     w = working_wrench(rot, force)
-    return ScrewMotion(pts, q, joints, w, robot.actuator_efforts(q, w), robot)
+    return ScrewMotion(pts, q, joints, w, actuator_efforts_at(robot, q, w), robot)
 
 
 # ---------------------------------------------------------------------------- dynamics
@@ -116,8 +108,9 @@ class HelixTrajectory:
     closed-form inverse kinematics along the helix run at ``feed`` [m/s] (error ~ step⁴).
     """
 
-    def __init__(self, robot, depth: float, feed: float, *, radius: float = DESIRED_RADIUS,
-                 height: float = DESIRED_HEIGHT, turns: float = 2.0, step: float = 1e-3):
+    def __init__(self, robot, depth: float, feed: float, *,
+                 radius: float = DEFAULT_TASK.radius, height: float = DEFAULT_TASK.height,
+                 turns: float = DEFAULT_TASK.turns, step: float = 1e-3):
         self.robot, self.depth, self.feed, self.step = robot, depth, feed, step
         self.shape = {"radius": radius, "height": height, "turns": turns}
         self.rotation = working_rotation()
@@ -211,9 +204,11 @@ class ScrewDynamics:
                 "process": self.process}
 
 
-def screw_dynamics(robot, depth: float, *, feed: float = 0.1, force: float = WORKING_FORCE,
-                   payload=None, samples: int = 201, radius: float = DESIRED_RADIUS,
-                   height: float = DESIRED_HEIGHT, turns: float = 2.0,
+def screw_dynamics(robot, depth: float, *, feed: float = DEFAULT_TASK.feed,
+                   force: float = DEFAULT_TASK.force, payload=None,
+                   samples: int = DEFAULT_TASK.dynamics_samples,
+                   radius: float = DEFAULT_TASK.radius,
+                   height: float = DEFAULT_TASK.height, turns: float = DEFAULT_TASK.turns,
                    step: float = 1e-3, progress: bool = False) -> ScrewDynamics:
     """Inverse dynamics of the screw motion at ``feed`` [m/s] (see :class:`ScrewDynamics`).
 

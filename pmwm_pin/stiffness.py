@@ -31,7 +31,7 @@ import numpy as np
 from .jacobian import chains
 from .kinematics import COLUMN, Geometry
 from .statics import effort_matrix
-from .task import DESIRED_HEIGHT, DESIRED_RADIUS
+from .task import DEFAULT_TASK
 
 
 @dataclass(frozen=True)
@@ -227,8 +227,9 @@ class StiffnessMap:
 
 
 def stiffness_map(robot, depth: float, *, materials: Materials | None = None,
-                  wrench: np.ndarray | None = None, radius: float = DESIRED_RADIUS,
-                  height: float = DESIRED_HEIGHT, spacing: float = 0.05) -> StiffnessMap:
+                  wrench: np.ndarray | None = None, radius: float = DEFAULT_TASK.radius,
+                  height: float = DEFAULT_TASK.height,
+                  spacing: float = DEFAULT_TASK.stiffness_spacing) -> StiffnessMap:
     """Deflection and smallest stiffness over the desired cylinder.
 
     Under ``wrench`` (default: the 10 kN working push), on a grid of the cylinder (every

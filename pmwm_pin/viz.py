@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .task import DESIRED_HEIGHT, DESIRED_RADIUS
+from . import collision
+from .task import DEFAULT_TASK
 
 ROOT = "pmwm"
 
@@ -87,7 +88,9 @@ class Viewer:
                              colour: Sequence[float] = (1.0, 0.0, 1.0, 1.0)) -> list:
         """Colour the bodies that collide at ``q`` (default: the shown one); returns the pairs."""
         q = self.q if q is None else np.asarray(q, float)
-        contacts = self.robot.contacts(q)
+        r = self.robot
+        contacts = collision.contacts(r.model, r.data, r.collision_model, r.collision_data,
+                                      r.check_q(q))
         links = {c.link1 for c in contacts} | {c.link2 for c in contacts}
         for node, frame in self._visual_nodes():
             if self.robot.model.frames[frame].name in links:
@@ -107,8 +110,8 @@ class Viewer:
                 node.set_object(g.triad(scale if side == "leg" else 1.5 * scale))
                 node.set_transform(data.oMf[model.getFrameId(name)].homogeneous)
 
-    def show_cylinder(self, depth: float, *, radius: float = DESIRED_RADIUS,
-                      height: float = DESIRED_HEIGHT,
+    def show_cylinder(self, depth: float, *, radius: float = DEFAULT_TASK.radius,
+                      height: float = DEFAULT_TASK.height,
                       colour: Sequence[float] = (0.1, 0.1, 0.1), opacity: float = 0.25) -> None:
         """The desired cylinder (axis z0) centred at depth ``depth`` [m]."""
         import meshcat.geometry as g
@@ -137,14 +140,14 @@ class Viewer:
         ``"singularity"`` (the smaller scaled σ_min, dark red small to yellow large).
         """
         from .exceptions import InvalidInput
-        from .figures import FAMILIES, FAMILY_OF
+        from .figures import BINDING_GROUPS, GROUP_OF
 
         feasible = sweep.feasible
         pts = sweep.points[feasible]
         ev = sweep.evaluation
         if colour_by == "binding":
-            palette = np.array([_hex_to_rgb(c) for _, c in FAMILIES])
-            colours = palette[FAMILY_OF[ev.binding[feasible]]]
+            palette = np.array([_hex_to_rgb(c) for _, c in BINDING_GROUPS])
+            colours = palette[GROUP_OF[ev.binding[feasible]]]
         elif colour_by == "singularity":
             s = np.minimum(ev.sigma_parallel, ev.sigma_wrist)[feasible]
             t = np.clip(s / max(float(s.max(initial=0.0)), 1e-12), 0, 1)[:, None]

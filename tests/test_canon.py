@@ -13,6 +13,7 @@ import pytest
 import pmwm_pin
 from pmwm_pin import nc
 from pmwm_pin.nc.interpreter import Call, find_rs274, parse_calls
+from pmwm_pin.task import Task
 
 
 def _path(tmp_path, text: str | bytes, **kwargs):
@@ -70,7 +71,7 @@ def test_dwells_count_in_both_times(tmp_path, rs274, robots, text, dwell):
     assert abs(path.dwell.sum() - dwell) < 1e-9
     moving = np.sum(path.lengths / np.where(path.rapid, 0.5, path.speed))
     assert abs(path.programmed_time(0.5) - dwell - moving) < 1e-9
-    res = nc.analyse(robots["II"], path, collision=False)
+    res = nc.analyse(robots["II"], path, task=Task(collision=False))
     assert res.cycle_time >= res.programmed_time - 1e-9
     assert np.all(np.diff(res.times) >= -1e-12) and res.times[-1] <= res.cycle_time + 1e-9
 
@@ -315,7 +316,7 @@ def test_the_origin_is_along_the_unturned_part_frame(robots, tmp_path):
     r0p = nc.analysis.workpiece_rotation(robot.design)
     home = robot.tool_placement(robot.q0).translation
     origin = np.array([0.01, 0.02, 0.0])
-    res = nc.analyse(robot, path, origin=origin, rotate=np.pi / 2, collision=False)
+    res = nc.analyse(robot, path, origin=origin, rotate=np.pi / 2, task=Task(collision=False))
     assert np.abs(res.positions[0] - (home + r0p @ origin)).max() < 1e-12
     turned = nc.analysis.workpiece_rotation(robot.design, np.pi / 2)
     assert np.abs(res.positions[-1] - (home + r0p @ origin + turned @ path.points[-1])).max() \

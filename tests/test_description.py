@@ -144,3 +144,12 @@ def test_srdf_names_existing_links_and_reference_states(case):
                                           "wrist_roll": 0.0, "wrist_pitch": math.pi / 4,
                                           "tool_roll": 0.0})
     assert states["home"]["wrist_pitch"] == 0.0
+
+
+def test_the_xacro_declares_the_designs_arguments_and_no_other():
+    """A design parameter is a xacro argument of the same name (ranges as _lower/_upper)."""
+    import re
+
+    declared = set(re.findall(r'<xacro:arg\s+name="([^"]+)"', Path(URDF_XACRO).read_text()))
+    declared -= {"mesh_dir"}  # where the meshes are: not a design parameter
+    assert declared == set(Design.case("II").xacro_args())

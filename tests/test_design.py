@@ -172,3 +172,31 @@ def test_every_parameter_describes_itself_and_the_flags_say_it():
     assert "[m/s²]" in flags["--leg-accel-limit"] and "[rad/s²]" in flags["--wrist-accel-limit"]
     for f in params:
         assert f.metadata["help"] in flags["--" + f.name.replace("_", "-")]
+
+
+def test_every_surface_of_a_parameter_derives_from_its_description():
+    """Flags, help, the search space and the JSON read the fields' metadata, nothing else."""
+    from dataclasses import fields
+
+    from pmwm_pin import optimize as opt
+    from pmwm_pin.cli.parser import build_parser
+    from pmwm_pin.design import limits_of, searchable, unit_of
+
+    names = [f.name for f in fields(Design) if f.name != "name"]
+    flags = {a.dest: a for a in build_parser().commands["urdf"].flags
+             if a.dest.startswith("design_")}
+    assert sorted(flags) == sorted(f"design_{n}" for n in names)
+    for n in names:
+        unit = unit_of(n)
+        assert (f"[{unit}]" in flags[f"design_{n}"].help) == (unit != "1"), n
+    assert list(Design().as_json()) == names
+    searched = searchable()
+    assert opt.PARAMETERS == tuple(searched)
+    assert opt.UNITS == {k: u for k, (u, _) in searched.items()}
+    assert opt.DEFAULT_BOUNDS == {k: b for k, (_, b) in searched.items()}
+    assert "spherical_limit" in searched and unit_of("spherical_range") == "rad"
+    for n in names:  # a value beyond a parameter's limits is refused, naming it
+        lo, hi = limits_of(n)
+        value = (lo - 1.0, hi) if n.endswith("_range") else hi * 2 + 1
+        with pytest.raises(InvalidDesign, match=rf"^design parameter {n}="):
+            Design.case("II", **{n: value})

@@ -24,6 +24,7 @@ from hypothesis import strategies as st
 
 import pmwm_pin
 from pmwm_pin import nc
+from pmwm_pin.task import Task
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -154,7 +155,7 @@ def test_a_tool_axis_is_used_as_given_even_opposite(in_tmp):
         M.write_input(in_tmp / "p.csv", "x,y,z,i,j,k\n" + "".join(
             f"{x},0,0,{ijk[0]},{ijk[1]},{ijk[2]}\n" for x in (0, 1)))
         path = nc.from_csv(in_tmp / "p.csv")
-        res = nc.analyse(robot, path, collision=False)
+        res = nc.analyse(robot, path, task=Task(collision=False))
         r0p = nc.analysis.workpiece_rotation(robot.design)
         want = -np.asarray(ijk, float) / np.linalg.norm(ijk)
         assert np.abs(res.rotations[:, :, 2] - want @ r0p.T).max() < 1e-12

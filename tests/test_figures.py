@@ -12,7 +12,7 @@ def test_workspace_figure_shows_the_families(robots, tmp_path):
     img = mpimg.imread(path)
     assert img.shape[0] > 500 and img.shape[1] > 1000
     rgb = (img[..., :3] * 255).round().astype(int)
-    colours = {tuple(int(c[i:i + 2], 16) for i in (1, 3, 5)) for _, c in figures.FAMILIES}
+    colours = {tuple(int(c[i:i + 2], 16) for i in (1, 3, 5)) for _, c in figures.BINDING_GROUPS}
     present = {c for c in colours if (np.abs(rgb - c).sum(axis=2) < 6).sum() > 200}
     assert len(present) >= 4  # several binding families are drawn in their colours
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig3.png"]
@@ -25,4 +25,4 @@ def test_workspace_figure_shows_the_families(robots, tmp_path):
                                            ("self-collision", 8)])
 def test_families(name, fam):
     assert name in workspace.CONSTRAINTS
-    assert figures.family(name) == fam
+    assert figures.binding_group(name) == fam

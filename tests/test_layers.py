@@ -83,6 +83,13 @@ def test_each_unit_imports_only_the_rows_above_it():
     assert not upward, upward
 
 
+def test_the_robot_facade_is_used_at_the_top_alone():
+    """The library computes on the core model; only the CLI and the loaders build a Robot."""
+    top = {"pmwm_pin", "pmwm_pin.robot", "pmwm_pin.registry"}
+    users = {name for name, targets in _graph().items() if "pmwm_pin.robot" in targets}
+    assert {u for u in users if u not in top and not u.startswith("pmwm_pin.cli")} == set()
+
+
 def test_no_modules_import_each_other_in_a_cycle():
     graph = _graph()
     seen: dict[str, int] = {}  # 1 on the path, 2 done

@@ -18,14 +18,15 @@ from pmwm_pin import InvalidInput
 from pmwm_pin import optimize as opt
 from pmwm_pin.cli import main
 from pmwm_pin.design import Design
+from pmwm_pin.task import Task
 
-FAST = opt.EvaluationSettings(resolution=0.005, scan_step=0.02, collision=False, samples=41,
+FAST = Task(resolution=0.005, scan_step=0.02, collision=False, samples=41,
                               stiffness_spacing=0.1)
 
 
 def config(**kw):
     base = {"method": "nsga2", "evaluations": 20, "population": 8, "seed": 3,
-            "settings": FAST}
+            "task": FAST}
     return opt.SearchConfig(**{**base, **kw})
 
 
@@ -51,8 +52,8 @@ def test_the_fast_evaluation_equals_the_reference_one():
                                                      "stroke": 0.8})]
     statuses = set()
     for cid, params in cands:
-        fast = opt.evaluate_candidate(cid, params, cfg.base, cfg.settings)
-        ref = opt.evaluate_candidate(cid, params, cfg.base, cfg.settings, reference=True)
+        fast = opt.evaluate_candidate(cid, params, cfg.base, cfg.task)
+        ref = opt.evaluate_candidate(cid, params, cfg.base, cfg.task, reference=True)
         assert fast.keys() == ref.keys() and fast["status"] == ref["status"], (fast, ref)
         statuses.add(fast["status"])
         assert fast["reason"] == ref["reason"]
@@ -106,7 +107,7 @@ def test_the_motor_torque_is_the_drive_trains_of_the_peak_effort():
 
 
 def test_a_failing_design_is_recorded_with_its_reason(tmp_path):
-    cfg = opt.SearchConfig(method="lhs", evaluations=3, seed=1, settings=FAST,
+    cfg = opt.SearchConfig(method="lhs", evaluations=3, seed=1, task=FAST,
                            bounds={"r_B": (0.3, 0.35), "r_P": (0.4, 0.5)})
     res = opt.search(cfg, tmp_path / "r.jsonl", opt.serial_runner(cfg))
     assert res.best is None and len(res.failures) == 3 and res.front == []
@@ -282,7 +283,7 @@ def test_the_hypervolume_against_a_grid_count():
 
 
 def test_nsga2_beats_the_latin_hypercube_at_an_equal_budget(tmp_path):
-    budget = {"evaluations": 120, "population": 20, "seed": 0, "settings": FAST,
+    budget = {"evaluations": 120, "population": 20, "seed": 0, "task": FAST,
               "parameters": opt.PARAMETERS}
     results = {}
     for method in ("nsga2", "lhs"):
@@ -450,7 +451,7 @@ def test_a_zero_hypervolume_says_which_reference_point_no_design_beats(tmp_path,
     summary = json.loads((tmp_path / "b" / "summary.json").read_text())
     assert summary["hypervolume"]["final"] == 0.0
     assert ("(no design beats the reference point on every objective: margin 0.0 mm, peak "
-            "leg force 1.00 kN, deflection 10.000 mm, peak motor torque 50.00 N·m; "
+            "leg force 1.00 kN, deflection 10.000 mm, peak static motor torque 50.00 N·m; "
             "--reference moves it)") in out
 
 

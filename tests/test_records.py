@@ -14,6 +14,7 @@ from pathlib import Path
 from pmwm_pin import optimize as opt
 from pmwm_pin.cli import main
 from pmwm_pin.study import StudyConfig, run_study
+from pmwm_pin.task import Task
 
 BEFORE = Path(__file__).parent / "data" / "records-0.3.0"
 QUICK = {"samples": 61, "resolution": 0.004, "sweep_spacing": 0.06, "figure_spacing": 0.03}
@@ -74,10 +75,10 @@ def test_the_machining_records_keep_their_fields(tmp_path, rs274, monkeypatch):
 
 
 def test_the_search_records_keep_their_fields(tmp_path):
-    settings = opt.EvaluationSettings(resolution=0.005, scan_step=0.02, collision=False,
+    settings = Task(resolution=0.005, scan_step=0.02, collision=False,
                                       samples=41, stiffness_spacing=0.1)
     cfg = opt.SearchConfig(method="nsga2", evaluations=12, population=6, seed=3,
-                           settings=settings)
+                           task=settings)
     path = tmp_path / "results.jsonl"
     opt.search(cfg, path, opt.serial_runner(cfg))
     old = [json.loads(line) for line in (BEFORE / "optimize_results.jsonl").open()]

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from pmwm_pin import InvalidInput, SingularConfiguration, statics
 from pmwm_pin.kinematics import ACTUATED_COLUMNS
-from pmwm_pin.task import WORKING_FORCE, working_wrench
+from pmwm_pin.task import DEFAULT_TASK, working_wrench
 
 SETTINGS = settings(max_examples=30, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -46,7 +46,7 @@ def test_working_load_efforts_equal_the_pinocchio_equilibrium(robots, configurat
     robot = robots[case]
     for q in [robot.q0, *configurations[case]]:
         w = working_wrench(robot.tool_placement(q).rotation)
-        assert np.linalg.norm(w[:3]) == pytest.approx(WORKING_FORCE)
+        assert np.linalg.norm(w[:3]) == pytest.approx(DEFAULT_TASK.force)
         tau = robot.actuator_efforts(q, w)
         eq = robot.equilibrium(q, w)
         assert np.abs(eq.efforts - tau).max() <= 1e-9 * np.abs(tau).max()
@@ -55,8 +55,8 @@ def test_working_load_efforts_equal_the_pinocchio_equilibrium(robots, configurat
         cw = robot.central_axis_wrench(q, w)
         assert np.allclose(cw.leg_forces[0], tau[:3], rtol=1e-9, atol=1e-6)
         got = np.concatenate([cw.force[0], cw.moment[0]])
-        assert np.allclose(got, eq.central_wrench, atol=1e-8 * WORKING_FORCE)
-        assert abs(cw.force[0, 2]) < 1e-8 * WORKING_FORCE  # the slide is passive
+        assert np.allclose(got, eq.central_wrench, atol=1e-8 * DEFAULT_TASK.force)
+        assert abs(cw.force[0, 2]) < 1e-8 * DEFAULT_TASK.force  # the slide is passive
 
 
 def test_a_push_along_the_axis_is_shared_by_the_legs(robots, case):

@@ -27,7 +27,8 @@ def study(tmp_path_factory):
 
 def test_summary_has_the_documented_shape(study):
     _, _, s = study
-    assert set(s) == {"cases", "comparison"}
+    assert set(s) == {"cases", "comparison", "task"}
+    assert s["task"] == StudyConfig.from_mapping(QUICK).task.as_json()
     assert list(s["cases"]) == ["I", "II", "III"]
     for name, c in s["cases"].items():
         assert isinstance(c["design"], dict) and c["design"]["r_B"] > 0
@@ -155,10 +156,10 @@ def test_config_files(tmp_path):
     cfg = StudyConfig.from_file(toml, output=str(tmp_path / "o"))
     assert list(cfg.designs) == ["II", "wide"]
     assert cfg.designs["wide"].r_B == 0.55 and cfg.designs["wide"].l_min == 1.2
-    assert cfg.force == 5000.0 and cfg.samples == 11 and cfg.output == tmp_path / "o"
+    assert cfg.task.force == 5000.0 and cfg.task.samples == 11 and cfg.output == tmp_path / "o"
     yml = tmp_path / "s.yaml"
     yml.write_text("cases: [I]\nturns: 3\n")
-    assert StudyConfig.from_file(yml).turns == 3
+    assert StudyConfig.from_file(yml).task.turns == 3
     bad = tmp_path / "b.toml"
     bad.write_text("forse = 3\n")
     with pytest.raises(InvalidInput, match="forse"):

@@ -20,6 +20,7 @@ from pmwm_pin.dynamics import complete_motion, inverse_dynamics
 from pmwm_pin.kinematics import ACTUATED_COLUMNS
 from pmwm_pin.nc.analysis import process_wrenches
 from pmwm_pin.nc.interpreter import Call
+from pmwm_pin.task import Task
 
 
 def limits(robot):
@@ -60,7 +61,7 @@ def test_a_short_move_takes_its_programmed_time_plus_its_ramps(robots):
     robot = robots["II"]
     path = calls_path([Call("SET_FEED_RATE", ("600",), 1, None),
                        Call("STRAIGHT_FEED", ("5", "0", "0"), 2, None)])
-    res = nc.analyse(robot, path, collision=False)
+    res = nc.analyse(robot, path, task=Task(collision=False))
     feed = 0.01
     _, acc, _ = limits(robot)
     slope = []
@@ -84,13 +85,13 @@ def test_a_sharp_corner_is_an_exact_stop_and_a_tangent_arc_is_not(robots):
     f = Call("SET_FEED_RATE", ("3000",), 1, None)
     corner = calls_path([f, Call("STRAIGHT_FEED", ("10", "0", "0"), 2, None),
                          Call("STRAIGHT_FEED", ("10", "10", "0"), 3, None)])
-    res = nc.analyse(robot, corner, collision=False)
+    res = nc.analyse(robot, corner, task=Task(collision=False))
     at = res.times[np.flatnonzero(corner.line == 2)[-1]]
     assert res.law.state(np.array([at]))[1][0] == pytest.approx(0.0, abs=1e-9)
     # a line into the arc it is tangent to (centre (10, 5): the arc starts along +x)
     tangent = calls_path([f, Call("STRAIGHT_FEED", ("10", "0", "0"), 2, None),
                           Call("ARC_FEED", ("15", "5", "10", "5", "1", "0"), 3, None)])
-    res = nc.analyse(robot, tangent, collision=False)
+    res = nc.analyse(robot, tangent, task=Task(collision=False))
     at = res.times[np.flatnonzero(tangent.line == 2)[-1]]
     assert res.law.state(np.array([at]))[1][0] == pytest.approx(0.05, rel=0.01)
     assert_law_keeps_limits(robot, res)
@@ -109,7 +110,7 @@ def test_trajectory_csv_keeps_every_limit_at_10_ms(tmp_path, robots):
              Call("SET_FEED_RATE", ("30000",), 6, None),
              Call("STRAIGHT_FEED", ("-40", "10", "-2"), 7, None),
              Call("STRAIGHT_TRAVERSE", ("-40", "10", "20"), 8, None)]
-    res = nc.analyse(robot, calls_path(moves), collision=False)
+    res = nc.analyse(robot, calls_path(moves), task=Task(collision=False))
     nc.write_results(res, tmp_path / "out")
     rows = np.loadtxt(tmp_path / "out" / "trajectory.csv", delimiter=",", skiprows=1)
     t = np.arange(0.0, rows[-1, 0], 0.01)
@@ -141,7 +142,7 @@ def test_the_efforts_stay_within_their_limits_by_the_exact_dynamics(robots):
              Call("STRAIGHT_FEED", ("30", "0", "0"), 2, None),
              Call("ARC_FEED", ("-30", "0", "0", "0", "1", "0"), 3, None)]
     wrench = (0.0, 0.0, 14_500.0, 0.0, 0.0, 0.0)
-    res = nc.analyse(robot, calls_path(moves), wrench=wrench, collision=False)
+    res = nc.analyse(robot, calls_path(moves), wrench=wrench, task=Task(collision=False))
     assert res.reachable
     law = res.law
     t = np.linspace(0.0, law.duration, 300)
@@ -164,7 +165,7 @@ def test_a_slow_run_names_the_effort_that_holds_it(robots):
     moves = [Call("SET_FEED_RATE", ("60000",), 1, None),
              Call("STRAIGHT_FEED", ("40", "0", "0"), 2, None)]
     res = nc.analyse(robot, calls_path(moves), wrench=(0, 0, 15_000.0, 0, 0, 0),
-                     collision=False)
+                     task=Task(collision=False))
     assert res.reachable and res.slow_runs
     assert res.slow_runs[0]["cause"].endswith("effort")
     assert_law_keeps_limits(robot, res)
@@ -210,7 +211,7 @@ def programs(draw):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(programs())
 def test_random_programs_keep_every_limit_and_never_beat_the_programmed_time(robots, calls):
-    res = nc.analyse(robots["II"], calls_path(calls), collision=False)
+    res = nc.analyse(robots["II"], calls_path(calls), task=Task(collision=False))
     assert res.reachable, res.failures  # 25 mm about program zero: inside the workspace
     assert res.cycle_time >= res.programmed_time * (1 - 1e-12)
     if res.law is not None:  # None: no motion at all (only dwells, or zero-length moves)

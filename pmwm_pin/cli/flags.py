@@ -8,10 +8,11 @@ private attributes.
 from __future__ import annotations
 
 import argparse
-from dataclasses import fields
+from dataclasses import fields, replace
 
 from ..design import CASES, Design
 from ..exceptions import UsageError
+from ..task import DEFAULT_TASK, Task, task_fields
 from ..validation import real
 
 
@@ -79,6 +80,35 @@ def design_parent() -> argparse.ArgumentParser:
             g.add_argument(flag, dest=f"design_{f.name}", type=float, metavar="X", default=None,
                            help=f"{what}; default from --case (II: {value:.6g})")
     return p
+
+
+def task_parent(command: str) -> argparse.ArgumentParser:
+    """The task settings ``command`` takes as flags (``parents=``), from :class:`Task` itself.
+
+    Each flag is the setting's name with dashes, its help the setting's text, unit and
+    default; a switch that is on by default is turned off by ``--no-<name>``.
+    """
+    p = Parser(add_help=False)
+    g = p.add_argument_group("task and analysis settings (SI)")
+    for f in task_fields(command):
+        flag, default = f.name.replace("_", "-"), getattr(DEFAULT_TASK, f.name)
+        unit = f.metadata["unit"]
+        what = f"{f.metadata['help']} [{unit}]" if unit not in ("1", "") else f.metadata["help"]
+        if f.metadata["bounds"] is None:
+            g.add_argument(f"--no-{flag}", dest=f"task_{f.name}", action="store_false",
+                           default=None, help=f"do not {what} (default: done)")
+        else:
+            kind = int if f.type == "int" else float
+            g.add_argument(f"--{flag}", dest=f"task_{f.name}", type=kind, metavar="X",
+                           default=None, help=f"{what}; default {default:g}")
+    return p
+
+
+def task_from(args: argparse.Namespace, base: Task = DEFAULT_TASK) -> Task:
+    """``base`` with the task flags given applied (each checked, named by its setting)."""
+    given = {k[len("task_"):]: v for k, v in vars(args).items()
+             if k.startswith("task_") and v is not None}
+    return replace(base, **given)
 
 
 def json_parent() -> argparse.ArgumentParser:

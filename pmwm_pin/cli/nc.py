@@ -8,8 +8,9 @@ import math
 import numpy as np
 
 from ..exceptions import InvalidInput
-from ..validation import MAX_FEED, MAX_FORCE
-from .flags import bounded, design_from
+from ..task import Task
+from ..validation import MAX_FORCE
+from .flags import bounded, design_from, task_from
 
 
 def nc(args: argparse.Namespace) -> int:
@@ -21,18 +22,18 @@ def nc(args: argparse.Namespace) -> int:
     from ..robot import load
 
     tol = bounded("--tolerance", args.tolerance, 0.0, 10.0, lo_open=True) * 1e-3
-    rapid = bounded("--rapid", args.rapid, 0.0, MAX_FEED, lo_open=True)
+    task = task_from(args)
     origin = np.array([bounded("--origin", v, -1e4, 1e4) for v in args.origin]) * 1e-3
     rotate = math.radians(bounded("--rotate", args.rotate, -360.0, 360.0))
-    wrench = [bounded("--wrench", v, -MAX_FORCE, MAX_FORCE) for v in args.wrench]
+    wrench = None if args.wrench is None else \
+        [bounded("--wrench", v, -MAX_FORCE, MAX_FORCE) for v in args.wrench]
     check_output_folder(args.output, "nc", replace=True)
     robot = load(design_from(args))
     path = machining.load_path(args.program, tolerance=tol, tool_table=args.tool_table,
                                subroutine_path=args.subroutine_path)  # bad input: one line
     steps = len(machining.analysis.STEPS) + 1  # the analysis, the results
     with tqdm(total=steps, desc="nc", unit="step", leave=False, disable=args.quiet) as bar:
-        res = machining.analyse(robot, path, origin=origin, rotate=rotate,
-                                rapid_speed=rapid, collision=not args.no_collision,
+        res = machining.analyse(robot, path, origin=origin, rotate=rotate, task=task,
                                 wrench=wrench, bar=bar)
         bar.set_postfix_str("results")
         folder = machining.write_results(res, args.output, figures=args.figures)
@@ -54,7 +55,7 @@ def program_motion(robot, program: str, frames: int):
     """Closed configurations (≤ ``frames``, evenly in time) and the TCP path of a program."""
     from .. import nc as machining
 
-    res = machining.analyse(robot, machining.load_path(program), collision=False)
+    res = machining.analyse(robot, machining.load_path(program), task=Task(collision=False))
     if not res.reachable:
         first = machining.results.failure_lines(res)[0]
         raise InvalidInput(program, f"the robot cannot run it ({first}); see pmwm nc")

@@ -8,7 +8,7 @@ import sys
 
 from ..exceptions import InvalidInput
 from ..validation import MAX_FORCE, integer
-from .flags import bounded, design_from
+from .flags import bounded, design_from, task_from
 
 
 def _search_config(args: argparse.Namespace):
@@ -45,6 +45,7 @@ def _search_config(args: argparse.Namespace):
         reference[key] = bounded(f"--reference {key}", number, -MAX_FORCE, MAX_FORCE)
     return opt.SearchConfig(
         method=args.method, parameters=tuple(names), bounds=bounds, base=design_from(args),
+        task=task_from(args),
         objective=args.objective, reference=reference, seed=integer("--seed", args.seed, 0,
                                                                     2**32 - 1),
         evaluations=integer("--evaluations", args.evaluations, 1, 10_000_000),
@@ -129,4 +130,5 @@ def optimize(args: argparse.Namespace) -> int:
 def _objectives_text(o) -> str:
     """The four objectives of a design or point, in the units people read."""
     return (f"margin {o['margin'] * 1e3:.1f} mm, peak leg force {o['force'] / 1e3:.2f} kN, "
-            f"deflection {o['deflection'] * 1e3:.3f} mm, peak motor torque {o['torque']:.2f} N·m")
+            f"deflection {o['deflection'] * 1e3:.3f} mm, "
+            f"peak static motor torque {o['torque']:.2f} N·m")

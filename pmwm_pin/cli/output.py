@@ -50,19 +50,20 @@ def singularity_note(robot, q) -> dict:
 
     The threshold is the workspace's, on the scaled σ_min.
     """
-    from ..workspace import SIGMA_THRESHOLD
+    from ..task import DEFAULT_TASK
 
     sing = robot.singularity(q)
-    note = {"threshold": SIGMA_THRESHOLD,
+    note = {"threshold": DEFAULT_TASK.sigma_threshold,
             "sigma_min_serial": float(sing.sigma_min_serial),
             "sigma_min_parallel": float(sing.sigma_min_parallel),
-            "serial": bool(sing.sigma_min_serial < SIGMA_THRESHOLD),
-            "parallel": bool(sing.sigma_min_parallel < SIGMA_THRESHOLD)}
+            "serial": bool(sing.sigma_min_serial < DEFAULT_TASK.sigma_threshold),
+            "parallel": bool(sing.sigma_min_parallel < DEFAULT_TASK.sigma_threshold)}
     for kind, what in (("serial", "wrist_pitch near 0: θ4 and θ6 act about one axis"),
                        ("parallel", "the legs do not hold the platform")):
         if note[kind]:
             print(f"pmwm: warning: {kind} singularity ({what}); scaled σ_min "
-                  f"{note[f'sigma_min_{kind}']:.3g} < {SIGMA_THRESHOLD}", file=sys.stderr)
+                  f"{note[f'sigma_min_{kind}']:.3g} < {DEFAULT_TASK.sigma_threshold}",
+                  file=sys.stderr)
     return note
 
 

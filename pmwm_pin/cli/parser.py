@@ -14,9 +14,10 @@ from ..optimize.space import (
     REFERENCE_POINT,
     UNITS,
 )
+from ..task import DEFAULT_TASK
 from ..validation import MAX_FEED, MAX_FORCE
 from . import dynamics, export, fk, ik, nc, optimize, study, urdf, view, workspace
-from .flags import Parser, design_parent, json_parent
+from .flags import Parser, design_parent, json_parent, task_parent
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -54,8 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("workspace", help="workspace, singularities, collisions and the "
                        "desired-workspace test (Fig. 3)", parents=[design, js])
-    p.add_argument("--spacing", type=float, default=0.02, help="dense sweep grid [m]; "
-                   "default 0.02")
+    p.add_argument("--spacing", type=float, default=DEFAULT_TASK.sweep_spacing,
+                   help=f"dense sweep grid [m]; default {DEFAULT_TASK.sweep_spacing:g}")
     p.add_argument("--no-collision", action="store_true", help="skip the coal checks "
                    "(default: checked)")
     p.add_argument("--plot", help="write the Fig. 3-like figure here (.png, .pdf or .svg); "
@@ -64,23 +65,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("dynamics", help="inverse dynamics of the screw motion at a feed rate",
                        parents=[design, js])
-    p.add_argument("--feed", type=float, default=0.1, help="speed of O3 along the path [m/s]; "
-                   f"default 0.1, at most {MAX_FEED:g}")
-    p.add_argument("--force", type=float, default=10_000.0, help="process push [N]; default "
-                   f"10000, |force| at most {MAX_FORCE:g}")
+    p.add_argument("--feed", type=float, default=DEFAULT_TASK.feed, help="speed of O3 along "
+                   f"the path [m/s]; default {DEFAULT_TASK.feed:g}, at most {MAX_FEED:g}")
+    p.add_argument("--force", type=float, default=DEFAULT_TASK.force, help="process push [N]; "
+                   f"default {DEFAULT_TASK.force:g}, |force| at most {MAX_FORCE:g}")
     p.add_argument("--payload", type=float, help="payload mass on the tool [kg]; default: none")
     p.add_argument("--payload-com", type=float, nargs=3, default=(0.0, 0.0, 0.0),
                    metavar=("X", "Y", "Z"), help="payload centre of mass in the tool frame "
                    "[m]; default 0 0 0")
-    p.add_argument("--samples", type=int, default=201, help="samples along the path; "
-                   "default 201")
+    p.add_argument("--samples", type=int, default=DEFAULT_TASK.dynamics_samples,
+                   help=f"samples along the path; default {DEFAULT_TASK.dynamics_samples}")
     p.add_argument("--plot", help="write the figure of the efforts here (.png, .pdf or .svg); "
                    "default: none")
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
     p.set_defaults(func=dynamics.dynamics)
 
     p = sub.add_parser("optimize", help="multi-objective design search (NSGA-II or a Latin "
-                       "hypercube) over up to eight parameters", parents=[design])
+                       "hypercube) over up to eight parameters",
+                       parents=[design, task_parent("optimize")])
     p.add_argument("--method", choices=METHODS, default="nsga2",
                    help="nsga2 (pymoo's NSGA-II) or lhs (a Latin hypercube, the baseline); "
                    "default nsga2")
@@ -125,7 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=export.export)
 
     p = sub.add_parser("nc", help="run an RS274NGC program (LinuxCNC's rs274) or a CSV of CAM "
-                       "points through the robot", parents=[design])
+                       "points through the robot", parents=[design, task_parent("nc")])
     p.add_argument("program", help="the program (.ngc, .nc, …) or CAM points (.csv: x, y, z "
                    "[mm], optional i, j, k, feed [mm/min])")
     p.add_argument("--output", default="nc", help="results folder; default nc/")
@@ -140,13 +142,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "X-W offsets, ...); default one tool, T1 P1 D10 Z0 (mm)")
     p.add_argument("--subroutine-path", metavar="DIR", action="append", help="folder where "
                    "o<name> call finds name.ngc (repeatable); default the program's folder")
-    p.add_argument("--rapid", type=float, default=0.5, help="rapid speed of the TCP [m/s]; "
-                   "default 0.5")
-    p.add_argument("--wrench", type=float, nargs=6, default=(0.0, 0.0, 10_000.0, 0.0, 0.0, 0.0),
-                   metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"), help="process wrench on feed "
-                   "moves, tool frame [N, N·m]; default 0 0 10000 0 0 0")
-    p.add_argument("--no-collision", action="store_true", help="skip the coal checks "
-                   "(default: checked)")
+    p.add_argument("--wrench", type=float, nargs=6, metavar=("FX", "FY", "FZ", "MX", "MY", "MZ"),
+                   help="process wrench on feed moves, tool frame [N, N·m]; default 0 0 "
+                   f"{DEFAULT_TASK.force:g} 0 0 0 (the task's push)")
     p.add_argument("--figures", action="store_true", help="draw figures/path.png and "
                    "figures/actuators.png into the results and the report (matplotlib: about "
                    "1.5 s more; default: not drawn)")
@@ -174,23 +172,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=view.view)
 
     p = sub.add_parser("study", help="the design study of the paper (main job): report, "
-                       "figures, URDFs, summary.json")
+                       "figures, URDFs, summary.json", parents=[task_parent("study")])
     p.add_argument("--cases", nargs="+", metavar="CASE", help=f"cases of Table I "
                    f"({', '.join(CASES)}); default: all")
     p.add_argument("--config", help="TOML or YAML file of settings and custom designs; "
                    "default: none")
     p.add_argument("--output", help="output folder; default study/")
-    p.add_argument("--force", type=float, help="push along the tool axis [N]; default 10000")
-    p.add_argument("--turns", type=float, help="helix turns; default 2")
-    p.add_argument("--samples", type=int, help="helix samples; default 401")
-    p.add_argument("--resolution", type=float, help="depth band resolution [m]; default 0.001")
-    p.add_argument("--sweep-spacing", type=float, help="workspace sweep grid [m]; "
-                   "default 0.025")
-    p.add_argument("--figure-spacing", type=float, help="workspace figure grid [m]; "
-                   "default 0.008")
-    p.add_argument("--feed", type=float, help="O3 speed for the dynamics [m/s]; default 0.1")
-    p.add_argument("--no-collision", action="store_true", help="skip the coal checks "
-                   "(default: checked)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
     p.set_defaults(func=study.study)
     return parser

@@ -10,11 +10,8 @@ def study(args: argparse.Namespace) -> int:
     """``pmwm study``: the design study (the main job)."""
     from ..study import StudyConfig, first_screen, run_study
 
-    settings = {"cases": args.cases, "force": args.force, "turns": args.turns,
-                "feed": args.feed,
-                "samples": args.samples, "resolution": args.resolution,
-                "sweep_spacing": args.sweep_spacing, "figure_spacing": args.figure_spacing,
-                "output": args.output, "collision": False if args.no_collision else None}
+    settings = {"cases": args.cases, "output": args.output,
+                **{k[len("task_"):]: v for k, v in vars(args).items() if k.startswith("task_")}}
     if args.config:
         config = StudyConfig.from_file(args.config, **settings)
     else:

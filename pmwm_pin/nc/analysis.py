@@ -12,7 +12,7 @@ every joint range, both singularity thresholds (σ_min of ∂l/∂O3, and of the
 self-collision (coal). A failure names the program line, its N word, the constraint that
 binds and by how much.
 
-Timing: the programmed time runs the feeds at F and the rapids at ``rapid_speed``; the
+Timing: the programmed time runs the feeds at F and the rapids at the task's ``rapid``; the
 achievable one is :mod:`.timing`'s.
 """
 
@@ -24,12 +24,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES, COLUMN, JOINT_NAMES
-from ..task import WORKING_FORCE, working_rotation
+from ..position import inverse_kinematics
+from ..statics import actuator_efforts_at
+from ..task import DEFAULT_TASK, Task, working_rotation
 from .law import TimeLaw, point_rates
 from .timing import time_path
 from .toolpath import ToolPath, feed_wrenches
-
-RAPID_SPEED = 0.5  #: default rapid speed of the TCP [m/s]
 
 
 def workpiece_rotation(design, rotate: float = 0.0) -> np.ndarray:
@@ -125,7 +125,7 @@ def _place(robot, path: ToolPath, origin: np.ndarray, rotate: float):
                  + path.points @ r0p.T)
     base = working_rotation()
     rotations = _onto(base[:, 2], path.axes @ r0p.T) @ base
-    return positions, rotations, robot.inverse_kinematics(home).a
+    return positions, rotations, inverse_kinematics(robot, home).a
 
 
 def _failures(robot, path: ToolPath, joints, violated, par, wrist, hit, threshold) -> list[dict]:
@@ -174,46 +174,23 @@ def _advance(bar, step: str | None) -> None:
 
 
 def analyse(robot, path: ToolPath, *, origin=(0.0, 0.0, 0.0), rotate: float = 0.0,
-            rapid_speed: float = RAPID_SPEED, collision: bool = True,
-            wrench=(0.0, 0.0, WORKING_FORCE, 0.0, 0.0, 0.0), bar=None) -> NcResult:
+            task: Task = DEFAULT_TASK, wrench=None, bar=None) -> NcResult:
     """Place ``path`` on ``robot``, solve and check every point, time the path, load it.
 
-    ``wrench``: the process wrench [F; M] the tool applies to the work on feed moves, in the
-    tool frame (default the 10 kN push along the tool axis). ``bar``: a tqdm bar advanced
-    once per step of :data:`STEPS` (the steps a path skips count as done, its total stays).
+    ``task``: its ``rapid`` speed, ``collision`` switch and ``sigma_threshold``. ``wrench``:
+    the process wrench [F; M] the tool applies to the work on feed moves, in the tool frame
+    (default the task's push along the tool axis). ``bar``: a tqdm bar advanced once per
+    step of :data:`STEPS` (the steps a path skips count as done, its total stays).
     """
-    from ..collision import in_collision_batch
-    from ..workspace import SIGMA_THRESHOLD, Problem, point_measures
-    from ..workspace.measures import PARALLEL
-
-    origin = np.asarray(origin, float)
     if bar is not None:
         bar.set_postfix_str(STEPS[0])
-    positions, rotations, start = _place(robot, path, origin, rotate)
-    ik = robot.inverse_kinematics_batch(positions, rotations,
-                                        previous=np.tile(start, (len(positions), 1)))
-    joints = ik.joints
-    t1, t2, t3 = (joints[:, COLUMN[n]] for n in ("central_ux", "central_uy", "central_slide"))
-    o3 = t3[:, None] * np.column_stack([np.sin(t2), -np.sin(t1) * np.cos(t2),
-                                        np.cos(t1) * np.cos(t2)])
-    prob = Problem.from_robot(robot)
-    with np.errstate(all="ignore"):
-        par = np.nan_to_num(point_measures(prob, o3.T.copy())[PARALLEL], nan=0.0)
-        wrist = np.sqrt(np.maximum(1.0 - np.abs(np.cos(joints[:, COLUMN["wrist_pitch"]])), 0))
-    q = robot.q_from_joints(np.nan_to_num(joints))
-    hit = np.zeros(len(q), bool)
-    if collision and ik.reachable.any():
-        hit[ik.reachable] = in_collision_batch(robot, q[ik.reachable])
-    failures = _failures(robot, path, joints, ik.violated, par, wrist, hit, SIGMA_THRESHOLD)
-    margin = np.minimum(joints - robot.lower, robot.upper - joints).min(axis=1)
-    res = NcResult(path, positions, rotations, joints, q, np.nan_to_num(margin, nan=-np.inf),
-                   failures, int(hit.sum()), float(np.min(np.minimum(par, wrist))),
-                   path.programmed_time(rapid_speed))
+    res = _checked(robot, path, np.asarray(origin, float), rotate, task)
     _advance(bar, STEPS[1] if res.reachable else None)
     done = 1
     if res.reachable:
-        w = np.asarray(wrench, float)
-        timed = time_path(robot, res, rapid_speed, w)
+        w = np.array([0.0, 0.0, task.force, 0.0, 0.0, 0.0] if wrench is None else wrench,
+                     float)
+        timed = time_path(robot, res, task.rapid, w)
         _advance(bar, STEPS[2] if timed else None)
         done += 1
         if timed:
@@ -226,6 +203,36 @@ def analyse(robot, path: ToolPath, *, origin=(0.0, 0.0, 0.0), rotate: float = 0.
         bar.set_postfix_str(f"{', '.join(STEPS[done:])} skipped")
         bar.update(len(STEPS) - done)
     return res
+
+
+def _checked(robot, path: ToolPath, origin: np.ndarray, rotate: float, task: Task) -> NcResult:
+    """The path placed, every point solved and checked (ranges, singularity, collision)."""
+    from ..collision import in_collision_batch
+    from ..position import inverse_kinematics_batch
+    from ..workspace import Problem, point_measures
+    from ..workspace.measures import PARALLEL
+
+    positions, rotations, start = _place(robot, path, origin, rotate)
+    ik = inverse_kinematics_batch(robot, positions, rotations,
+                                  previous=np.tile(start, (len(positions), 1)))
+    joints = ik.joints
+    t1, t2, t3 = (joints[:, COLUMN[n]] for n in ("central_ux", "central_uy", "central_slide"))
+    o3 = t3[:, None] * np.column_stack([np.sin(t2), -np.sin(t1) * np.cos(t2),
+                                        np.cos(t1) * np.cos(t2)])
+    prob = Problem.from_robot(robot, sigma_threshold=task.sigma_threshold)
+    with np.errstate(all="ignore"):
+        par = np.nan_to_num(point_measures(prob, o3.T.copy())[PARALLEL], nan=0.0)
+        wrist = np.sqrt(np.maximum(1.0 - np.abs(np.cos(joints[:, COLUMN["wrist_pitch"]])), 0))
+    q = robot.q_from_joints(np.nan_to_num(joints))
+    hit = np.zeros(len(q), bool)
+    if task.collision and ik.reachable.any():
+        hit[ik.reachable] = in_collision_batch(robot, q[ik.reachable])
+    failures = _failures(robot, path, joints, ik.violated, par, wrist, hit,
+                         task.sigma_threshold)
+    margin = np.minimum(joints - robot.lower, robot.upper - joints).min(axis=1)
+    return NcResult(path, positions, rotations, joints, q, np.nan_to_num(margin, nan=-np.inf),
+                    failures, int(hit.sum()), float(np.min(np.minimum(par, wrist))),
+                    path.programmed_time(task.rapid))
 
 
 def process_wrenches(res: NcResult, wrench_tool: np.ndarray) -> np.ndarray:
@@ -242,7 +249,7 @@ def _effort_failures(robot, res: NcResult, wrench_tool: np.ndarray) -> list[dict
     The push alone, at rest; the largest excess on each line, or one entry naming the timing.
     """
     path = res.path
-    tau = robot.actuator_efforts(res.q, process_wrenches(res, wrench_tool))
+    tau = actuator_efforts_at(robot, res.q, process_wrenches(res, wrench_tool))
     limit = np.abs(robot.model.effortLimit[robot.v_index[ACTUATED_COLUMNS]])
     excess = np.abs(tau) - limit
     out: dict[int, dict] = {}

@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES
+from ..statics import actuator_efforts_at
 from .law import TimeLaw, hermite
 from .slow import slow_runs
 from .toolpath import feed_wrenches
@@ -144,7 +145,7 @@ def _effort_terms(robot, rapid, q, wrench_tool, rotations):
     m = np.array([p[0] for p in pairs])
     g = np.array([p[1] for p in pairs])
     nearest = np.searchsorted(0.5 * (picks[1:] + picks[:-1]), np.arange(k))
-    static = robot.actuator_efforts(q, feed_wrenches(rotations, rapid, wrench_tool))
+    static = actuator_efforts_at(robot, q, feed_wrenches(rotations, rapid, wrench_tool))
     return np.abs(static + g[nearest]), m[nearest]
 
 

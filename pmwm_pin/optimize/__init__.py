@@ -17,7 +17,7 @@ scheduler; a worker that dies loses no result. The output (:mod:`~pmwm_pin.optim
 and the winner's URDF and study.
 """
 
-from .evaluation import EvaluationSettings, design_of, evaluate_candidate
+from .evaluation import design_of, evaluate_candidate
 from .front import hypervolume, pareto
 from .methods import lhs_candidates
 from .report import write_outputs
@@ -46,7 +46,7 @@ from .space import (
 )
 
 __all__ = ["DEFAULT_BOUNDS", "DEFAULT_PARAMETERS", "IDEAL_POINT", "METHODS", "OBJECTIVES",
-           "PARAMETERS", "REFERENCE_POINT", "UNITS", "EvaluationSettings", "ResultsFile",
+           "PARAMETERS", "REFERENCE_POINT", "UNITS", "ResultsFile",
            "SearchConfig", "SearchResult", "close_client", "continuing",
            "dask_runner", "design_of", "evaluate_candidate",
            "hypervolume", "lhs_candidates", "local_client", "order", "pareto", "read_bounds",

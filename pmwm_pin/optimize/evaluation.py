@@ -20,33 +20,13 @@ import functools
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
 
 from ..design import Design
 from ..exceptions import PmwmError
-from ..task import WORKING_FORCE
+from ..task import Task
 
 #: The violation of a failure that has no distance (invalid design, unreachable path) [m].
 NO_DISTANCE = 1.0
-
-
-@dataclass(frozen=True)
-class EvaluationSettings:
-    """How one candidate is evaluated (the study's defaults).
-
-    Attributes:
-        resolution, scan_step: the desired fit's depth resolution and scan [m].
-        collision: check self-collision.
-        force: the working push [N]; samples: screw-motion samples.
-        stiffness_spacing: grid of the stiffness map [m].
-    """
-
-    resolution: float = 0.001
-    scan_step: float = 0.01
-    collision: bool = True
-    force: float = WORKING_FORCE
-    samples: int = 401
-    stiffness_spacing: float = 0.05
 
 
 def design_of(base: Design, params: Mapping[str, float]) -> Design:
@@ -72,8 +52,8 @@ def _template():
     return PmwmModel(Design.case("II"))
 
 
-def evaluate_candidate(cid: str, params: Mapping[str, float], base: Design,
-                       settings: EvaluationSettings, *, reference: bool = False) -> dict:
+def evaluate_candidate(cid: str, params: Mapping[str, float], base: Design, task: Task, *,
+                       reference: bool = False) -> dict:
     """Evaluate one candidate; never raises: a failure is a record with its reason.
 
     ``seconds`` in the record is the evaluation's time on its core [s].
@@ -81,7 +61,7 @@ def evaluate_candidate(cid: str, params: Mapping[str, float], base: Design,
     start = time.perf_counter()
     record = {"id": cid, "params": {k: float(v) for k, v in params.items()}}
     try:
-        out = _evaluate(design_of(base, params), settings, reference)
+        out = _evaluate(design_of(base, params), task, reference)
     except PmwmError as exc:
         out = {"status": "failed", "reason": str(exc), "violation": NO_DISTANCE}
     except Exception as exc:  # a bug must not stop the search; it is recorded
@@ -90,32 +70,33 @@ def evaluate_candidate(cid: str, params: Mapping[str, float], base: Design,
     return {**record, **out, "seconds": time.perf_counter() - start}
 
 
-def _evaluate(design: Design, settings: EvaluationSettings, reference: bool) -> dict:
-    from ..drives import motor_torques
-    from ..robot import Robot
+def _evaluate(design: Design, task: Task, reference: bool) -> dict:
+    from ..drives import peak_static_motor_torque
+    from ..model import PmwmModel
     from ..screw import screw_motion
     from ..stiffness import stiffness_map
     from ..task import working_wrench
     from ..workspace import desired_fit
 
-    robot = Robot(design, q0="reference") if reference else \
-        Robot(design, q0="reference", template=_template())
-    fit = desired_fit(robot, resolution=settings.resolution, scan_step=settings.scan_step,
-                      collision=settings.collision, explain=False, smallest_margin=True)
+    model = PmwmModel(design, template=None if reference else _template())
+    cylinder = {"radius": task.radius, "height": task.height}
+    fit = desired_fit(model, **cylinder, resolution=task.resolution, scan_step=task.scan_step,
+                      sigma_threshold=task.sigma_threshold, collision=task.collision,
+                      explain=False, smallest_margin=True)
     if not fit.meets:
         best = fit.limits[0]
         miss = -best.clearance if math.isfinite(best.clearance) else NO_DISTANCE
         return {"status": "failed", "violation": max(miss, 1e-9),
                 "reason": f"does not meet the desired workspace (least violated at centre "
                           f"depth {best.depth:.3f} m: {best.binding})"}
-    motion = screw_motion(robot, fit.working_depth, force=settings.force,
-                          samples=settings.samples)
-    smap = stiffness_map(robot, fit.working_depth, spacing=settings.stiffness_spacing,
-                         wrench=working_wrench(force=settings.force))
+    motion = screw_motion(model, fit.working_depth, force=task.force, **cylinder,
+                          turns=task.turns, samples=task.samples)
+    smap = stiffness_map(model, fit.working_depth, **cylinder, spacing=task.stiffness_spacing,
+                         wrench=working_wrench(force=task.force))
     margins = fit.margins()
     binding = min(margins, key=margins.get)
-    torque = float(abs(motor_torques(design, motion.efforts)).max())
     return {"status": "ok", "reason": "", "depth_band": list(fit.depth_band),
             "working_depth": fit.working_depth, "binding": binding,
             "objectives": {"margin": float(margins[binding]), "force": motion.peak_leg_force,
-                           "deflection": float(smap.displacement.max()), "torque": torque}}
+                           "deflection": float(smap.displacement.max()),
+                           "torque": peak_static_motor_torque(design, motion.efforts)}}

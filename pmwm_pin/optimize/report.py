@@ -18,7 +18,7 @@ from .space import OBJECTIVE_UNITS, OBJECTIVES, UNITS, SearchConfig
 
 #: How each objective is shown: (label, factor from SI).
 _SHOWN = {"margin": ("margin [mm]", 1e3), "force": ("peak leg force [kN]", 1e-3),
-          "deflection": ("deflection [mm]", 1e3), "torque": ("peak motor torque [N·m]", 1.0)}
+          "deflection": ("deflection [mm]", 1e3), "torque": ("peak static motor torque [N·m]", 1.0)}
 FIGURES = ("pareto.png", "hypervolume.png", "parallel.png")
 #: Every entry a search writes in its folder (none of them is overwritten unless it made it).
 WRITES = ("results.jsonl", "summary.json", "winner.urdf", "study", *FIGURES)
@@ -51,7 +51,7 @@ def summary(config: SearchConfig, result: SearchResult) -> dict:
                                                 "hypervolume": hv[n]} for g, n in ends]},
             "objective": config.objective, "best": result.best, "pareto": result.front,
             "failures": [{"id": r["id"], "params": r["params"], "reason": r["reason"]}
-                         for r in result.failures]}
+                         for r in result.failures], "task": config.task.as_json()}
 
 
 def write_outputs(config: SearchConfig, result: SearchResult, folder: Path, *,
@@ -75,7 +75,8 @@ def write_outputs(config: SearchConfig, result: SearchResult, folder: Path, *,
         if study:
             from ..study import StudyConfig, run_study
 
-            run_study(StudyConfig(designs={"winner": winner}, output=folder / "study"),
+            run_study(StudyConfig(designs={"winner": winner}, task=config.task,
+                                  output=folder / "study"),
                       progress=progress)
     return path
 

@@ -22,7 +22,7 @@ def serial_runner(config: SearchConfig) -> Runner:
     """Evaluate candidates one after the other in this process."""
     def run(candidates, done):
         for cid, params in candidates:
-            done(evaluate_candidate(cid, params, config.base, config.settings))
+            done(evaluate_candidate(cid, params, config.base, config.task))
     return run
 
 
@@ -39,7 +39,7 @@ def dask_runner(config: SearchConfig, client) -> Runner:
     def run(candidates, done):
         futures = client.map(evaluate_candidate, [cid for cid, _ in candidates],
                              [params for _, params in candidates], base=config.base,
-                             settings=config.settings,
+                             task=config.task,
                              key=[f"pmwm-candidate-{tag}-{cid}" for cid, _ in candidates],
                              pure=False, retries=3)
         for fut in as_completed(futures):

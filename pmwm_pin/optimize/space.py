@@ -9,7 +9,8 @@ did); every other parameter comes from the base design.
 Objectives, each with its sense: ``margin`` (the smallest distance to any constraint over the
 desired cylinder at the working depth [m], larger is better), ``force`` (the peak leg force
 on the screw motion [N]), ``deflection`` (the largest tool deflection over the cylinder [m])
-and ``torque`` (the peak motor torque on the screw motion through the drive trains [N·m]),
+and ``torque`` (the peak *static* motor torque on the screw motion: the push alone through
+the drive trains, :func:`pmwm_pin.drives.peak_static_motor_torque` [N·m]),
 smaller is better. The hypervolume is measured on the objectives in minimisation form scaled
 so that the *ideal* point maps to 0 and the *reference* point to 1 on every axis, a design
 beyond the ideal counted at it (a value in [0, 1]: the fraction of that box the designs
@@ -21,13 +22,13 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 from ..design import Design, limits_of, searchable
 from ..exceptions import InvalidInput
 from ..files import read_settings
+from ..task import DEFAULT_TASK, Task
 from ..validation import integer, real
-from .evaluation import EvaluationSettings
 
 #: Every parameter a search can vary -> its unit, and the default bounds of a search; both
 #: from the design parameters' own description (:func:`pmwm_pin.design.searchable`).
@@ -98,7 +99,8 @@ class SearchConfig:
         population: NSGA-II's population (default: evaluations / 10, within 20 … 100).
         seed: the random seed (the search is reproducible from it).
         reference, ideal: the hypervolume's box (each objective in its own sense and unit).
-        settings: how a candidate is evaluated.
+        task: the machining task and the analysis settings a candidate is evaluated with
+            (and the winner studied with).
     """
 
     method: str = "nsga2"
@@ -111,7 +113,7 @@ class SearchConfig:
     seed: int = 0
     reference: Mapping[str, float] = field(default_factory=lambda: dict(REFERENCE_POINT))
     ideal: Mapping[str, float] = field(default_factory=lambda: dict(IDEAL_POINT))
-    settings: EvaluationSettings = field(default_factory=EvaluationSettings)
+    task: Task = DEFAULT_TASK
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -159,12 +161,23 @@ class SearchConfig:
         data = {"method": self.method, "parameters": list(self.parameters),
                 "bounds": {k: list(self.bounds[k]) for k in self.parameters},
                 "base": self.base.as_json(),
-                "seed": self.seed, "settings": asdict(self.settings)}
+                "seed": self.seed, "settings": _settings(self.task)}
         if self.method == "nsga2":
             data["population"] = self.pop_size
         else:
             data["evaluations"] = self.evaluations
         return json.dumps(data, sort_keys=True)
+
+
+#: The settings a search's fingerprint always names (those of 0.3's evaluation settings): a
+#: results file of 0.3 keeps its fingerprint; any other setting is named when not default.
+_NAMED = ("resolution", "scan_step", "collision", "force", "samples", "stiffness_spacing")
+
+
+def _settings(task: Task) -> dict[str, object]:
+    """The task settings in a search's fingerprint (see :data:`_NAMED`)."""
+    data = task.as_json()
+    return {**{k: data[k] for k in _NAMED}, **task.changed()}
 
 
 def read_bounds(path: str | os.PathLike) -> dict[str, tuple[float, float]]:

@@ -10,52 +10,29 @@ from pathlib import Path
 from ..design import CASES, Design
 from ..exceptions import InvalidInput
 from ..files import file_name_part, read_settings
-from ..task import DESIRED_HEIGHT, DESIRED_RADIUS, WORKING_FORCE
-from ..validation import MAX_FEED, MAX_FORCE, boolean, integer, real, text_list
+from ..task import DEFAULT_TASK, Task
+from ..validation import text_list
 from ..workspace import sweep_axes
-
-#: Admissible ranges of the numeric settings (SI; a lower bound 0 is excluded).
-_BOUNDS = {"force": (0.0, MAX_FORCE), "turns": (0.0, 100.0), "radius": (0.0, 2.0),
-           "height": (0.0, 2.0), "resolution": (1e-4, 0.05), "sweep_spacing": (0.0, 0.5),
-           "figure_spacing": (0.002, 0.1), "feed": (0.0, MAX_FEED)}
 
 
 @dataclass(frozen=True)
 class StudyConfig:
-    """Choices of the study (SI units). Defaults are the paper's.
+    """What the study studies, how, and where it writes (SI units). Defaults are the paper's.
 
     Attributes:
         designs: name -> design; default the three cases of Table I.
-        force: push of the tool on the work along its axis [N].
-        turns, samples: the screw motion's helix.
-        radius, height: the desired cylinder [m].
-        resolution: resolution of the depth band [m].
-        sweep_spacing: grid of the dense workspace sweep [m].
-        figure_spacing: grid of the workspace figures [m].
-        collision: check self-collision with coal.
-        feed: speed of O3 along the screw motion for the dynamics [m/s].
+        task: the machining task and the analysis settings (:class:`pmwm_pin.task.Task`).
         output: output folder.
     """
 
     designs: Mapping[str, Design] = field(
         default_factory=lambda: {c: Design.case(c) for c in CASES})
-    force: float = WORKING_FORCE
-    turns: float = 2.0
-    samples: int = 401
-    radius: float = DESIRED_RADIUS
-    height: float = DESIRED_HEIGHT
-    resolution: float = 0.001
-    sweep_spacing: float = 0.025
-    figure_spacing: float = 0.008
-    collision: bool = True
-    feed: float = 0.1
+    task: Task = DEFAULT_TASK
     output: Path = Path("study")
 
     def __post_init__(self) -> None:
-        for name, (lo, hi) in _BOUNDS.items():
-            real(name, getattr(self, name), lo, hi, lo_open=lo == 0.0)
-        integer("samples", self.samples, 2, 100_000)
-        boolean("collision", self.collision)
+        if not isinstance(self.task, Task):
+            raise InvalidInput("task", f"expected a Task, got {self.task!r}")
         if not isinstance(self.output, str | os.PathLike) or str(self.output) == "":
             raise InvalidInput("output", f"must be a folder path, got {self.output!r}")
         if not isinstance(self.designs, Mapping) or not self.designs:
@@ -68,15 +45,16 @@ class StudyConfig:
                 raise InvalidInput(f"designs.{name}", f"differs from design {seen[folded]!r} "
                                    "only in case; their files would collide: rename one")
             seen[folded] = name
-            sweep_axes(design, self.sweep_spacing, "sweep_spacing")  # its size, before any work
+            sweep_axes(design, self.task.sweep_spacing, "sweep_spacing")  # its size, first
         object.__setattr__(self, "output", Path(self.output))
 
     @classmethod
     def from_file(cls, path: str | os.PathLike, **overrides) -> StudyConfig:
         """Read a TOML or YAML file (see ``README``); ``overrides`` win over the file.
 
-        Keys: the fields above except ``designs``, plus ``cases`` (names of Table I) and
-        ``designs`` (name -> parameters, optionally ``case = "II"`` as the starting point).
+        Keys: ``output``, the task's settings (:class:`~pmwm_pin.task.Task`, by name),
+        ``cases`` (names of Table I) and ``designs`` (name -> parameters, optionally
+        ``case = "II"`` as the starting point).
         """
         data = read_settings(path, "--config")
         return cls.from_mapping({**data, **{k: v for k, v in overrides.items()
@@ -85,12 +63,14 @@ class StudyConfig:
     @classmethod
     def from_mapping(cls, data: Mapping[str, object]) -> StudyConfig:
         """Build from a mapping of settings (unknown keys are rejected by name)."""
-        known = {f.name for f in fields(cls)} | {"cases"}
+        settings = {f.name for f in fields(Task)}
+        known = settings | {"cases", "designs", "output"}
         for key in data:
             if key not in known:
                 raise InvalidInput(f"config key {key!r}",
                                    f"unknown; valid: {', '.join(sorted(known))}")
-        kwargs = {k: v for k, v in data.items() if k not in ("cases", "designs")}
+        kwargs: dict[str, object] = {k: v for k, v in data.items() if k == "output"}
+        kwargs["task"] = Task.from_mapping({k: v for k, v in data.items() if k in settings})
         designs: dict[str, Design] = {}
         for name in text_list("config key 'cases'", data.get("cases", [])):
             if name not in CASES:

@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import report as rp
 from ..design import CASES, Design
-from ..drives import motor_torques
+from ..drives import motor_torques, peak_dynamic_motor_torques
 from .config import StudyConfig
 
 PAPER_TABLE_II = {"r_B": 0.500, "r_P": 0.250, "l_min": 0.900, "l_max": 1.700, "stroke": 0.800}
@@ -68,9 +68,14 @@ def summary(results: list[CaseResult]) -> dict:
         entry["fragile"] = _fragility(f)
         if r.dynamics is not None:
             dyn = r.dynamics
-            tau = motor_torques(r.design, dyn.total)
-            entry["screw_motion"]["peak_motor_torque"] = {
-                "legs": float(np.abs(tau[:, :3]).max()), "wrist": float(np.abs(tau[:, 3:]).max())}
+            peak = peak_dynamic_motor_torques(r.design, dyn.total)
+            dynamic = {"legs": float(peak[:3].max()), "wrist": float(peak[3:].max())}
+            entry["screw_motion"]["peak_dynamic_motor_torque"] = dynamic
+            entry["screw_motion"]["peak_motor_torque"] = dict(dynamic)  # 0.3's name of it
+        if r.motion is not None:
+            static = np.abs(motor_torques(r.design, r.motion.efforts)).max(axis=0)
+            entry["screw_motion"]["peak_static_motor_torque"] = {
+                "legs": float(static[:3].max()), "wrist": float(static[3:].max())}
             entry["dynamics"] = {
                 "feed": dyn.feed, "duration": float(dyn.t[-1]),
                 "peak_leg_force": {k: float(np.abs(v[:, :3]).max()) for k, v in
@@ -86,8 +91,8 @@ def summary(results: list[CaseResult]) -> dict:
             pa, pb = a.motion.peak_leg_force, b.motion.peak_leg_force
             comparison[f"{a.name}_vs_{b.name}_peak_leg_force_percent_less"] = \
                 100.0 * (pb - pa) / pb
-            ta = cases[a.name]["screw_motion"].get("peak_motor_torque")
-            tb = cases[b.name]["screw_motion"].get("peak_motor_torque")
+            ta = cases[a.name]["screw_motion"].get("peak_dynamic_motor_torque")
+            tb = cases[b.name]["screw_motion"].get("peak_dynamic_motor_torque")
             if ta and tb:
                 top_a, top_b = max(ta.values()), max(tb.values())
                 comparison[f"{a.name}_vs_{b.name}_peak_motor_torque_percent_less"] = \
@@ -147,25 +152,26 @@ def _deg(x: float) -> str:
 def report_blocks(s: dict, config: StudyConfig) -> list[rp.Block]:
     """The report's content, from the summary (so both carry the same numbers)."""
     cases = s["cases"]
-    chosen = select(s)
+    chosen, task = select(s), config.task
     blocks: list[rp.Block] = [
         rp.Heading("PMWM design study", 1),
         rp.Bullets(tuple(first_screen(s))),
         rp.Paragraph(
             "Reproduction of the design study of section 4 of the paper with pmwm_pin, in the "
             "frames and units of pmwm_pin's conventions (base frame {0}, SI units). Desired "
-            f"workspace: a cylinder of diameter {config.radius * 2e3:.0f} mm and height "
-            f"{config.height * 1e3:.0f} mm "
+            f"workspace: a cylinder of diameter {task.radius * 2e3:.0f} mm and height "
+            f"{task.height * 1e3:.0f} mm "
             "on z0 for the platform centre O3; a design meets it when some centre depth lets "
             "every point of the cylinder be reached within every joint range, away from "
             "singularities and free of self-collision. The singularity measures are "
-            "dimensionless smallest singular values, each required ≥ 0.05: for parallel "
+            f"dimensionless smallest singular values, each required ≥ {task.sigma_threshold:g}: "
+            "for parallel "
             "singularities, of the legs' positional Jacobian ∂l/∂O3 (the smallest leg-length "
             "rate per unit speed of O3; 1/σ bounds the amplification of a platform force in "
             "the legs); for serial ones, of the wrist's axes (√(1 − |cos θ5|), zero at "
             "wrist_pitch = 0). Screw motion: "
-            f"helix of {config.turns:g} turns, {config.samples} samples, on the cylinder at "
-            f"its working depth; the tool pushes on the work with {config.force / 1e3:g} kN "
+            f"helix of {task.turns:g} turns, {task.samples} samples, on the cylinder at its "
+            f"working depth; the tool pushes on the work with {task.force / 1e3:g} kN "
             "along its axis, held at the working orientation R06 = Ry(45°)."),
         rp.Heading("Results", 2),
         rp.Table(("case", "meets", "depth band [mm]", "working depth [mm]",
@@ -285,7 +291,7 @@ def _point(p) -> str:
 def _motor_blocks(s: dict) -> list[rp.Block]:
     rows = []
     for n, c in s["cases"].items():
-        t = c.get("screw_motion", {}).get("peak_motor_torque")
+        t = c.get("screw_motion", {}).get("peak_dynamic_motor_torque")
         if t:
             d = c["design"]
             rows.append((n, _kn(c["screw_motion"]["peak_leg_force"]), f"{t['legs']:.2f}",
@@ -297,7 +303,7 @@ def _motor_blocks(s: dict) -> list[rp.Block]:
     key = "II_vs_III_peak_motor_torque_percent_less"
     note = ""
     if key in s["comparison"]:
-        note = (f" Case II needs {s['comparison'][key]:.1f} % less peak motor torque than "
+        note = (f" Case II needs {s['comparison'][key]:.1f} % less peak dynamic motor torque than "
                 f"case III (the paper: {PAPER_PERCENT_LESS:.0f} %).")
     return [rp.Paragraph("Fig. 4 of the paper shows motor torques. Here the efforts along the "
                          "screw motion (gravity of every moving body, inertia at the study's "
@@ -309,8 +315,8 @@ def _motor_blocks(s: dict) -> list[rp.Block]:
                          "tilt equals the tool's 45° tilt), so the push and the weight of the "
                          "spindle both pass through the wrist centre; what remains is inertia "
                          "along the helix."),
-            rp.Table(("case", "peak leg force [kN]", "peak leg motor torque [N·m]",
-                      "peak wrist motor torque [N·m]", "leg drive", "wrist drive"),
+            rp.Table(("case", "peak leg force [kN]", "peak dynamic leg motor torque [N·m]",
+                      "peak dynamic wrist motor torque [N·m]", "leg drive", "wrist drive"),
                      tuple(rows)),
             rp.Figure("figures/motors.png", "Fig. 4: the six motors' torques along the screw "
                       "motion")]
@@ -339,8 +345,9 @@ def claims(s: dict) -> list[tuple[str, str, str]]:
     if key in s["comparison"]:
         x = s["comparison"][key]
         rows.append(("Fig. 4: II needs 24 % less motor torque than III",
-                     f"{x:.1f} % less peak motor torque", "direction yes, size no: the paper "
-                     "gives neither its wrist, its drives nor its path in full" if x > 0
+                     f"{x:.1f} % less peak dynamic motor torque",
+                     "direction yes, size no: the paper gives neither its wrist, its drives "
+                     "nor its path in full" if x > 0
                      else "no"))
     for name, c in cases.items():
         if c.get("screw_motion"):

@@ -13,12 +13,12 @@ from .config import StudyConfig
 from .content import CaseResult, report_blocks, summary
 
 
-def _cylinder_peaks(robot, depth: float, radius: float, height: float) -> dict[str, float]:
+def _cylinder_peaks(robot, depth: float, task) -> dict[str, float]:
     """Largest |angle| [rad] of the passive joint families over the whole desired cylinder."""
     from ..kinematics import peak_abs_angles, platform_configurations
     from ..task import cylinder_grid
 
-    pts = cylinder_grid(depth, radius, height, 0.01)
+    pts = cylinder_grid(depth, task.radius, task.height, task.peak_spacing)
     return peak_abs_angles(robot.joints_from_q(platform_configurations(robot, pts)))
 
 
@@ -37,7 +37,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     from .. import figures
     from .. import workspace as ws
     from ..description import write_urdf
-    from ..robot import load
+    from ..model import PmwmModel
     from ..screw import screw_dynamics, screw_motion
     from ..stiffness import stiffness_map
     from ..task import working_wrench
@@ -52,40 +52,41 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
         done[0] += 1
 
     step("URDF")
-    robot = load(design, q0="reference")
+    robot = PmwmModel(design)
     write_urdf(design, inside(folder, "urdf", f"pmwm_{name}.urdf"))
+    task, cylinder = config.task, {"radius": config.task.radius, "height": config.task.height}
     step("desired workspace")
-    fit = ws.desired_fit(robot, radius=config.radius, height=config.height,
-                         resolution=config.resolution, collision=config.collision)
+    fit = ws.desired_fit(robot, **cylinder, resolution=task.resolution,
+                         scan_step=task.scan_step, sigma_threshold=task.sigma_threshold,
+                         collision=task.collision)
     step("workspace sweep")
-    sweep = ws.sweep(robot, spacing=config.sweep_spacing, collision=config.collision)
-    singular = ws.singularity_report(ws.Problem.from_robot(robot), sweep, fit.shown_depth,
-                                     radius=config.radius, height=config.height)
+    sweep = ws.sweep(robot, spacing=task.sweep_spacing, collision=task.collision,
+                     sigma_threshold=task.sigma_threshold)
+    prob = ws.Problem.from_robot(robot, sigma_threshold=task.sigma_threshold)
+    singular = ws.singularity_report(prob, sweep, fit.shown_depth, **cylinder,
+                                     spacing=task.peak_spacing)
     step("Fig. 3")
     figures.workspace_figure(robot, inside(folder, "figures", f"workspace_{name}.png"),
-                             working_depth=fit.shown_depth, spacing=config.figure_spacing,
-                             radius=config.radius, height=config.height,
-                             meets=fit.meets)
+                             working_depth=fit.shown_depth, spacing=task.figure_spacing,
+                             **cylinder, meets=fit.meets)
     motion = peaks = dynamics = smap = None
     if fit.meets:
         step("screw motion")
-        motion = screw_motion(robot, fit.working_depth, force=config.force,
-                              radius=config.radius, height=config.height,
-                              turns=config.turns, samples=config.samples)
-        peaks = _cylinder_peaks(robot, fit.working_depth, config.radius, config.height)
+        motion = screw_motion(robot, fit.working_depth, force=task.force, **cylinder,
+                              turns=task.turns, samples=task.samples)
+        peaks = _cylinder_peaks(robot, fit.working_depth, task)
         figures.joints_figure(motion, inside(folder, "figures", f"joints_{name}.png"),
                               name=name)
         step("dynamics")
-        dynamics = screw_dynamics(robot, fit.working_depth, feed=config.feed,
-                                  force=config.force, radius=config.radius,
-                                  height=config.height, turns=config.turns,
-                                  samples=min(config.samples, 201))
+        dynamics = screw_dynamics(robot, fit.working_depth, feed=task.feed, force=task.force,
+                                  **cylinder, turns=task.turns,
+                                  samples=min(task.samples, task.dynamics_samples))
         figures.dynamics_figure(dynamics, inside(folder, "figures", f"dynamics_{name}.png"),
                                 name=name)
         step("stiffness")
-        smap = stiffness_map(robot, fit.working_depth, radius=config.radius,
-                             height=config.height,
-                             wrench=working_wrench(force=config.force))
+        smap = stiffness_map(robot, fit.working_depth, **cylinder,
+                             spacing=task.stiffness_spacing,
+                             wrench=working_wrench(force=task.force))
         figures.stiffness_figure(smap, inside(folder, "figures", f"stiffness_{name}.png"),
                                  name=name)
     if bar is not None:  # the steps a design without a band skips count as done
@@ -119,7 +120,7 @@ def run_study(config: StudyConfig | None = None, *, progress: bool = False) -> P
             efforts_figure(motions, tmp / "figures" / "efforts.png")
             motor_torque_figure({r.name: (r.dynamics, r.design) for r in results
                                  if r.dynamics is not None}, tmp / "figures" / "motors.png")
-        s = summary(results)
+        s = {**summary(results), "task": config.task.as_json()}
         write_atomic(tmp / "summary.json", _json(s))
         blocks = report_blocks(s, config)
         write_atomic(tmp / "report.md", rp.to_markdown(blocks))

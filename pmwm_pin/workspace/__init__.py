@@ -21,7 +21,6 @@ from .measures import (
     COLLISION,
     CONSTRAINTS,
     FD_STEP,
-    SIGMA_THRESHOLD,
     Evaluation,
     Problem,
     evaluate,
@@ -37,7 +36,7 @@ from .sweep import MAX_SWEEP_POINTS, Sweep, candidate_box, grid_points, sweep, s
 
 __all__ = [
     "COLLISION", "COLLISION_CELL", "CONSTRAINTS", "FD_STEP", "MAX_SWEEP_POINTS", "SAFETY",
-    "SIGMA_THRESHOLD", "CylinderCheck", "DesiredFit", "Evaluation", "Problem", "Section",
+    "CylinderCheck", "DesiredFit", "Evaluation", "Problem", "Section",
     "Sweep", "candidate_box", "check_cylinder", "desired_fit", "evaluate", "feasibility",
     "grid_points", "point_measures", "prescreen", "raw_margins", "sections",
     "SingularityReport", "sigma_min_3x3", "singularity_report", "sweep", "sweep_axes",

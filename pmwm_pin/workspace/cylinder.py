@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..kinematics import CHUNK, platform_configurations
-from ..task import DESIRED_HEIGHT, DESIRED_RADIUS, cylinder_grid
+from ..task import DEFAULT_TASK, cylinder_grid
 from .measures import (
     CONSTRAINTS,
     Problem,
@@ -70,9 +70,10 @@ COLLISION_SPACING = 0.04
 FUSED = CHUNK // 4
 
 
-def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DESIRED_RADIUS,
-                   height: float = DESIRED_HEIGHT, coarse: float = 0.04,
-                   finest: float = 0.001, collision: bool = True) -> CylinderCheck:
+def check_cylinder(robot, prob: Problem, depth: float, *, radius: float = DEFAULT_TASK.radius,
+                   height: float = DEFAULT_TASK.height, coarse: float = 0.04,
+                   finest: float = DEFAULT_TASK.resolution,
+                   collision: bool = True) -> CylinderCheck:
     """Check the cylinder (``radius``, ``height``, axis z0, centre depth ``depth``) [m].
 
     Adaptive cells: the cylinder's bounding box is cut into cells of about ``coarse`` [m];
@@ -138,8 +139,8 @@ class _Cells:
                                     named_distances(self.dmin))
 
 
-def check_cylinders(robot, prob: Problem, cylinders, *, radius: float = DESIRED_RADIUS,
-                    coarse: float = 0.04, finest: float = 0.001,
+def check_cylinders(robot, prob: Problem, cylinders, *, radius: float = DEFAULT_TASK.radius,
+                    coarse: float = 0.04, finest: float = DEFAULT_TASK.resolution,
                     collision: bool = True,
                     dive: int | Sequence[int] = 0) -> list[CylinderCheck]:
     """:func:`check_cylinder` of several cylinders ((depth, height) pairs [m]) at once.

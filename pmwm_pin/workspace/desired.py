@@ -9,7 +9,7 @@ import numpy as np
 
 from ..design import Design
 from ..kinematics import platform_configurations
-from ..task import DESIRED_HEIGHT, DESIRED_RADIUS
+from ..task import DEFAULT_TASK
 from . import band
 from .cylinder import (
     CylinderCheck,
@@ -20,7 +20,7 @@ from .cylinder import (
     prescreen,
     project_cells,
 )
-from .measures import SIGMA_THRESHOLD, Problem
+from .measures import Problem
 
 #: the band search's checks start from cells of about this size [m]: most of a band's volume
 #: is certified by them (the working check keeps 40 mm cells: its margins are objectives)
@@ -57,8 +57,8 @@ class DesiredFit:
     resolution: float
     working: CylinderCheck | None
     limits: list[CylinderCheck]
-    radius: float = DESIRED_RADIUS
-    height: float = DESIRED_HEIGHT
+    radius: float = DEFAULT_TASK.radius
+    height: float = DEFAULT_TASK.height
 
     @property
     def shown_depth(self) -> float:
@@ -126,9 +126,11 @@ def _least_violated(screen, depths: np.ndarray, window: int,
     return max(options + failed, key=lambda c: c.clearance)
 
 
-def desired_fit(design_or_model, *, radius: float = DESIRED_RADIUS,
-                height: float = DESIRED_HEIGHT, resolution: float = 0.001,
-                scan_step: float = 0.01, sigma_threshold: float = SIGMA_THRESHOLD,
+def desired_fit(design_or_model, *, radius: float = DEFAULT_TASK.radius,
+                height: float = DEFAULT_TASK.height,
+                resolution: float = DEFAULT_TASK.resolution,
+                scan_step: float = DEFAULT_TASK.scan_step,
+                sigma_threshold: float = DEFAULT_TASK.sigma_threshold,
                 collision: bool = True, progress: bool = False,
                 explain: bool = True, smallest_margin: bool = False,
                 margins: bool = True) -> DesiredFit:

@@ -38,7 +38,7 @@ from .. import kinematics as kin
 from ..jacobian import sigma_min_3x3
 from ..kinematics import CHUNK, JOINT_NAMES, ArrayMath, Geometry
 from ..processes import signals_deferred, worker_init
-from ..task import working_rotation
+from ..task import DEFAULT_TASK, working_rotation
 
 #: Names of the constraints, in the order of the ``binding`` indices.
 CONSTRAINTS: tuple[str, ...] = tuple(
@@ -55,7 +55,6 @@ UPPER = slice(CONSTRAINTS.index(f"{JOINT_NAMES[0]} upper"), 2 * N_JOINTS, 2)
 JOINT_ROWS = slice(0, 2 * N_JOINTS)
 PARALLEL_ROW = CONSTRAINTS.index("parallel singularity")
 WRIST_ROW = CONSTRAINTS.index("wrist singularity")
-SIGMA_THRESHOLD = 0.05  #: default threshold on the scaled smallest singular values
 FD_STEP = 1e-5  #: forward-difference step for the margin gradients [m]
 
 
@@ -75,11 +74,11 @@ class Problem:
     lower: np.ndarray
     upper: np.ndarray
     tool_rotation: np.ndarray
-    sigma_threshold: float = SIGMA_THRESHOLD
+    sigma_threshold: float = DEFAULT_TASK.sigma_threshold
 
     @classmethod
     def from_robot(cls, robot, *, tool_rotation: np.ndarray | None = None,
-                   sigma_threshold: float = SIGMA_THRESHOLD) -> Problem:
+                   sigma_threshold: float = DEFAULT_TASK.sigma_threshold) -> Problem:
         """The problem of a loaded robot at the working orientation (or ``tool_rotation``)."""
         rot = working_rotation() if tool_rotation is None else np.asarray(tool_rotation, float)
         return cls(robot.geometry, robot.lower.copy(), robot.upper.copy(), rot,

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .measures import CONSTRAINTS, SIGMA_THRESHOLD, Problem, feasibility
+from ..task import DEFAULT_TASK
+from .measures import CONSTRAINTS, Problem, feasibility
 from .sweep import candidate_box
 
 
@@ -43,7 +44,7 @@ class Section:
 
 
 def sections(robot, depths: Sequence[float], *, n_rays: int = 360, samples: int = 400,
-             r_max: float | None = None, sigma_threshold: float = SIGMA_THRESHOLD,
+             r_max: float | None = None, sigma_threshold: float = DEFAULT_TASK.sigma_threshold,
              tol: float = 1e-9) -> list[Section]:
     """Sections of the workspace at the planes z = ``depths`` [m], by rays and bisection.
 

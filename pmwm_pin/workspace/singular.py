@@ -14,7 +14,7 @@ import numpy as np
 
 from ..jacobian import singularity
 from ..kinematics import ArrayMath, platform_joints
-from ..task import DESIRED_HEIGHT, DESIRED_RADIUS, cylinder_grid
+from ..task import DEFAULT_TASK, cylinder_grid
 from .measures import PARALLEL, WRIST, Problem, point_measures_batch
 from .sweep import Sweep
 
@@ -70,8 +70,8 @@ def distance_to_cylinder(points: np.ndarray, depth: float, radius: float,
 
 
 def singularity_report(prob: Problem, sweep: Sweep, depth: float, *,
-                       radius: float = DESIRED_RADIUS, height: float = DESIRED_HEIGHT,
-                       spacing: float = 0.01) -> SingularityReport:
+                       radius: float = DEFAULT_TASK.radius, height: float = DEFAULT_TASK.height,
+                       spacing: float = DEFAULT_TASK.peak_spacing) -> SingularityReport:
     """The singularity figures of the cylinder at ``depth`` and of the sweep ``sweep``."""
     pts = cylinder_grid(depth, radius, height, spacing)
     m = point_measures_batch(prob, pts.T.copy())

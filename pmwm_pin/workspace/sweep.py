@@ -9,7 +9,8 @@ import numpy as np
 
 from ..exceptions import InvalidInput
 from ..kinematics import platform_configurations
-from .measures import COLLISION, SIGMA_THRESHOLD, Evaluation, Problem, concatenate, evaluate
+from ..task import DEFAULT_TASK
+from .measures import COLLISION, Evaluation, Problem, concatenate, evaluate
 
 
 @dataclass
@@ -91,8 +92,8 @@ def grid_points(axes) -> np.ndarray:
     return np.column_stack([x.ravel(), y.ravel(), z.ravel()])
 
 
-def sweep(robot, *, spacing: float = 0.02, collision: bool = True,
-          sigma_threshold: float = SIGMA_THRESHOLD, workers: int | None = None,
+def sweep(robot, *, spacing: float = DEFAULT_TASK.sweep_spacing, collision: bool = True,
+          sigma_threshold: float = DEFAULT_TASK.sigma_threshold, workers: int | None = None,
           progress: bool = False) -> Sweep:
     """Classify a dense grid of spacing ``spacing`` [m] over :func:`candidate_box`.
 

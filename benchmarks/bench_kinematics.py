@@ -2,7 +2,7 @@
 
 Baseline: per-pose closing of the loops with Pinocchio's constraint Jacobian (damped
 Gauss-Newton from the previous solution, actuated joints held), as a generic closed-chain
-toolbox does: ``pmwm_pin.closure.close_loops``.
+toolbox does: ``pmwm_pin.model.closure.close_loops``.
 
 Run: ``python benchmarks/bench_kinematics.py [--case II] [--n 1000000]``.
 """
@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
 import pmwm_pin  # noqa: E402
-from pmwm_pin import closure  # noqa: E402
+from pmwm_pin.model import closure  # noqa: E402
 
 
 def best_rate(fn, count: int, repeat: int = 3) -> float:

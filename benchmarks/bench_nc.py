@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 import pmwm_pin
-from pmwm_pin import nc
+from pmwm_pin.tasks import nc
 
 
 def program(blocks: int) -> str:

@@ -6,7 +6,7 @@ One candidate is the study's own evaluation at its default resolution (desired f
 self-collision to 1 mm, screw motion with the 10 kN push, motor torques, stiffness map), on a
 Latin hypercube of the default bounds. Today's route builds each candidate's model from the
 rendered xacro, as version 0.1 did (the analyses after it are the current ones, shared by
-both routes); the fast route re-dimensions a template model (pmwm_pin.template). Both run
+both routes); the fast route re-dimensions a template model (pmwm_pin.model.template). Both run
 here, on the same candidates, one after the other, and their records are compared (to
 1e-9). The baseline of the desired fit is the simple route: every scan depth's cylinder
 checked whole (cells to the 10 mm scan step), then the widest run's ends bisected to 1 mm
@@ -32,8 +32,8 @@ from pathlib import Path
 import numpy as np
 
 import pmwm_pin
-from pmwm_pin import optimize as opt
-from pmwm_pin import workspace as ws
+from pmwm_pin.analysis import workspace as ws
+from pmwm_pin.tasks import optimize as opt
 
 
 def per_depth_fit(robot, resolution: float = 0.001, scan_step: float = 0.01):

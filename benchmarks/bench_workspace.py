@@ -18,9 +18,9 @@ import time
 import numpy as np
 
 import pmwm_pin
-from pmwm_pin import workspace as ws
-from pmwm_pin.collision import in_collision_batch
-from pmwm_pin.kinematics import platform_configurations
+from pmwm_pin.analysis import workspace as ws
+from pmwm_pin.model.collision import in_collision_batch
+from pmwm_pin.model.kinematics import platform_configurations
 
 
 def timed(fn):

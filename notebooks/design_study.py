@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from IPython.display import Image, display
 
-from pmwm_pin.study import StudyConfig, run_study
+from pmwm_pin.tasks.study import StudyConfig, run_study
 
 out = Path(tempfile.mkdtemp()) / "study"
 config = StudyConfig.from_mapping({"output": out, "samples": 121, "resolution": 0.002,

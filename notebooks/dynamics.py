@@ -19,14 +19,15 @@
 # %%
 import numpy as np
 from IPython.display import Image, display
+from pmwm_pin.model.kinematics import ACTUATED_COLUMNS
 
 import pmwm_pin
-from pmwm_pin import dynamics as dyn
-from pmwm_pin import figures, screw
-from pmwm_pin.kinematics import ACTUATED_COLUMNS
+from pmwm_pin.analysis import dynamics as dyn
+from pmwm_pin.analysis import screw
+from pmwm_pin.outputs import figures
 
 robot = pmwm_pin.load("II")
-depth = pmwm_pin.workspace.desired_fit(robot, collision=False).working_depth
+depth = pmwm_pin.analysis.workspace.desired_fit(robot, collision=False).working_depth
 payload = dyn.Payload(mass=5.0, com=(0.0, 0.0, 0.05))
 d = screw.screw_dynamics(robot, depth, feed=0.1, payload=payload, samples=121)
 for name, part in d.parts().items():

@@ -22,8 +22,8 @@ import numpy as np
 from IPython.display import HTML, display
 
 import pmwm_pin
-from pmwm_pin import viz
-from pmwm_pin import workspace as ws
+from pmwm_pin.analysis import workspace as ws
+from pmwm_pin.outputs import viz
 
 robot = pmwm_pin.load("II")
 print(f"design {robot.design.name}: {robot.model.nq} joints, "
@@ -38,7 +38,7 @@ assert robot.closure_residual(robot.q0) < 1e-10
 # %%
 design = pmwm_pin.Design.case("III", stroke=0.75)
 xml = pmwm_pin.urdf(design)
-loops = pmwm_pin.description.loop_closures(xml)
+loops = pmwm_pin.design.description.loop_closures(xml)
 print(f"{len(xml):,} characters of URDF; loops: {[(lp.frame1, lp.frame2) for lp in loops]}")
 assert [lp.frame2 for lp in loops] == ["platform_p1", "platform_p2", "platform_p3"]
 

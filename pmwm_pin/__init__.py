@@ -11,7 +11,7 @@ Units are SI (m, rad, N, N·m, kg, s); frames follow ``docs/conventions.md``.
 
 import importlib
 
-from .exceptions import (
+from pmwm_pin.exceptions import (
     DescriptionError,
     InvalidDesign,
     InvalidInput,
@@ -24,8 +24,9 @@ from .exceptions import (
 #: The public names that come from modules importing Pinocchio, coal and numpy: imported on
 #: first use, so that ``import pmwm_pin`` (and the ``pmwm`` command's start, where a Ctrl-C
 #: must already be handled) costs nothing.
-_LAZY = {"urdf": "description", "write_urdf": "description", "CASES": "design",
-         "Design": "design", "export": "bundle", "load_bundle": "robot",
+_LAZY = {"urdf": "design.description", "write_urdf": "design.description",
+         "CASES": "design.parameters", "Design": "design.parameters", "export": "outputs.bundle",
+         "load_bundle": "robot",
          "register_with_example_robot_data": "registry", "Robot": "robot", "load": "robot"}
 
 

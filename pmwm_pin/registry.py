@@ -9,13 +9,13 @@ and an SRDF written (atomically) to the user cache folder, named by a hash of th
 
 from __future__ import annotations
 
-from .design import CASES, Design
-from .files import cache_dir, cached_file
+from pmwm_pin.design.parameters import CASES, Design
+from pmwm_pin.support.files import cache_dir, cached_file
 
 
 def _loader_class(case: str) -> type:
     def __init__(self, verbose: bool = False) -> None:
-        from .robot import load
+        from pmwm_pin.robot import load
 
         self.robot = load(Design.case(case))
         folder = cache_dir()

@@ -1,10 +1,12 @@
 """``load()`` and :class:`Robot`: the convenience facade over the core model and its analyses.
 
 ``pmwm_pin.load("II")`` follows the shape of ``example_robot_data.load``: it returns a
-:class:`Robot`, a :class:`pmwm_pin.model.PmwmModel` (a ``pinocchio.RobotWrapper``) whose
-methods delegate to the analysis modules: :mod:`~pmwm_pin.position` (inverse and forward
-kinematics), :mod:`~pmwm_pin.jacobian`, :mod:`~pmwm_pin.statics`, :mod:`~pmwm_pin.collision`
-and :mod:`~pmwm_pin.dynamics`. Nothing is computed here; no analysis imports this module.
+:class:`Robot`, a :class:`pmwm_pin.model.core.PmwmModel` (a ``pinocchio.RobotWrapper``)
+whose methods delegate to the analysis modules: :mod:`~pmwm_pin.model.position` (inverse
+and forward kinematics), :mod:`~pmwm_pin.model.jacobian`, :mod:`~pmwm_pin.model.statics`,
+:mod:`~pmwm_pin.model.collision` and :mod:`~pmwm_pin.analysis.dynamics`. Nothing is
+computed here; no analysis imports this module (it is the top, with the CLI and the
+example-robot-data loaders).
 
 Frames and units: every pose is of the TCP frame ``tool`` in the base frame {0} (``base_link``,
 Pinocchio's universe), in m and rad; ``q`` is Pinocchio's configuration of the whole tree,
@@ -16,12 +18,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from . import collision, position, statics
-from . import jacobian as jac
-from .design import Design
-from .exceptions import InvalidInput
-from .model import PmwmModel
-from .position import ForwardBatch, ForwardResult, InverseBatch, InverseResult
+from pmwm_pin.design.parameters import Design
+from pmwm_pin.exceptions import InvalidInput
+from pmwm_pin.model import collision, position, statics
+from pmwm_pin.model import jacobian as jac
+from pmwm_pin.model.core import PmwmModel
+from pmwm_pin.model.position import ForwardBatch, ForwardResult, InverseBatch, InverseResult
 
 _REFERENCE = "reference q0 of the SRDF (legs at mid-stroke)"
 
@@ -51,7 +53,7 @@ class Robot(PmwmModel):
     def q0(self) -> np.ndarray:
         """The configuration the robot starts from (see the class docstring)."""
         if self._q0_pending:
-            from .workspace import working_placement
+            from pmwm_pin.analysis.workspace import working_placement
 
             self._q0_pending = False
             q = working_placement(self)
@@ -81,32 +83,32 @@ class Robot(PmwmModel):
     # ------------------------------------------------------------------ position
     def inverse_kinematics(self, pose: pin.SE3, *, previous: np.ndarray | None = None,
                            check_limits: bool = True) -> InverseResult:
-        """See :func:`pmwm_pin.position.inverse_kinematics`."""
+        """See :func:`pmwm_pin.model.position.inverse_kinematics`."""
         return position.inverse_kinematics(self, pose, previous=previous,
                                            check_limits=check_limits)
 
     def inverse_kinematics_batch(self, positions: np.ndarray, rotations: np.ndarray, *,
                                  previous: np.ndarray | None = None) -> InverseBatch:
-        """See :func:`pmwm_pin.position.inverse_kinematics_batch`."""
+        """See :func:`pmwm_pin.model.position.inverse_kinematics_batch`."""
         return position.inverse_kinematics_batch(self, positions, rotations, previous=previous)
 
     def forward_kinematics(self, a: np.ndarray, *, guess: np.ndarray | None = None,
                            check_limits: bool = True) -> ForwardResult:
-        """See :func:`pmwm_pin.position.forward_kinematics`."""
+        """See :func:`pmwm_pin.model.position.forward_kinematics`."""
         return position.forward_kinematics(self, a, guess=guess, check_limits=check_limits)
 
     def forward_kinematics_batch(self, a: np.ndarray, *,
                                  guess: np.ndarray | None = None) -> ForwardBatch:
-        """See :func:`pmwm_pin.position.forward_kinematics_batch`."""
+        """See :func:`pmwm_pin.model.position.forward_kinematics_batch`."""
         return position.forward_kinematics_batch(self, a, guess=guess)
 
     def close_loops(self, q: np.ndarray, **kwargs) -> np.ndarray:
-        """See :func:`pmwm_pin.position.close_loops`."""
+        """See :func:`pmwm_pin.model.position.close_loops`."""
         return position.close_loops(self, q, **kwargs)
 
     # ------------------------------------------------------------------ Jacobian and statics
     def jacobian(self, q: np.ndarray, *, method: str = "paper") -> np.ndarray:
-        """See :func:`pmwm_pin.jacobian.jacobian_at`."""
+        """See :func:`pmwm_pin.model.jacobian.jacobian_at`."""
         return jac.jacobian_at(self, q, method=method)
 
     def jacobian_batch(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -114,25 +116,25 @@ class Robot(PmwmModel):
         return jac.paper_jacobian(self.geometry, self.closed_joints(q))
 
     def singularity(self, q: np.ndarray) -> jac.Singularity:
-        """See :func:`pmwm_pin.jacobian.singularity_at`."""
+        """See :func:`pmwm_pin.model.jacobian.singularity_at`."""
         return jac.singularity_at(self, q)
 
     def actuator_efforts(self, q: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-        """See :func:`pmwm_pin.statics.actuator_efforts_at`."""
+        """See :func:`pmwm_pin.model.statics.actuator_efforts_at`."""
         return statics.actuator_efforts_at(self, q, wrench)
 
     def tool_wrench(self, q: np.ndarray, efforts: np.ndarray) -> np.ndarray:
-        """See :func:`pmwm_pin.statics.tool_wrench_at`."""
+        """See :func:`pmwm_pin.model.statics.tool_wrench_at`."""
         return statics.tool_wrench_at(self, q, efforts)
 
     def central_axis_wrench(self, q: np.ndarray,
                             wrench: np.ndarray) -> statics.CentralAxisWrench:
-        """See :func:`pmwm_pin.statics.central_axis_wrench_at`."""
+        """See :func:`pmwm_pin.model.statics.central_axis_wrench_at`."""
         return statics.central_axis_wrench_at(self, q, wrench)
 
     def equilibrium(self, q: np.ndarray, wrench: np.ndarray):
-        """See :func:`pmwm_pin.dynamics.equilibrium` (the check of :meth:`actuator_efforts`)."""
-        from . import dynamics
+        """See :func:`pmwm_pin.analysis.dynamics.equilibrium` (checks :meth:`actuator_efforts`)."""
+        from pmwm_pin.analysis import dynamics
 
         return dynamics.equilibrium(self, q, wrench)
 
@@ -162,15 +164,17 @@ def load(case_or_design: str | Design = "II", *, q0: str = "working") -> Robot:
 
 
 def load_bundle(folder, *, q0: str = "working") -> Robot:
-    """The :class:`Robot` of a bundle written by :func:`pmwm_pin.bundle.export` (moved or not).
+    """The :class:`Robot` of a bundle written by :func:`pmwm_pin.outputs.bundle.export`.
 
-    The bundle is checked whole first (:func:`pmwm_pin.bundle.read_bundle`), then built.
+    The bundle may have been moved.
+
+    The bundle is checked whole first (:func:`pmwm_pin.outputs.bundle.read_bundle`), then built.
 
     Raises:
         DescriptionError: naming the file and what is wrong with it; no other exception.
     """
-    from .bundle import read_bundle
-    from .exceptions import DescriptionError, PmwmError
+    from pmwm_pin.exceptions import DescriptionError, PmwmError
+    from pmwm_pin.outputs.bundle import read_bundle
 
     design, urdf_xml, srdf_xml, root = read_bundle(folder)
     try:

@@ -22,8 +22,8 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from .exceptions import InvalidInput
-from .validation import MAX_FEED, MAX_FORCE, boolean, integer, real
+from pmwm_pin.exceptions import InvalidInput
+from pmwm_pin.validation import MAX_FEED, MAX_FORCE, boolean, integer, real
 
 
 def _setting(default, unit: str, text: str, bounds: tuple[float, float] | None = None, *,

@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from .exceptions import InvalidInput, NonFiniteResult
+from pmwm_pin.exceptions import InvalidInput, NonFiniteResult
 
 Error = Callable[[str, object, str], Exception]
 

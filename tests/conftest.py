@@ -56,7 +56,7 @@ def system_tool(name):
     command, install = SYSTEM_TOOLS[name]
     path = shutil.which(command)
     if name == "rs274":
-        from pmwm_pin.nc import InterpreterMissing, find_rs274
+        from pmwm_pin.tasks.nc import InterpreterMissing, find_rs274
 
         try:
             path = find_rs274()[0]

@@ -9,10 +9,13 @@ import pytest
 import yaml
 
 import pmwm_pin
-from pmwm_pin import closure, description, dynamics, mjcf
+from pmwm_pin.analysis import dynamics
 from pmwm_pin.cli import main
+from pmwm_pin.design import description
 from pmwm_pin.exceptions import DescriptionError, OutputError
-from pmwm_pin.kinematics import ACTUATED_NAMES, JOINT_NAMES
+from pmwm_pin.model import closure
+from pmwm_pin.model.kinematics import ACTUATED_NAMES, JOINT_NAMES
+from pmwm_pin.outputs import mjcf
 
 
 @pytest.fixture(scope="module")
@@ -159,8 +162,8 @@ def test_mujoco_follows_the_screw_motion_under_the_projects_efforts(mj):
     coordinates follow the planned ones."""
     import mujoco
 
-    from pmwm_pin.screw import HelixTrajectory
-    from pmwm_pin.workspace import working_depth
+    from pmwm_pin.analysis.screw import HelixTrajectory
+    from pmwm_pin.analysis.workspace import working_depth
 
     model, _, robot = mj
     depth = working_depth(robot)

@@ -1,4 +1,4 @@
-"""LinuxCNC's canonical layer in pmwm (:mod:`pmwm_pin.nc.canon`) and how rs274 is run.
+"""LinuxCNC's canonical layer in pmwm (:mod:`pmwm_pin.tasks.nc.canon`) and how rs274 is run.
 
 Each command against a hand derivation of what LinuxCNC's ``emccanon`` makes of it, and the
 line marking against plain rs274 on awkward programs (the same motions, call for call).
@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import pmwm_pin
-from pmwm_pin import nc
-from pmwm_pin.nc.interpreter import Call, find_rs274, parse_calls
 from pmwm_pin.task import Task
+from pmwm_pin.tasks import nc
+from pmwm_pin.tasks.nc.interpreter import Call, find_rs274, parse_calls
 
 
 def _path(tmp_path, text: str | bytes, **kwargs):
@@ -149,7 +149,7 @@ def test_the_longest_line_is_the_one_rs274_takes_alone(tmp_path, rs274):
 
 
 def test_every_command_rs274_prints_is_classified():
-    from pmwm_pin.nc import canon
+    from pmwm_pin.tasks.nc import canon
 
     groups = [canon.MOTIONS, canon.SPLINES, canon.STATE, canon.INERT, set(canon.REFUSED)]
     names = set().union(*groups)

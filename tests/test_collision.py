@@ -3,7 +3,7 @@
 import numpy as np
 import pinocchio as pin
 
-from pmwm_pin import collision
+from pmwm_pin.model import collision
 
 
 def extreme_configurations(robot, n, seed):

@@ -11,8 +11,9 @@ import pinocchio as pin
 import pytest
 import yourdfpy
 
-from pmwm_pin import Design, description
-from pmwm_pin.description import URDF_XACRO, loop_closures, reference_states
+from pmwm_pin import Design
+from pmwm_pin.design import description
+from pmwm_pin.design.description import URDF_XACRO, loop_closures, reference_states
 
 LEG_JOINTS = [("sx", "RX", 25), ("sy", "RY", 25), ("sz", "RZ", 25), ("slide", "PZ", None),
               ("ux", "RX", 20), ("uy", "RY", 20)]

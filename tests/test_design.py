@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pmwm_pin import CASES, Design, InvalidDesign
-from pmwm_pin.description import URDF_XACRO
-from pmwm_pin.design import MASS_LIMIT
+from pmwm_pin.design.description import URDF_XACRO
+from pmwm_pin.design.parameters import MASS_LIMIT
 from pmwm_pin.validation import MAX_LENGTH
 
 
@@ -160,7 +160,7 @@ def test_every_parameter_describes_itself_and_the_flags_say_it():
     from dataclasses import fields
 
     from pmwm_pin.cli import build_parser
-    from pmwm_pin.design import Design, unit_of
+    from pmwm_pin.design.parameters import Design, unit_of
 
     params = [f for f in fields(Design) if f.name != "name"]
     assert all(f.metadata["unit"] and f.metadata["help"] for f in params)
@@ -178,9 +178,9 @@ def test_every_surface_of_a_parameter_derives_from_its_description():
     """Flags, help, the search space and the JSON read the fields' metadata, nothing else."""
     from dataclasses import fields
 
-    from pmwm_pin import optimize as opt
     from pmwm_pin.cli.parser import build_parser
-    from pmwm_pin.design import limits_of, searchable, unit_of
+    from pmwm_pin.design.parameters import limits_of, searchable, unit_of
+    from pmwm_pin.tasks import optimize as opt
 
     names = [f.name for f in fields(Design) if f.name != "name"]
     flags = {a.dest: a for a in build_parser().commands["urdf"].flags

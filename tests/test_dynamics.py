@@ -4,9 +4,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pmwm_pin import dynamics as dyn
-from pmwm_pin import screw
-from pmwm_pin.kinematics import ACTUATED_COLUMNS
+from pmwm_pin.analysis import dynamics as dyn
+from pmwm_pin.analysis import screw
+from pmwm_pin.model.kinematics import ACTUATED_COLUMNS
 from pmwm_pin.task import helix_at, helix_length, working_rotation, working_wrench
 
 
@@ -21,7 +21,7 @@ def states(robots, random_configurations):
 
 
 def test_completed_motions_satisfy_the_constraints(robots, states):
-    from pmwm_pin import closure
+    from pmwm_pin.model import closure
 
     for case, robot in robots.items():
         for m in states[case]:

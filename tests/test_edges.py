@@ -23,8 +23,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import pmwm_pin
-from pmwm_pin import nc
 from pmwm_pin.task import Task
+from pmwm_pin.tasks import nc
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -190,7 +190,7 @@ def test_settings_and_results_that_are_not_regular_files_are_refused(in_tmp):
                            codes=(2,)) is None
     (in_tmp / "opt").mkdir()
     os.mkfifo(in_tmp / "opt" / "results.jsonl")
-    from pmwm_pin.folders import write_manifest
+    from pmwm_pin.support.folders import write_manifest
 
     write_manifest(in_tmp / "opt", "optimize", ["results.jsonl"])
     code, _, err = M.run_cli(["optimize", "--serial", "--output", "opt", "--quiet"])
@@ -308,7 +308,7 @@ def test_a_bad_study_config_is_refused_before_anything_is_written(in_tmp, name, 
 @settings(max_examples=300, deadline=None)
 def test_a_design_name_is_a_file_name_part_or_refused(name):
     """Any name: refused, or one that stays a single entry inside the folder."""
-    from pmwm_pin.files import NAME_PATTERN, file_name_part
+    from pmwm_pin.support.files import NAME_PATTERN, file_name_part
 
     try:
         kept = file_name_part(name, "design name")
@@ -322,7 +322,7 @@ def test_a_design_name_is_a_file_name_part_or_refused(name):
 
 def test_files_stay_inside_the_output_folder(tmp_path):
     from pmwm_pin.exceptions import OutputError
-    from pmwm_pin.files import inside
+    from pmwm_pin.support.files import inside
 
     (tmp_path / "out").mkdir()
     (tmp_path / "out" / "link").symlink_to(tmp_path)
@@ -334,7 +334,7 @@ def test_files_stay_inside_the_output_folder(tmp_path):
 
 def test_the_claims_describe_what_was_studied():
     """Table I's row only for the three cases as given; a user's design is its own."""
-    from pmwm_pin.study.content import claims
+    from pmwm_pin.tasks.study.content import claims
 
     def case(name, meets=True, case=None):
         return {"meets_desired_workspace": meets, "case": case,
@@ -452,8 +452,8 @@ def test_a_short_fuzz_of_each_surface_finds_nothing(rs274, surface, capsys):
 
 def test_a_search_stopped_as_it_starts_leaves_a_folder_it_can_resume(tmp_path, monkeypatch):
     """The manifest is written before results.jsonl: a stop between them loses nothing."""
-    from pmwm_pin.folders import check_output_folder
-    from pmwm_pin.optimize.results import ResultsFile
+    from pmwm_pin.support.folders import check_output_folder
+    from pmwm_pin.tasks.optimize.results import ResultsFile
 
     out = tmp_path / "opt"
 

@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from pmwm_pin import figures, workspace
+from pmwm_pin.analysis import workspace
+from pmwm_pin.outputs import figures
 
 
 def test_workspace_figure_shows_the_families(robots, tmp_path):

@@ -7,9 +7,10 @@ import sys
 
 import pytest
 
-from pmwm_pin import Design, files, folders
-from pmwm_pin.description import write_urdf
+from pmwm_pin import Design
+from pmwm_pin.design.description import write_urdf
 from pmwm_pin.exceptions import InvalidInput, OutputError
+from pmwm_pin.support import files, folders
 
 
 def listing(folder):
@@ -86,7 +87,7 @@ def test_figures_are_written_in_the_type_of_their_extension(tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from pmwm_pin.figures import save_figure
+    from pmwm_pin.outputs.figures import save_figure
 
     heads = {"png": b"\x89PNG", "pdf": b"%PDF", "svg": b"<?xml"}
     for ext, head in heads.items():
@@ -165,7 +166,7 @@ def test_the_working_directory_is_never_emptied(tmp_path, monkeypatch):
 
 def _killed_run(tmp_path):
     """A process that started a built folder beside tmp_path/study and was SIGKILLed."""
-    code = ("import os, sys; from pmwm_pin import folders\n"
+    code = ("import os, sys; from pmwm_pin.support import folders\n"
             "with folders.built_folder(sys.argv[1], 'study') as t:\n"
             "    (t / 'half.png').write_text('x'); os.kill(os.getpid(), 9)\n")
     subprocess.run([sys.executable, "-c", code, str(tmp_path / "study")], check=False)

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 import pmwm_pin
 from pmwm_pin import InvalidInput, NoConvergence, Unreachable
-from pmwm_pin.kinematics import ACTUATED_NAMES, COLUMN, JOINT_NAMES, wrap
+from pmwm_pin.model.kinematics import ACTUATED_NAMES, COLUMN, JOINT_NAMES, wrap
 
 SETTINGS = settings(max_examples=40, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -265,7 +265,7 @@ def _wrist_pitch():
 def test_edge_ik_reproduces_every_pose_near_the_wrist_singularity(robots, data):
     """Every pose returned reproduces the request to 1e-9; below SINGULAR_SIN it is flagged
     singular and θ4 keeps the previous value (wrapped), single and batched alike."""
-    from pmwm_pin.kinematics import SINGULAR_SIN
+    from pmwm_pin.model.kinematics import SINGULAR_SIN
 
     robot = robots["II"]
     s = data.draw(serial("II"))
@@ -370,7 +370,7 @@ def test_three_legs_in_one_call_give_the_same_values_bit_for_bit(robots):
     """Up to kinematics.STACKED poses, each leg formula computes the three legs in one numpy
     call ((3, n) arrays); beyond, leg by leg; and one pose at a time in floats. The same
     joint values and leg rates, bit for bit, whichever way (FloatMath as the reference)."""
-    from pmwm_pin import kinematics as kin
+    from pmwm_pin.model import kinematics as kin
 
     g = robots["II"].geometry
     rng = np.random.default_rng(8)

@@ -17,16 +17,27 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "pmwm_pin"
 
 
+#: The folders that are layers: their modules (or subpackages) are the table's units.
+LAYERS = ("support", "design", "model", "analysis", "outputs", "tasks")
+
+
 def _rows() -> dict[str, int]:
-    """The table's units (``design``, ``nc`` …) and their row numbers, top first."""
+    """The table's units (``task``, ``model/kinematics``, ``tasks/nc`` …) and their rows."""
     text = (ROOT / "docs" / "architecture.md").read_text()
     table = text[text.index("One way up"):].split("\n## ")[0]
     rank = {}
     for k, line in enumerate(ln for ln in table.splitlines() if re.match(r"^\| `", ln)):
-        first = line.split("|")[1]
-        for name in re.findall(r"`([a-z_]+)(?:\.py|/)`", first):
+        for name in re.findall(r"`([a-z_/]+?)(?:\.py|/)`", line.split("|")[1]):
             rank[name] = k
     return rank
+
+
+def _unit(name: str) -> str | None:
+    """The table's unit of module ``name`` (None: the package or a layer's own ``__init__``)."""
+    parts = name.split(".")[1:]
+    if not parts or (parts[0] in LAYERS and len(parts) == 1):
+        return None
+    return "/".join(parts[:2]) if parts[0] in LAYERS else parts[0]
 
 
 def _modules() -> dict[str, Path]:
@@ -75,12 +86,24 @@ def _graph() -> dict[str, set[str]]:
 
 def test_each_unit_imports_only_the_rows_above_it():
     rank = _rows()
-    units = {name.split(".")[1] for name in _modules() if "." in name}
-    assert units <= set(rank), f"not in docs/architecture.md's table: {sorted(units - set(rank))}"
+    units = {_unit(name) for name in _modules()} - {None}
+    assert units == set(rank), f"table vs code: {sorted(units ^ set(rank))}"
     upward = [(name, target) for name, targets in _graph().items() for target in targets
-              if "." in name and "." in target and name.split(".")[1] != target.split(".")[1]
-              and rank[target.split(".")[1]] > rank[name.split(".")[1]]]
+              if None not in (_unit(name), _unit(target)) and _unit(name) != _unit(target)
+              and rank[_unit(target)] > rank[_unit(name)]]
     assert not upward, upward
+
+
+def test_the_folders_are_the_layers_in_order():
+    """A layer folder's rows are together, and the folders come in the order of LAYERS."""
+    rank = _rows()
+    spans = {layer: [r for u, r in rank.items() if u.startswith(layer + "/")] for layer in LAYERS}
+    for layer, rows in spans.items():
+        assert rows and max(rows) - min(rows) + 1 == len(rows), layer
+    starts = [min(spans[layer]) for layer in LAYERS]
+    assert starts == sorted(starts)
+    assert not [f for f in PACKAGE.glob("*.py") if f.stem not in
+                {"__init__", "exceptions", "validation", "task", "robot", "registry"}]
 
 
 def test_the_robot_facade_is_used_at_the_top_alone():

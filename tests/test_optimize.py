@@ -15,10 +15,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pmwm_pin import InvalidInput
-from pmwm_pin import optimize as opt
 from pmwm_pin.cli import main
-from pmwm_pin.design import Design
+from pmwm_pin.design.parameters import Design
 from pmwm_pin.task import Task
+from pmwm_pin.tasks import optimize as opt
 
 FAST = Task(resolution=0.005, scan_step=0.02, collision=False, samples=41,
                               stiffness_spacing=0.1)
@@ -94,7 +94,7 @@ def test_a_search_finds_designs_and_records_failures(serial):
 def test_the_motor_torque_is_the_drive_trains_of_the_peak_effort():
     """Independent route: efforts along the screw motion through the drive formula."""
     from pmwm_pin import load
-    from pmwm_pin.screw import screw_motion
+    from pmwm_pin.analysis.screw import screw_motion
 
     rec = opt.evaluate_candidate("r0-00000", {}, Design.case("II"), FAST)
     design = Design.case("II")
@@ -228,7 +228,7 @@ def test_a_foreign_results_file_is_refused_before_any_work(tmp_path, capsys):
     out = tmp_path / "o"
     out.mkdir()
     (out / "results.jsonl").write_text("not json\n")
-    from pmwm_pin.folders import write_manifest
+    from pmwm_pin.support.folders import write_manifest
 
     write_manifest(out, "optimize", ["results.jsonl"])
     code = main(["optimize", "--serial", "--quiet", "--output", str(out)])
@@ -253,7 +253,7 @@ def test_pareto_front():
 @given(st.integers(0, 2**32 - 1), st.integers(1, 60), st.integers(1, 4))
 def test_nondominated_is_the_definition(seed, n, levels):
     """Against every pair compared, with many ties (a few levels a coordinate)."""
-    from pmwm_pin.optimize.front import nondominated
+    from pmwm_pin.tasks.optimize.front import nondominated
 
     pts = np.random.default_rng(seed).integers(0, levels + 1, (n, 4)).astype(float)
     dominated = [any((q <= p).all() and (q < p).any() for q in pts) for p in pts]
@@ -479,8 +479,8 @@ def test_a_local_cluster_is_quiet_when_dasks_default_port_is_taken(tmp_path):
 
 def test_the_hypervolume_legend_names_only_what_is_drawn(tmp_path, monkeypatch):
     """A Latin hypercube has no generations: no curve of them, none in the legend."""
-    import pmwm_pin.figures as figs
-    from pmwm_pin.optimize.report import hypervolume_figure
+    import pmwm_pin.outputs.figures as figs
+    from pmwm_pin.tasks.optimize.report import hypervolume_figure
 
     drawn = {}
 

@@ -10,8 +10,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from test_collision import extreme_configurations, pair_distances, segment_distance
 
-from pmwm_pin import collision, proximity
 from pmwm_pin.exceptions import PmwmError
+from pmwm_pin.model import collision, proximity
 
 
 @pytest.fixture(scope="module")

@@ -11,10 +11,10 @@ import math
 import shutil
 from pathlib import Path
 
-from pmwm_pin import optimize as opt
 from pmwm_pin.cli import main
-from pmwm_pin.study import StudyConfig, run_study
 from pmwm_pin.task import Task
+from pmwm_pin.tasks import optimize as opt
+from pmwm_pin.tasks.study import StudyConfig, run_study
 
 BEFORE = Path(__file__).parent / "data" / "records-0.3.0"
 QUICK = {"samples": 61, "resolution": 0.004, "sweep_spacing": 0.06, "figure_spacing": 0.03}

@@ -6,7 +6,7 @@ import pytest
 
 import pmwm_pin
 from pmwm_pin import Design
-from pmwm_pin.kinematics import ACTUATED_NAMES, COLUMN
+from pmwm_pin.model.kinematics import ACTUATED_NAMES, COLUMN
 
 
 def ry(t):
@@ -69,7 +69,7 @@ def test_reference_q0_closes_the_loops_at_mid_stroke(robot):
 
 
 def test_q0_is_the_working_placement(robot, case):
-    from pmwm_pin import workspace as ws
+    from pmwm_pin.analysis import workspace as ws
 
     d = robot.design
     assert robot.closure_residual(robot.q0) < 1e-10
@@ -90,7 +90,8 @@ def test_q0_is_the_working_placement(robot, case):
 
 
 def test_mobility_is_six(robot):
-    jac = pmwm_pin.closure.constraint_jacobian(robot.model, robot.data, robot.closures, robot.q0)
+    jac = pmwm_pin.model.closure.constraint_jacobian(robot.model, robot.data, robot.closures,
+                                                     robot.q0)
     assert jac.shape == (18, 24)
     sv = np.linalg.svd(jac, compute_uv=False)
     assert sv.min() > 1e-3 * sv.max()
@@ -104,7 +105,7 @@ def test_mobility_is_six(robot):
 def test_anchor_constraint_api_agrees_with_the_legacy_one(robot):
     model, data = robot.model, robot.model.createData()
     q = robot.q0
-    jac_legacy = pmwm_pin.closure.constraint_jacobian(model, data, robot.closures, q)
+    jac_legacy = pmwm_pin.model.closure.constraint_jacobian(model, data, robot.closures, q)
     cds = [cm.createData() for cm in robot.anchor_constraint_models]
     pin.computeJointJacobians(model, data, q)
     blocks = []
@@ -175,8 +176,8 @@ def test_srdf_disables_the_closure_pairs(robot):
 
 
 def test_load_builds_one_robot_and_finds_the_working_placement_lazily(monkeypatch):
-    from pmwm_pin import model as core
-    from pmwm_pin import workspace as ws
+    from pmwm_pin.analysis import workspace as ws
+    from pmwm_pin.model import core as core
 
     built = []
     original = core.PmwmModel.__init__

@@ -1,4 +1,4 @@
-"""G5, G5.1 and G5.2 splines (:mod:`pmwm_pin.nc.spline`) against LinuxCNC's own formulas.
+"""G5, G5.1 and G5.2 splines (:mod:`pmwm_pin.tasks.nc.spline`) against LinuxCNC's own formulas.
 
 The curve against a literal port of LinuxCNC's ``Nmix``/``nurbs_point`` (its recursion on
 closed knot intervals) and against the Bernstein form of the Béziers that G5 and G5.1 are;
@@ -12,8 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import pmwm_pin
-from pmwm_pin import nc
-from pmwm_pin.nc import spline
+from pmwm_pin.tasks import nc
+from pmwm_pin.tasks.nc import spline
 
 
 def _linuxcnc_point(points, weights, k, u):
@@ -162,7 +162,7 @@ def test_splines_in_a_loop_and_in_a_subroutine_of_the_program(tmp_path, rs274):
 @given(st.text(alphabet="gG5.123xyijpqlXYIJPQL0-9[]#<>_+-*/ ();,aAbs\t", max_size=60))
 def test_any_line_is_captured_or_left_alone(text):
     """The marking reads every line without failing: a spline's words, or nothing."""
-    from pmwm_pin.nc.marking import marked
+    from pmwm_pin.tasks.nc.marking import marked
 
     copy, origin = marked(f"G21 F600\n{text}\nM2\n".encode("latin-1"))
     assert len(origin) == len(copy.split(b"\n"))  # a number for each line of the copy

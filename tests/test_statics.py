@@ -8,8 +8,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pmwm_pin import InvalidInput, SingularConfiguration, statics
-from pmwm_pin.kinematics import ACTUATED_COLUMNS
+from pmwm_pin import InvalidInput, SingularConfiguration
+from pmwm_pin.model import statics
+from pmwm_pin.model.kinematics import ACTUATED_COLUMNS
 from pmwm_pin.task import DEFAULT_TASK, working_wrench
 
 SETTINGS = settings(max_examples=30, deadline=None,

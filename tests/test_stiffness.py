@@ -6,8 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pmwm_pin import stiffness as st
-from pmwm_pin.kinematics import ACTUATED_COLUMNS, COLUMN, platform_configurations
+from pmwm_pin.analysis import stiffness as st
+from pmwm_pin.model.kinematics import ACTUATED_COLUMNS, COLUMN, platform_configurations
 from pmwm_pin.task import working_rotation, working_wrench
 
 POINTS = np.array([[0.0, 0.0, 1.35], [0.2, -0.15, 1.3], [-0.25, 0.1, 1.5]])
@@ -25,7 +25,7 @@ def setup(robots):
 def test_element_loads_are_the_six_equation_equilibrium(setup):
     """The central axis' (α, β, μ) projected from the leg forces equal the 6×6 solve of
     statics.central_axis_matrix, and the leg rows its leg forces."""
-    from pmwm_pin.statics import central_axis_matrix
+    from pmwm_pin.model.statics import central_axis_matrix
 
     robot, joints = setup[0], setup[2]
     b = st.element_loads(robot.geometry, joints)

@@ -9,11 +9,11 @@ import pytest
 
 import pmwm_pin
 from pmwm_pin import InvalidInput
+from pmwm_pin.analysis.screw import screw_motion
 from pmwm_pin.cli import main
-from pmwm_pin.folders import write_manifest
-from pmwm_pin.screw import screw_motion
-from pmwm_pin.study import StudyConfig, run_study
+from pmwm_pin.support.folders import write_manifest
 from pmwm_pin.task import helix
+from pmwm_pin.tasks.study import StudyConfig, run_study
 
 QUICK = {"samples": 61, "resolution": 0.004, "sweep_spacing": 0.06, "figure_spacing": 0.03}
 
@@ -119,7 +119,7 @@ def test_screw_motion_efforts_are_eq_12_and_pass_virtual_work(robots, study):
     for k in (0, 17, 42, 60):
         q = m.q[k]
         assert np.allclose(m.efforts[k], robot.actuator_efforts(q, m.wrench), rtol=1e-12)
-        a = robot.joints_from_q(q)[pmwm_pin.kinematics.ACTUATED_COLUMNS]
+        a = robot.joints_from_q(q)[pmwm_pin.model.kinematics.ACTUATED_COLUMNS]
         da = rng.normal(size=6) * 1e-6
         plus = robot.forward_kinematics(a + da, check_limits=False).pose
         minus = robot.forward_kinematics(a - da, check_limits=False).pose
@@ -135,7 +135,7 @@ def test_a_failed_study_leaves_the_previous_one(tmp_path, monkeypatch):
     out.mkdir()
     (out / "report.md").write_text("previous")
     write_manifest(out, "study", ["report.md"])  # a study pmwm made
-    import pmwm_pin.study as st
+    import pmwm_pin.tasks.study as st
 
     def boom(*_args, **_kw):
         raise RuntimeError("interrupted")
@@ -196,7 +196,7 @@ def _bar_states(err: str, desc: str) -> list[tuple[int, int]]:
 
 
 def test_progress_bars_count_the_work_truly(tmp_path, capsys):
-    from pmwm_pin import workspace as ws
+    from pmwm_pin.analysis import workspace as ws
 
     ws.desired_fit(pmwm_pin.load("II", q0="reference"), collision=False, resolution=0.004,
                    progress=True)
@@ -224,7 +224,7 @@ SINGULARITY_KEYS = {"threshold", "min_sigma_parallel_desired", "min_sigma_serial
 
 
 def test_singularity_fields_agree_with_an_independent_sweep_and_evaluation(study, robots):
-    from pmwm_pin import workspace as ws
+    from pmwm_pin.analysis import workspace as ws
 
     _, _, s = study
     for name in ("I", "II", "III"):
@@ -253,8 +253,8 @@ def test_singularity_fields_agree_with_an_independent_sweep_and_evaluation(study
 
 
 def test_motor_torques_are_the_dynamics_through_the_drives(study, robots):
-    from pmwm_pin import drives
-    from pmwm_pin.screw import screw_dynamics
+    from pmwm_pin.analysis.screw import screw_dynamics
+    from pmwm_pin.model import drives
 
     _, _, s = study
     for name in ("II", "III"):
@@ -292,8 +292,8 @@ def test_figures_with_an_empty_panel_are_refused(tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from pmwm_pin import figures
     from pmwm_pin.exceptions import FigureError
+    from pmwm_pin.outputs import figures
 
     fig, axes = plt.subplots(1, 2)
     axes[0].plot([0, 1], [0, 1])
@@ -305,7 +305,7 @@ def test_figures_with_an_empty_panel_are_refused(tmp_path):
 
 
 def test_workspace_sections_have_area(robots):
-    from pmwm_pin import figures
+    from pmwm_pin.outputs import figures
 
     for name, depth in (("II", 1.347), ("I", 1.106)):
         depths, secs = figures.section_depths(robots[name], depth, 0.4, n_rays=60)

@@ -9,11 +9,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from pmwm_pin import InvalidInput
-from pmwm_pin import optimize as opt
 from pmwm_pin.cli import main
 from pmwm_pin.cli.parser import build_parser
-from pmwm_pin.study import StudyConfig
 from pmwm_pin.task import DEFAULT_TASK, Task, helix, helix_length, task_fields
+from pmwm_pin.tasks import optimize as opt
+from pmwm_pin.tasks.study import StudyConfig
 
 
 def test_defaults_are_the_papers_task():
@@ -84,10 +84,10 @@ def test_a_search_fingerprint_keeps_0_3s_form_and_names_what_changed():
 
 
 def test_the_winner_is_studied_with_the_searchs_settings(tmp_path, monkeypatch):
-    from pmwm_pin.optimize import report
+    from pmwm_pin.tasks.optimize import report
 
     seen = []
-    monkeypatch.setattr("pmwm_pin.study.run_study", lambda config, **_: seen.append(config))
+    monkeypatch.setattr("pmwm_pin.tasks.study.run_study", lambda config, **_: seen.append(config))
     task = Task(resolution=0.005, scan_step=0.02, collision=False, samples=41,
                 stiffness_spacing=0.1, radius=0.28)
     cfg = opt.SearchConfig(method="lhs", evaluations=4, seed=2, task=task)

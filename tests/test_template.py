@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pmwm_pin import InvalidDesign
-from pmwm_pin.design import Design
-from pmwm_pin.model import PmwmModel
+from pmwm_pin.design.parameters import Design
+from pmwm_pin.model.core import PmwmModel
 from pmwm_pin.robot import Robot
 
 TOL = 1e-12

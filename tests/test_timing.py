@@ -1,4 +1,4 @@
-"""The time law of a tool path (:mod:`pmwm_pin.nc.timing`): every limit at every instant.
+"""The time law of a tool path (:mod:`pmwm_pin.tasks.nc.timing`): every limit at every instant.
 
 Checked three ways: the law evaluated every millisecond (rates and accelerations from the
 law itself, and second differences of its positions), trajectory.csv resampled every 10 ms
@@ -15,12 +15,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pmwm_pin import nc
-from pmwm_pin.dynamics import complete_motion, inverse_dynamics
-from pmwm_pin.kinematics import ACTUATED_COLUMNS
-from pmwm_pin.nc.analysis import process_wrenches
-from pmwm_pin.nc.interpreter import Call
+from pmwm_pin.analysis.dynamics import complete_motion, inverse_dynamics
+from pmwm_pin.model.kinematics import ACTUATED_COLUMNS
 from pmwm_pin.task import Task
+from pmwm_pin.tasks import nc
+from pmwm_pin.tasks.nc.analysis import process_wrenches
+from pmwm_pin.tasks.nc.interpreter import Call
 
 
 def limits(robot):

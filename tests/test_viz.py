@@ -8,8 +8,8 @@ import time
 import numpy as np
 import pytest
 
-from pmwm_pin import viz
-from pmwm_pin.kinematics import COLUMN
+from pmwm_pin.model.kinematics import COLUMN
+from pmwm_pin.outputs import viz
 
 
 def screenshot(chromium, page, png, budget_ms, profile):
@@ -64,7 +64,7 @@ def test_viewer_extras_and_lifetime(robots):
         viewer.show_closure_frames()
         viewer.show_cylinder(1.35)
         viewer.show_path(np.column_stack([np.zeros(5), np.zeros(5), np.linspace(1, 2, 5)]))
-        from pmwm_pin import workspace as ws
+        from pmwm_pin.analysis import workspace as ws
 
         sweep = ws.sweep(robot, spacing=0.08, collision=False)
         viewer.show_workspace(sweep, colour_by="binding")

@@ -9,12 +9,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import pmwm_pin
-from pmwm_pin import workspace as ws
-from pmwm_pin.jacobian import paper_matrices, scaled
-from pmwm_pin.kinematics import COLUMN, JOINT_NAMES, platform_configurations
+from pmwm_pin.analysis import workspace as ws
+from pmwm_pin.analysis.workspace import band
+from pmwm_pin.analysis.workspace.cylinder import split_cells
+from pmwm_pin.model.jacobian import paper_matrices, scaled
+from pmwm_pin.model.kinematics import COLUMN, JOINT_NAMES, platform_configurations
 from pmwm_pin.task import working_rotation
-from pmwm_pin.workspace import band
-from pmwm_pin.workspace.cylinder import split_cells
 
 
 @pytest.fixture(scope="module")
@@ -259,7 +259,7 @@ def test_every_depth_inside_a_band_fits_on_its_own(fits, robots):
 def test_violations_are_where_the_smallest_margin_is_negative(robots, seed):
     """By comparisons alone, the same points as the margins: values at their bounds,
     beyond them, NaN and infinities included."""
-    from pmwm_pin.workspace import measures
+    from pmwm_pin.analysis.workspace import measures
 
     prob = ws.Problem.from_robot(robots["II"])
     rng = np.random.default_rng(seed)
@@ -575,7 +575,7 @@ def test_sweep_classifies_and_collision_points_really_collide(robots):
     q = np.repeat(robot.q0[None], 3, axis=0)
     q[1, robot.q_index[COLUMN["leg1_sy"]]] = -0.7
     q[2, robot.q_index[COLUMN["leg2_sy"]]] = -0.7
-    hit = pmwm_pin.collision.in_collision_batch(robot, q)
+    hit = pmwm_pin.model.collision.in_collision_batch(robot, q)
     assert hit.tolist() == [False, True, True]
     for qq, h in zip(q, hit, strict=True):
         pin.computeDistances(robot.model, robot.data, robot.collision_model, robot.collision_data,

@@ -150,7 +150,7 @@ class _Files:
     def __init__(self, folder: Path, pool: list, suffix: str):
         self.folder, self.pool, self.suffix = folder, pool, suffix
         if suffix == ".ngc":
-            from pmwm_pin.nc import find_rs274
+            from pmwm_pin.tasks.nc import find_rs274
 
             find_rs274()  # InterpreterMissing says how to install it
 
@@ -169,7 +169,7 @@ class _Tools:
     """A tool table mutated from the known cases, for a program that asks for T1 and G43."""
 
     def __init__(self, folder: Path):
-        from pmwm_pin.nc import find_rs274
+        from pmwm_pin.tasks.nc import find_rs274
 
         find_rs274()
         self.folder = folder

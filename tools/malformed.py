@@ -38,7 +38,7 @@ def _meta(folder: Path) -> dict:
 def _put_meta(folder: Path, meta: dict, *, forge: bool = False) -> None:
     """Write design.json; ``forge``: redo its own hash, as a careful hand-editor would."""
     if forge:
-        from pmwm_pin.bundle import _design_hash
+        from pmwm_pin.outputs.bundle import _design_hash
 
         meta["design_sha256"] = _design_hash(meta)
     (folder / "design.json").write_text(json.dumps(meta))

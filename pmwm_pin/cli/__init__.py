@@ -15,14 +15,14 @@ import signal
 import sys
 from collections.abc import Sequence
 
-from ..exceptions import InvalidInput, PmwmError
+from pmwm_pin.exceptions import InvalidInput, PmwmError
 
 __all__ = ["build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``pmwm`` argument parser (see :mod:`.parser`)."""
-    from .parser import build_parser as build
+    from pmwm_pin.cli.parser import build_parser as build
 
     return build()
 

@@ -2,6 +2,6 @@
 
 import sys
 
-from . import main
+from pmwm_pin.cli import main
 
 sys.exit(main())

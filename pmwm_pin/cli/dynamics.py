@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import argparse
 
-from ..exceptions import InvalidInput
-from ..validation import MAX_FEED, MAX_FORCE, MAX_LENGTH, MAX_MASS, integer
-from .flags import bounded, design_from
-from .output import print_json
+from pmwm_pin.cli.flags import bounded, design_from
+from pmwm_pin.cli.output import print_json
+from pmwm_pin.exceptions import InvalidInput
+from pmwm_pin.validation import MAX_FEED, MAX_FORCE, MAX_LENGTH, MAX_MASS, integer
 
 
 def dynamics(args: argparse.Namespace) -> int:
     """``pmwm dynamics``: the efforts of the screw motion at a feed."""
-    from ..dynamics import Payload
-    from ..robot import load
-    from ..screw import screw_dynamics
-    from ..workspace import working_depth
+    from pmwm_pin.analysis.dynamics import Payload
+    from pmwm_pin.analysis.screw import screw_dynamics
+    from pmwm_pin.analysis.workspace import working_depth
+    from pmwm_pin.robot import load
 
     feed = bounded("--feed", args.feed, 0.0, MAX_FEED, lo_open=True)
     force = bounded("--force", args.force, -MAX_FORCE, MAX_FORCE)
@@ -26,7 +26,7 @@ def dynamics(args: argparse.Namespace) -> int:
         com = tuple(bounded("--payload-com", c, -MAX_LENGTH, MAX_LENGTH) for c in args.payload_com)
         payload = Payload(mass, com) if mass > 0 else None
     if args.plot:
-        from ..files import figure_target
+        from pmwm_pin.support.files import figure_target
 
         figure_target(args.plot)
     robot = load(design_from(args), q0="reference")
@@ -39,7 +39,7 @@ def dynamics(args: argparse.Namespace) -> int:
     rep = dyn.report(robot.design.name, depth)
     parts = rep["parts"]
     if args.plot:
-        from ..figures import dynamics_figure
+        from pmwm_pin.outputs.figures import dynamics_figure
 
         dynamics_figure(dyn, args.plot, name=robot.design.name)
     if args.json:

@@ -7,16 +7,16 @@ import math
 
 import numpy as np
 
-from .flags import design_from
-from .output import joint_rows, print_json, print_table, singularity_note
+from pmwm_pin.cli.flags import design_from
+from pmwm_pin.cli.output import joint_rows, print_json, print_table, singularity_note
 
 
 def fk(args: argparse.Namespace) -> int:
     """``pmwm fk``: forward kinematics of actuated coordinates."""
     import pinocchio as pin
 
-    from ..kinematics import SERIAL_NAMES
-    from ..robot import load
+    from pmwm_pin.model.kinematics import SERIAL_NAMES
+    from pmwm_pin.robot import load
 
     robot = load(design_from(args), q0="reference")
     res = robot.forward_kinematics(np.array(args.actuated, dtype=float))

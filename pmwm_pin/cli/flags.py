@@ -10,10 +10,10 @@ from __future__ import annotations
 import argparse
 from dataclasses import fields, replace
 
-from ..design import CASES, Design
-from ..exceptions import UsageError
-from ..task import DEFAULT_TASK, Task, task_fields
-from ..validation import real
+from pmwm_pin.design.parameters import CASES, Design
+from pmwm_pin.exceptions import UsageError
+from pmwm_pin.task import DEFAULT_TASK, Task, task_fields
+from pmwm_pin.validation import real
 
 
 class Parser(argparse.ArgumentParser):

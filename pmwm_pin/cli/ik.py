@@ -6,16 +6,16 @@ import argparse
 
 import numpy as np
 
-from .flags import design_from
-from .output import joint_rows, print_json, print_table, rotation_of, singularity_note
+from pmwm_pin.cli.flags import design_from
+from pmwm_pin.cli.output import joint_rows, print_json, print_table, rotation_of, singularity_note
 
 
 def ik(args: argparse.Namespace) -> int:
     """``pmwm ik``: inverse kinematics of a TCP pose."""
     import pinocchio as pin
 
-    from ..kinematics import ACTUATED_NAMES, SERIAL_NAMES
-    from ..robot import load
+    from pmwm_pin.model.kinematics import ACTUATED_NAMES, SERIAL_NAMES
+    from pmwm_pin.robot import load
 
     robot = load(design_from(args), q0="reference")
     pose = pin.SE3(rotation_of(args), np.array(args.position, dtype=float))

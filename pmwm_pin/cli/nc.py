@@ -7,19 +7,19 @@ import math
 
 import numpy as np
 
-from ..exceptions import InvalidInput
-from ..task import Task
-from ..validation import MAX_FORCE
-from .flags import bounded, design_from, task_from
+from pmwm_pin.cli.flags import bounded, design_from, task_from
+from pmwm_pin.exceptions import InvalidInput
+from pmwm_pin.task import Task
+from pmwm_pin.validation import MAX_FORCE
 
 
 def nc(args: argparse.Namespace) -> int:
     """``pmwm nc``: an NC program or CAM points through the robot (0 runs, 1 cannot, 2 bad)."""
     from tqdm import tqdm
 
-    from .. import nc as machining
-    from ..folders import check_output_folder
-    from ..robot import load
+    from pmwm_pin.robot import load
+    from pmwm_pin.support.folders import check_output_folder
+    from pmwm_pin.tasks import nc as machining
 
     tol = bounded("--tolerance", args.tolerance, 0.0, 10.0, lo_open=True) * 1e-3
     task = task_from(args)
@@ -53,7 +53,7 @@ def nc(args: argparse.Namespace) -> int:
 
 def program_motion(robot, program: str, frames: int):
     """Closed configurations (≤ ``frames``, evenly in time) and the TCP path of a program."""
-    from .. import nc as machining
+    from pmwm_pin.tasks import nc as machining
 
     res = machining.analyse(robot, machining.load_path(program), task=Task(collision=False))
     if not res.reachable:

@@ -6,15 +6,15 @@ import argparse
 import json
 import sys
 
-from ..exceptions import InvalidInput
-from ..validation import MAX_FORCE, integer
-from .flags import bounded, design_from, task_from
+from pmwm_pin.cli.flags import bounded, design_from, task_from
+from pmwm_pin.exceptions import InvalidInput
+from pmwm_pin.validation import MAX_FORCE, integer
 
 
 def _search_config(args: argparse.Namespace):
     """The search the ``optimize`` flags ask for (every value checked, named by its flag)."""
-    from .. import optimize as opt
-    from ..optimize.space import bound_pair
+    from pmwm_pin.tasks import optimize as opt
+    from pmwm_pin.tasks.optimize.space import bound_pair
 
     bounds = opt.read_bounds(args.bounds) if args.bounds else {}
     for key in opt.PARAMETERS:
@@ -55,14 +55,14 @@ def _search_config(args: argparse.Namespace):
 
 def _runner(args: argparse.Namespace, config, workers: int):
     """The runner of ``optimize`` and the Dask client it uses (None when serial)."""
-    from .. import optimize as opt
+    from pmwm_pin.tasks import optimize as opt
 
     if args.serial:
         return opt.serial_runner(config), None
     if args.scheduler:
         from distributed import Client
 
-        from ..optimize.run import WORKER_MALLOC, workers_without_malloc
+        from pmwm_pin.tasks.optimize.run import WORKER_MALLOC, workers_without_malloc
 
         try:
             client = Client(args.scheduler, timeout=10)
@@ -84,8 +84,8 @@ def optimize(args: argparse.Namespace) -> int:
 
     from tqdm import tqdm
 
-    from .. import optimize as opt
-    from ..folders import check_output_folder
+    from pmwm_pin.support.folders import check_output_folder
+    from pmwm_pin.tasks import optimize as opt
 
     config = _search_config(args)
     workers = integer("--workers", args.workers, 1, 256)  # checked before any work

@@ -34,7 +34,7 @@ def rotation_of(args: argparse.Namespace) -> np.ndarray:
     """R06 from ``--rotation`` or ``--rpy``; by default the working orientation Ry(45°)."""
     import pinocchio as pin
 
-    from ..task import working_rotation
+    from pmwm_pin.task import working_rotation
 
     if args.rotation is not None:
         r = np.array(args.rotation, dtype=float).reshape(3, 3)
@@ -50,7 +50,7 @@ def singularity_note(robot, q) -> dict:
 
     The threshold is the workspace's, on the scaled σ_min.
     """
-    from ..task import DEFAULT_TASK
+    from pmwm_pin.task import DEFAULT_TASK
 
     sing = robot.singularity(q)
     note = {"threshold": DEFAULT_TASK.sigma_threshold,
@@ -69,7 +69,7 @@ def singularity_note(robot, q) -> dict:
 
 def print_json(data: dict) -> None:
     """Print ``data`` as JSON; a non-finite number is an error, never ``NaN`` in the output."""
-    from ..exceptions import NonFiniteResult
+    from pmwm_pin.exceptions import NonFiniteResult
 
     try:
         text = json.dumps(data, indent=2, allow_nan=False)

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import argparse
 
-from ..design import CASES
-from ..optimize.space import (
+from pmwm_pin.cli import dynamics, export, fk, ik, nc, optimize, study, urdf, view, workspace
+from pmwm_pin.cli.flags import Parser, design_parent, json_parent, task_parent
+from pmwm_pin.design.parameters import CASES
+from pmwm_pin.task import DEFAULT_TASK
+from pmwm_pin.tasks.optimize.space import (
     DEFAULT_BOUNDS,
     DEFAULT_PARAMETERS,
     METHODS,
@@ -14,10 +17,7 @@ from ..optimize.space import (
     REFERENCE_POINT,
     UNITS,
 )
-from ..task import DEFAULT_TASK
-from ..validation import MAX_FEED, MAX_FORCE
-from . import dynamics, export, fk, ik, nc, optimize, study, urdf, view, workspace
-from .flags import Parser, design_parent, json_parent, task_parent
+from pmwm_pin.validation import MAX_FEED, MAX_FORCE
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,7 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog="pmwm", description="Design and analysis of the PMWM machining robot "
                      "(SI units: m, rad, N, N·m). Commands that write replace only what pmwm "
                      "made itself.")
-    from .. import __version__
+    from pmwm_pin import __version__
 
     parser.add_argument("--version", action="version", version=f"pmwm {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)

@@ -8,7 +8,7 @@ import json
 
 def study(args: argparse.Namespace) -> int:
     """``pmwm study``: the design study (the main job)."""
-    from ..study import StudyConfig, first_screen, run_study
+    from pmwm_pin.tasks.study import StudyConfig, first_screen, run_study
 
     settings = {"cases": args.cases, "output": args.output,
                 **{k[len("task_"):]: v for k, v in vars(args).items() if k.startswith("task_")}}

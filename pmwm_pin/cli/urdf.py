@@ -5,13 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .flags import design_from
+from pmwm_pin.cli.flags import design_from
 
 
 def urdf(args: argparse.Namespace) -> int:
     """``pmwm urdf``: the URDF of a design, to stdout or a file."""
-    from ..description import urdf, write_urdf
-    from ..files import file_target
+    from pmwm_pin.design.description import urdf, write_urdf
+    from pmwm_pin.support.files import file_target
 
     design = design_from(args)
     if args.output in (None, "-"):

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from ..validation import integer
-from .flags import design_from
-from .nc import program_motion
+from pmwm_pin.cli.flags import design_from
+from pmwm_pin.cli.nc import program_motion
+from pmwm_pin.validation import integer
 
 
 def view(args: argparse.Namespace) -> int:
@@ -14,18 +14,18 @@ def view(args: argparse.Namespace) -> int:
     import contextlib
     import io
 
-    from ..robot import load
-    from ..viz import screw_motion_scene
+    from pmwm_pin.outputs.viz import screw_motion_scene
+    from pmwm_pin.robot import load
 
     integer("--samples", args.samples, 2, 10_000)
     if args.html:
-        from ..files import file_target
+        from pmwm_pin.support.files import file_target
 
         file_target(args.html, "page")
     robot = load(design_from(args))
     workspace = None
     if args.workspace:
-        from ..workspace import sweep
+        from pmwm_pin.analysis.workspace import sweep
 
         workspace = sweep(robot, spacing=0.04, collision=False)
     program = program_motion(robot, args.nc, args.samples) if args.nc else None

@@ -4,19 +4,19 @@ from __future__ import annotations
 
 import argparse
 
-from .flags import design_from
-from .output import print_json
+from pmwm_pin.cli.flags import design_from
+from pmwm_pin.cli.output import print_json
 
 
 def workspace(args: argparse.Namespace) -> int:
     """``pmwm workspace``: sweep, sections and the desired fit."""
-    from ..robot import load
-    from ..workspace import sweep_axes, workspace_report
+    from pmwm_pin.analysis.workspace import sweep_axes, workspace_report
+    from pmwm_pin.robot import load
 
     design = design_from(args)
     sweep_axes(design, args.spacing, "--spacing")  # the grid's size, before any work
     if args.plot:
-        from ..files import figure_target
+        from pmwm_pin.support.files import figure_target
 
         figure_target(args.plot)
     robot = load(design, q0="reference")
@@ -24,7 +24,7 @@ def workspace(args: argparse.Namespace) -> int:
                            progress=not args.json)
     fit = rep.pop("fit")
     if args.plot:
-        from ..figures import workspace_figure
+        from pmwm_pin.outputs.figures import workspace_figure
 
         workspace_figure(robot, args.plot, working_depth=fit.working_depth)
     if args.json:

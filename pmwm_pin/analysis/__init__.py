@@ -1,0 +1,1 @@
+"""The analyses on a model: dynamics, stiffness, the screw motion, the workspace."""

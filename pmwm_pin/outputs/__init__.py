@@ -1,0 +1,1 @@
+"""What pmwm writes for people and other tools: figures, meshcat scenes, reports, bundles, MJCF."""

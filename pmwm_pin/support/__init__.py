@@ -1,0 +1,1 @@
+"""Support of every layer: atomic and settings files, owned output folders, child processes."""

@@ -1,0 +1,1 @@
+"""The tasks a user runs: the design study, the design search, machining programs."""

@@ -19,11 +19,11 @@
 # %%
 import numpy as np
 from IPython.display import Image, display
-from pmwm_pin.model.kinematics import ACTUATED_COLUMNS
 
 import pmwm_pin
 from pmwm_pin.analysis import dynamics as dyn
 from pmwm_pin.analysis import screw
+from pmwm_pin.model.joints import ACTUATED_COLUMNS
 from pmwm_pin.outputs import figures
 
 robot = pmwm_pin.load("II")

@@ -14,7 +14,7 @@ from pmwm_pin.cli import main
 from pmwm_pin.design import description
 from pmwm_pin.exceptions import DescriptionError, OutputError
 from pmwm_pin.model import closure
-from pmwm_pin.model.kinematics import ACTUATED_NAMES, JOINT_NAMES
+from pmwm_pin.model.joints import ACTUATED_NAMES, JOINT_NAMES
 from pmwm_pin.outputs import mjcf
 
 

@@ -8,7 +8,7 @@ import pytest
 import pmwm_pin
 from pmwm_pin import Design
 from pmwm_pin.model import drives
-from pmwm_pin.model.kinematics import ACTUATED_NAMES
+from pmwm_pin.model.joints import ACTUATED_NAMES
 
 
 def test_motor_torques_follow_the_screw_and_the_gears():

@@ -6,7 +6,7 @@ import pytest
 
 from pmwm_pin.analysis import dynamics as dyn
 from pmwm_pin.analysis import screw
-from pmwm_pin.model.kinematics import ACTUATED_COLUMNS
+from pmwm_pin.model.joints import ACTUATED_COLUMNS
 from pmwm_pin.task import helix_at, helix_length, working_rotation, working_wrench
 
 

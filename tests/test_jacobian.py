@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from pmwm_pin import InvalidInput, SingularConfiguration
 from pmwm_pin.model.jacobian import chains, motor_vectors, paper_matrices, slide_rows
-from pmwm_pin.model.kinematics import COLUMN
+from pmwm_pin.model.joints import COLUMN
 
 SETTINGS = settings(max_examples=25, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 
 import pmwm_pin
 from pmwm_pin import InvalidInput, NoConvergence, Unreachable
-from pmwm_pin.model.kinematics import ACTUATED_NAMES, COLUMN, JOINT_NAMES, wrap
+from pmwm_pin.model.backends import wrap
+from pmwm_pin.model.joints import ACTUATED_NAMES, COLUMN, JOINT_NAMES
 
 SETTINGS = settings(max_examples=40, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -265,7 +266,7 @@ def _wrist_pitch():
 def test_edge_ik_reproduces_every_pose_near_the_wrist_singularity(robots, data):
     """Every pose returned reproduces the request to 1e-9; below SINGULAR_SIN it is flagged
     singular and θ4 keeps the previous value (wrapped), single and batched alike."""
-    from pmwm_pin.model.kinematics import SINGULAR_SIN
+    from pmwm_pin.model.equations import SINGULAR_SIN
 
     robot = robots["II"]
     s = data.draw(serial("II"))
@@ -370,29 +371,30 @@ def test_three_legs_in_one_call_give_the_same_values_bit_for_bit(robots):
     """Up to kinematics.STACKED poses, each leg formula computes the three legs in one numpy
     call ((3, n) arrays); beyond, leg by leg; and one pose at a time in floats. The same
     joint values and leg rates, bit for bit, whichever way (FloatMath as the reference)."""
-    from pmwm_pin.model import kinematics as kin
+    from pmwm_pin.model.backends import ArrayMath, FloatMath
+    from pmwm_pin.model.equations import STACKED, axis_frame, leg_gradients, platform_joints
 
     g = robots["II"].geometry
     rng = np.random.default_rng(8)
-    n = kin.STACKED + 200
+    n = STACKED + 200
     pts = np.column_stack([rng.uniform(-0.3, 0.3, n), rng.uniform(-0.3, 0.3, n),
                            rng.uniform(1.2, 1.7, n)]).T.copy()
     r = tuple(np.eye(3).ravel())
-    whole = np.array(kin.platform_joints(kin.ArrayMath, g, pts, r))  # leg by leg
-    parts = np.hstack([np.array(kin.platform_joints(kin.ArrayMath, g, pts[:, s:s + 100], r))
+    whole = np.array(platform_joints(ArrayMath, g, pts, r))  # leg by leg
+    parts = np.hstack([np.array(platform_joints(ArrayMath, g, pts[:, s:s + 100], r))
                        for s in range(0, n, 100)])  # three legs at once
-    floats = np.array([kin.platform_joints(kin.FloatMath, g, pts[:, i], r)
+    floats = np.array([platform_joints(FloatMath, g, pts[:, i], r)
                        for i in range(0, n, 97)]).T
     assert np.array_equal(whole, parts)
     np.testing.assert_allclose(floats, whole[:, ::97], rtol=0, atol=1e-12)
 
     def rates(p):
-        return np.array(kin.platform_joints(kin.ArrayMath, g, p, r, rates=True)[1])
+        return np.array(platform_joints(ArrayMath, g, p, r, rates=True)[1])
 
     assert np.array_equal(rates(pts), np.hstack([rates(pts[:, s:s + 100])
                                                  for s in range(0, n, 100)]))
     # the same K as the formulas of the central axis' Newton solver (_leg_gradients)
-    _, _, axes = kin.axis_frame(kin.ArrayMath, *pts)
-    newton = [v * (1.0 / np.sqrt(sq)) for *abc, sq in kin._leg_gradients(
-        kin.ArrayMath, g, *axes, np.sqrt((pts * pts).sum(axis=0))) for v in abc]
+    _, _, axes = axis_frame(ArrayMath, *pts)
+    newton = [v * (1.0 / np.sqrt(sq)) for *abc, sq in leg_gradients(
+        ArrayMath, g, *axes, np.sqrt((pts * pts).sum(axis=0))) for v in abc]
     assert np.array_equal(rates(pts), np.array(newton))

@@ -9,7 +9,7 @@ import pytest
 
 import pmwm_pin
 from pmwm_pin.cli import main
-from pmwm_pin.model.kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES
+from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES
 from pmwm_pin.tasks import nc
 
 
@@ -67,7 +67,7 @@ def test_every_point_is_solved_and_fk_reproduces_it(tmp_path, rs274, robots):
                               "G3 X40 Y40 I0 J20\nG1 X0\nM2\n")
     res = nc.analyse(robot, path)
     assert res.reachable and res.collisions == 0 and res.min_sigma > 0.05
-    fk = robot.forward_kinematics_batch(res.joints[:, [list(pmwm_pin.model.kinematics.JOINT_NAMES)
+    fk = robot.forward_kinematics_batch(res.joints[:, [list(pmwm_pin.model.joints.JOINT_NAMES)
                                                        .index(n) for n in ACTUATED_NAMES]])
     assert np.abs(fk.positions - res.positions).max() < 1e-9
     # the programmed path, placed: program zero at the working TCP, z_P = -z_W
@@ -84,11 +84,11 @@ def test_the_timed_path_respects_f_and_every_limit(tmp_path, rs274, robots):
     feed_time = sum(np.where(path.lengths > 0, path.lengths / path.speed, 0.0))
     assert res.cycle_time >= feed_time * (1 - 1e-3)
     t = res.times
-    a = res.joints[:, [pmwm_pin.model.kinematics.COLUMN[n] for n in ACTUATED_NAMES]]
+    a = res.joints[:, [pmwm_pin.model.joints.COLUMN[n] for n in ACTUATED_NAMES]]
     keep = np.concatenate([[True], np.diff(t) > 1e-6])
     rates = np.abs(np.diff(a[keep], axis=0) / np.diff(t[keep])[:, None])
     vmax = np.abs(robot.model.velocityLimit[robot.v_index[
-        [pmwm_pin.model.kinematics.COLUMN[n] for n in ACTUATED_NAMES]]])
+        [pmwm_pin.model.joints.COLUMN[n] for n in ACTUATED_NAMES]]])
     assert (rates <= vmax * 1.02).all()
     tcp = np.linalg.norm(np.diff(res.positions[keep], axis=0), axis=1) / np.diff(t[keep])
     assert (tcp <= 12000e-3 / 60 * 1.02).all()
@@ -206,7 +206,7 @@ def test_the_timing_keeps_every_effort_within_its_limit(tmp_path, rs274, robots)
     res = nc.analyse(robot, toolpath(tmp_path, text), wrench=(0, 0, 15_000.0, 0, 0, 0))
     assert res.reachable
     limit = np.abs(robot.model.effortLimit[robot.v_index[
-        [pmwm_pin.model.kinematics.COLUMN[n] for n in ACTUATED_NAMES]]])
+        [pmwm_pin.model.joints.COLUMN[n] for n in ACTUATED_NAMES]]])
     assert (np.abs(res.efforts) <= limit * 1.02).all()
     heavy = nc.analyse(robot, toolpath(tmp_path, text), wrench=(0, 0, 25_000.0, 0, 0, 0))
     assert not heavy.reachable and heavy.failures[0]["joint"].endswith("effort")

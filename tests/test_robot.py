@@ -6,7 +6,7 @@ import pytest
 
 import pmwm_pin
 from pmwm_pin import Design
-from pmwm_pin.model.kinematics import ACTUATED_NAMES, COLUMN
+from pmwm_pin.model.joints import ACTUATED_NAMES, COLUMN
 
 
 def ry(t):

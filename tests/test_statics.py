@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from pmwm_pin import InvalidInput, SingularConfiguration
 from pmwm_pin.model import statics
-from pmwm_pin.model.kinematics import ACTUATED_COLUMNS
+from pmwm_pin.model.joints import ACTUATED_COLUMNS
 from pmwm_pin.task import DEFAULT_TASK, working_wrench
 
 SETTINGS = settings(max_examples=30, deadline=None,

@@ -7,7 +7,8 @@ import pinocchio as pin
 import pytest
 
 from pmwm_pin.analysis import stiffness as st
-from pmwm_pin.model.kinematics import ACTUATED_COLUMNS, COLUMN, platform_configurations
+from pmwm_pin.model.joints import ACTUATED_COLUMNS, COLUMN
+from pmwm_pin.model.kinematics import platform_configurations
 from pmwm_pin.task import working_rotation, working_wrench
 
 POINTS = np.array([[0.0, 0.0, 1.35], [0.2, -0.15, 1.3], [-0.25, 0.1, 1.5]])

@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pmwm_pin.analysis.dynamics import complete_motion, inverse_dynamics
-from pmwm_pin.model.kinematics import ACTUATED_COLUMNS
+from pmwm_pin.model.joints import ACTUATED_COLUMNS
 from pmwm_pin.task import Task
 from pmwm_pin.tasks import nc
 from pmwm_pin.tasks.nc.analysis import process_wrenches

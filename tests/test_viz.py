@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from pmwm_pin.model.kinematics import COLUMN
+from pmwm_pin.model.joints import COLUMN
 from pmwm_pin.outputs import viz
 
 

@@ -13,7 +13,8 @@ from pmwm_pin.analysis import workspace as ws
 from pmwm_pin.analysis.workspace import band
 from pmwm_pin.analysis.workspace.cylinder import split_cells
 from pmwm_pin.model.jacobian import paper_matrices, scaled
-from pmwm_pin.model.kinematics import COLUMN, JOINT_NAMES, platform_configurations
+from pmwm_pin.model.joints import COLUMN, JOINT_NAMES
+from pmwm_pin.model.kinematics import platform_configurations
 from pmwm_pin.task import working_rotation
 
 

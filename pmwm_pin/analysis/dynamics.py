@@ -349,7 +349,8 @@ def computed_torque(robot, trajectory, *, kp: float = 400.0, kd: float = 40.0,
     the commanded actuated acceleration ``ä_d + kd (ȧ_d - ȧ) + kp (a_d - a)`` [1/s², 1/s] is
     turned into efforts by :func:`inverse_dynamics` at the current state (with gravity).
     """
-    from pmwm_pin.model.kinematics import ACTUATED_COLUMNS, wrap
+    from pmwm_pin.model.backends import wrap
+    from pmwm_pin.model.joints import ACTUATED_COLUMNS
 
     def control(t, q, v):
         a_d, v_d, acc_d = (x[0] for x in trajectory.actuated(np.array([t])))

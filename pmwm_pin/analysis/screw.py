@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pmwm_pin.exceptions import Unreachable
-from pmwm_pin.model.kinematics import peak_abs_angles, platform_configurations
+from pmwm_pin.model.joints import peak_abs_angles
+from pmwm_pin.model.kinematics import platform_configurations
 from pmwm_pin.model.statics import (
     CentralAxisWrench,
     actuator_efforts_at,
@@ -134,7 +135,8 @@ class HelixTrajectory:
 
     def actuated(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Actuated positions, rates and accelerations (each (N, 6)) at times ``t`` [s]."""
-        from pmwm_pin.model.kinematics import ACTUATED_COLUMNS, wrap
+        from pmwm_pin.model.backends import wrap
+        from pmwm_pin.model.joints import ACTUATED_COLUMNS
 
         t = np.atleast_1d(np.asarray(t, float))
 

@@ -28,8 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pmwm_pin.model.equations import Geometry
 from pmwm_pin.model.jacobian import chains
-from pmwm_pin.model.kinematics import COLUMN, Geometry
+from pmwm_pin.model.joints import COLUMN
 from pmwm_pin.model.statics import effort_matrix
 from pmwm_pin.task import DEFAULT_TASK
 

@@ -15,7 +15,7 @@ def fk(args: argparse.Namespace) -> int:
     """``pmwm fk``: forward kinematics of actuated coordinates."""
     import pinocchio as pin
 
-    from pmwm_pin.model.kinematics import SERIAL_NAMES
+    from pmwm_pin.model.joints import SERIAL_NAMES
     from pmwm_pin.robot import load
 
     robot = load(design_from(args), q0="reference")

@@ -14,7 +14,7 @@ def ik(args: argparse.Namespace) -> int:
     """``pmwm ik``: inverse kinematics of a TCP pose."""
     import pinocchio as pin
 
-    from pmwm_pin.model.kinematics import ACTUATED_NAMES, SERIAL_NAMES
+    from pmwm_pin.model.joints import ACTUATED_NAMES, SERIAL_NAMES
     from pmwm_pin.robot import load
 
     robot = load(design_from(args), q0="reference")

@@ -5,7 +5,7 @@
 ``.visual_model`` (built on first use), ``.constraint_models`` (legacy 6D, one per leg),
 ``.anchor_constraint_models`` (Pinocchio-4 ``FrameAnchorConstraintModel``), ``.urdf``,
 ``.srdf`` and ``.design``, plus the mapping between Pinocchio's configuration ``q`` and the
-joint names of :data:`pmwm_pin.model.kinematics.JOINT_NAMES`. It imports no analysis; the
+joint names of :data:`pmwm_pin.model.joints.JOINT_NAMES`. It imports no analysis; the
 analyses (position, jacobian, statics, dynamics, collision, workspace, ...) take it, and
 :class:`pmwm_pin.robot.Robot` adds their convenience methods on top.
 
@@ -25,6 +25,8 @@ from pmwm_pin.design.parameters import Design
 from pmwm_pin.exceptions import DescriptionError, InvalidInput, Violation
 from pmwm_pin.model import closure, collision
 from pmwm_pin.model import kinematics as kin
+from pmwm_pin.model.equations import Geometry
+from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES, COLUMN, JOINT_NAMES
 from pmwm_pin.model.template import redimension
 from pmwm_pin.validation import real_array
 
@@ -37,7 +39,7 @@ class PmwmModel(RobotWrapper):
     Attributes (beyond ``RobotWrapper``'s):
         design: the :class:`Design`.
         urdf, srdf: the XML (rendered on first use when re-dimensioned from a template).
-        geometry: closed-form kinematics constants (:class:`pmwm_pin.model.kinematics.Geometry`).
+        geometry: closed-form kinematics constants (:class:`pmwm_pin.model.equations.Geometry`).
         closures: both constraint APIs (:class:`pmwm_pin.model.closure.Closures`).
         constraint_datas, anchor_constraint_models: as Pinocchio names them.
         q_index, v_index: index in q and v of each joint of ``JOINT_NAMES``.
@@ -86,15 +88,15 @@ class PmwmModel(RobotWrapper):
         self.closures = closures
         self.constraint_datas = closures.rigid_datas
         self.anchor_constraint_models = closures.anchor_models
-        self.geometry = kin.Geometry.from_design(design)
-        ids = [model.getJointId(n) for n in kin.JOINT_NAMES]
+        self.geometry = Geometry.from_design(design)
+        ids = [model.getJointId(n) for n in JOINT_NAMES]
         if min(ids) < 1 or max(ids) >= model.njoints or model.nq != len(ids):
             raise DescriptionError("the description's joints do not match the conventions")
         self.q_index = np.array([model.idx_qs[j] for j in ids])
         self.v_index = np.array([model.idx_vs[j] for j in ids])
         self._from_joints = np.argsort(self.q_index)  # q = joints[..., _from_joints]
-        self.actuated_joint_ids = [model.getJointId(n) for n in kin.ACTUATED_NAMES]
-        self.actuated_v = self.v_index[kin.ACTUATED_COLUMNS]
+        self.actuated_joint_ids = [model.getJointId(n) for n in ACTUATED_NAMES]
+        self.actuated_v = self.v_index[ACTUATED_COLUMNS]
         self.passive_v = np.setdiff1d(np.arange(model.nv), self.actuated_v)
         self.lower = model.lowerPositionLimit[self.q_index].copy()
         self.upper = model.upperPositionLimit[self.q_index].copy()
@@ -126,7 +128,7 @@ class PmwmModel(RobotWrapper):
         """
         if self._references is None:
             self._references = {
-                name: self._assemble([state[n] for n in kin.ACTUATED_NAMES], name)
+                name: self._assemble([state[n] for n in ACTUATED_NAMES], name)
                 for name, state in description.reference_states(self.srdf).items()}
         return self._references
 
@@ -213,15 +215,15 @@ class PmwmModel(RobotWrapper):
     def violations(self, joints) -> list[Violation]:
         """Joint-range violations of one joint vector in ``JOINT_NAMES`` order (NaN violates)."""
         return [Violation(name, float(v), lo, hi)
-                for name, v, lo, hi in zip(kin.JOINT_NAMES, joints, self._lower, self._upper,
+                for name, v, lo, hi in zip(JOINT_NAMES, joints, self._lower, self._upper,
                                            strict=True)
                 if not lo <= v <= hi]
 
     def passive_angles(self, q: np.ndarray) -> dict[str, float]:
         """Every passive joint value of ``q`` by URDF name (rad; central_slide in m)."""
         joints = self.joints_from_q(self.check_q(q))
-        actuated = set(kin.ACTUATED_NAMES)
-        return {n: float(joints[k]) for k, n in enumerate(kin.JOINT_NAMES) if n not in actuated}
+        actuated = set(ACTUATED_NAMES)
+        return {n: float(joints[k]) for k, n in enumerate(JOINT_NAMES) if n not in actuated}
 
     def closure_residual(self, q: np.ndarray) -> float:
         """Largest loop-closure error at ``q`` (max-norm of the stacked log6, m or rad)."""
@@ -233,4 +235,4 @@ class PmwmModel(RobotWrapper):
 
     def depth_of(self, q: np.ndarray) -> float:
         """Depth of the platform centre O3 at ``q`` [m] (|O0 O3| = central_slide)."""
-        return float(self.joints_from_q(self.check_q(q))[kin.COLUMN["central_slide"]])
+        return float(self.joints_from_q(self.check_q(q))[COLUMN["central_slide"]])

@@ -47,7 +47,8 @@ import pinocchio as pin
 
 from pmwm_pin.exceptions import InvalidInput, SingularConfiguration
 from pmwm_pin.model import closure
-from pmwm_pin.model.kinematics import COLUMN, Geometry
+from pmwm_pin.model.equations import Geometry
+from pmwm_pin.model.joints import COLUMN
 
 SINGULAR_TOL = 1e-9  #: smallest scaled singular value below which a matrix is singular
 LEG_JOINTS = ("sx", "sy", "sz", "slide", "ux", "uy")

@@ -20,6 +20,14 @@ import pinocchio as pin
 from pmwm_pin.exceptions import InvalidInput, NoConvergence, Unreachable, Violation
 from pmwm_pin.model import closure
 from pmwm_pin.model import kinematics as kin
+from pmwm_pin.model.backends import wrap
+from pmwm_pin.model.joints import (
+    ACTUATED_COLUMNS,
+    ACTUATED_NAMES,
+    COLUMN,
+    JOINT_NAMES,
+    SERIAL_COLUMNS,
+)
 from pmwm_pin.model.poses import check_pose, check_poses
 from pmwm_pin.validation import real_array
 
@@ -32,7 +40,7 @@ class InverseResult:
         a: (6,) actuated coordinates (l1, l2, l3 [m], θ4, θ5, θ6 [rad]).
         s: (6,) serial coordinates (θ1, θ2 [rad], θ3 [m], θ4, θ5, θ6 [rad]).
         q: (nq,) Pinocchio configuration, loops closed.
-        singular_wrist: True when |sin θ5| < ``kinematics.SINGULAR_SIN`` (θ4 was kept by the
+        singular_wrist: True when |sin θ5| < ``equations.SINGULAR_SIN`` (θ4 was kept by the
             branch rule; the pose is still reproduced to 1e-10).
     """
 
@@ -69,11 +77,11 @@ class InverseBatch:
         a: (N, 6) actuated coordinates (valid where ``reachable``).
         s: (N, 6) serial coordinates.
         joints: (N, 24) every joint value in the order of
-            :data:`pmwm_pin.model.kinematics.JOINT_NAMES`.
+            :data:`pmwm_pin.model.joints.JOINT_NAMES`.
         reachable: (N,) True where every joint is within its range.
         reason: (N,) first violated joint of each unreachable pose ('' where reachable).
         violated: (N, 24) which joints are out of range.
-        singular_wrist: (N,) |sin θ5| < ``kinematics.SINGULAR_SIN`` (θ4 kept by the branch rule).
+        singular_wrist: (N,) |sin θ5| < ``equations.SINGULAR_SIN`` (θ4 kept by the branch rule).
     """
 
     a: np.ndarray
@@ -135,7 +143,7 @@ def inverse_kinematics(model, pose: pin.SE3, *, previous: np.ndarray | None = No
         if bad:
             raise Unreachable(bad)
     joints = np.array(joints)
-    return InverseResult(joints[kin.ACTUATED_COLUMNS], joints[kin.SERIAL_COLUMNS],
+    return InverseResult(joints[ACTUATED_COLUMNS], joints[SERIAL_COLUMNS],
                          model.q_from_joints(joints), singular)
 
 
@@ -154,9 +162,9 @@ def inverse_kinematics_batch(model, positions: np.ndarray, rotations: np.ndarray
         previous = check_previous(previous, len(p))
     res = kin.inverse_batch(model.geometry, p, r, previous, lower=model.lower,
                             upper=model.upper)
-    reason = np.array(kin.JOINT_NAMES + ("",))[res.first]
-    return InverseBatch(res.joints[:, kin.ACTUATED_COLUMNS],
-                        res.joints[:, kin.SERIAL_COLUMNS], res.joints, res.reachable,
+    reason = np.array(JOINT_NAMES + ("",))[res.first]
+    return InverseBatch(res.joints[:, ACTUATED_COLUMNS],
+                        res.joints[:, SERIAL_COLUMNS], res.joints, res.reachable,
                         reason, res.violated, res.singular)
 
 # ------------------------------------------------------------------ forward kinematics
@@ -179,9 +187,9 @@ def forward_kinematics(model, a: np.ndarray, *, guess: np.ndarray | None = None,
     a = _check_vector("a", a, 6)
     g = None if guess is None else _check_vector("guess", guess, 3)
     if check_limits:  # the actuated ranges first: no Newton on impossible lengths
-        lo, hi = model.lower[kin.ACTUATED_COLUMNS], model.upper[kin.ACTUATED_COLUMNS]
+        lo, hi = model.lower[ACTUATED_COLUMNS], model.upper[ACTUATED_COLUMNS]
         bad = [Violation(name, v, float(lo[k]), float(hi[k]))
-               for k, (name, v) in enumerate(zip(kin.ACTUATED_NAMES, a, strict=True))
+               for k, (name, v) in enumerate(zip(ACTUATED_NAMES, a, strict=True))
                if not lo[k] <= v <= hi[k]]
         if bad:
             raise Unreachable(bad)
@@ -190,7 +198,7 @@ def forward_kinematics(model, a: np.ndarray, *, guess: np.ndarray | None = None,
     except ZeroDivisionError:
         raise NoConvergence(0, math.inf, what="forward kinematics (singular Newton "
                             "Jacobian)") from None
-    if not (residual < 1e-12 and joints[kin.COLUMN["central_slide"]] > 0):
+    if not (residual < 1e-12 and joints[COLUMN["central_slide"]] > 0):
         raise NoConvergence(it, float(residual), what="forward kinematics (Newton on eq. 2)")
     if check_limits:
         bad = model.violations(joints)
@@ -198,7 +206,7 @@ def forward_kinematics(model, a: np.ndarray, *, guess: np.ndarray | None = None,
             raise Unreachable(bad)
     joints = np.array(joints)
     return ForwardResult(pin.SE3(np.array(rot).reshape(3, 3), np.array(pos)), np.array(a),
-                         joints[kin.SERIAL_COLUMNS], model.q_from_joints(joints), it)
+                         joints[SERIAL_COLUMNS], model.q_from_joints(joints), it)
 
 
 def forward_kinematics_batch(model, a: np.ndarray, *,
@@ -212,7 +220,7 @@ def forward_kinematics_batch(model, a: np.ndarray, *,
     if guess is not None:
         guess = real_array("guess", guess, (len(a), 3))
     res = kin.forward_batch(model.geometry, a, guess)
-    return ForwardBatch(res.positions, res.rotations, res.joints[:, kin.SERIAL_COLUMNS],
+    return ForwardBatch(res.positions, res.rotations, res.joints[:, SERIAL_COLUMNS],
                         res.joints, res.converged, res.residual)
 
 
@@ -242,5 +250,5 @@ def check_previous(previous, n: int | None) -> np.ndarray:
     """
     shape = (6,) if n is None else (n, 6)
     out = real_array("previous", previous, shape).copy()
-    out[..., 3:6] = kin.wrap(out[..., 3:6])
+    out[..., 3:6] = wrap(out[..., 3:6])
     return out

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmwm_pin.exceptions import SingularConfiguration
+from pmwm_pin.model.equations import Geometry
 from pmwm_pin.model.jacobian import (
     SINGULAR_TOL,
     Chains,
@@ -31,7 +32,6 @@ from pmwm_pin.model.jacobian import (
     scaled,
     sigma_min_3x3,
 )
-from pmwm_pin.model.kinematics import Geometry
 from pmwm_pin.validation import finite_result, real_array
 
 

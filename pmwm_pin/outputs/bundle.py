@@ -33,7 +33,7 @@ from pathlib import Path
 from pmwm_pin.design import description
 from pmwm_pin.design.parameters import Design
 from pmwm_pin.exceptions import DescriptionError, InvalidInput, PmwmError
-from pmwm_pin.model.kinematics import ACTUATED_NAMES
+from pmwm_pin.model.joints import ACTUATED_NAMES
 from pmwm_pin.support.files import read_input, write_atomic
 from pmwm_pin.support.folders import TEMP_MARKER, built_folder
 

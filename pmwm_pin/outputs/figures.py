@@ -308,7 +308,7 @@ def joints_figure(motion, path: str | Path, *, name: str = "") -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from pmwm_pin.model.kinematics import COLUMN
+    from pmwm_pin.model.joints import COLUMN
 
     t = _path_axis(motion)
     deg = np.degrees(motion.joints)

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from pmwm_pin.design.parameters import Design
-from pmwm_pin.model.kinematics import ACTUATED_NAMES, JOINT_NAMES
+from pmwm_pin.model.joints import ACTUATED_NAMES, JOINT_NAMES
 
 SOLREF = (0.004, 1.0)  #: weld time constant [s] and damping ratio
 SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)  #: weld impedance: near-hard constraints

@@ -19,7 +19,8 @@ from pmwm_pin.analysis.workspace.measures import (
     violations,
 )
 from pmwm_pin.analysis.workspace.sweep import grid_points
-from pmwm_pin.model.kinematics import CHUNK, platform_configurations
+from pmwm_pin.model.backends import CHUNK
+from pmwm_pin.model.kinematics import platform_configurations
 from pmwm_pin.task import DEFAULT_TASK, cylinder_grid
 
 

@@ -34,9 +34,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pmwm_pin.model import kinematics as kin
+from pmwm_pin.model.backends import CHUNK, ArrayMath, wrap
+from pmwm_pin.model.equations import Geometry, platform_joints
 from pmwm_pin.model.jacobian import sigma_min_3x3
-from pmwm_pin.model.kinematics import CHUNK, JOINT_NAMES, ArrayMath, Geometry
+from pmwm_pin.model.joints import COLUMN, JOINT_NAMES
 from pmwm_pin.support.processes import signals_deferred, worker_init
 from pmwm_pin.task import DEFAULT_TASK, working_rotation
 
@@ -90,12 +91,12 @@ def point_measures(prob: Problem, pts: np.ndarray) -> np.ndarray:
     g = prob.geometry
     r = tuple(float(x) for x in prob.tool_rotation.ravel())
     out = np.empty((N_MEASURES, pts.shape[1]))
-    out[:N_JOINTS], k = kin.platform_joints(ArrayMath, g, pts, r, rates=True)
-    t3 = out[kin.COLUMN["central_slide"]]
+    out[:N_JOINTS], k = platform_joints(ArrayMath, g, pts, r, rates=True)
+    t3 = out[COLUMN["central_slide"]]
     # σ_min of ∂l/∂O3 (dimensionless): K's θ1 column over θ3 cos θ2, its θ2 column over θ3
-    scale = (t3 * np.cos(out[kin.COLUMN["central_uy"]]), t3, 1.0)
+    scale = (t3 * np.cos(out[COLUMN["central_uy"]]), t3, 1.0)
     out[PARALLEL] = sigma_min_3x3([x / scale[j % 3] for j, x in enumerate(k)])
-    out[WRIST] = np.sqrt(np.maximum(1.0 - np.abs(np.cos(out[kin.COLUMN["wrist_pitch"]])), 0.0))
+    out[WRIST] = np.sqrt(np.maximum(1.0 - np.abs(np.cos(out[COLUMN["wrist_pitch"]])), 0.0))
     return out
 
 
@@ -114,7 +115,7 @@ def raw_margins(prob: Problem, measures: np.ndarray) -> np.ndarray:
 
 
 #: rows of :func:`point_measures` that can jump by 2π (the two roll angles, ranges ±π)
-_ROLL_ROWS = [kin.COLUMN["wrist_roll"], kin.COLUMN["tool_roll"]]
+_ROLL_ROWS = [COLUMN["wrist_roll"], COLUMN["tool_roll"]]
 
 
 @dataclass
@@ -175,7 +176,7 @@ def _evaluate_chunk(prob: Problem, pts: np.ndarray, keep: bool,
         if moved is None:
             moved = point_measures(prob, moved_points(pts))
         diff = moved.reshape(N_MEASURES, 3, n) - v0[:, None, :]
-        diff[_ROLL_ROWS] = kin.wrap(diff[_ROLL_ROWS])  # a jump of 2π is not motion
+        diff[_ROLL_ROWS] = wrap(diff[_ROLL_ROWS])  # a jump of 2π is not motion
         norm = np.sqrt(np.einsum("mkn,mkn->mn", diff, diff)) / FD_STEP
         m0 = raw_margins(prob, v0)
         dist = _first_order(m0, norm)

@@ -14,8 +14,9 @@ import numpy as np
 
 from pmwm_pin.analysis.workspace.measures import PARALLEL, WRIST, Problem, point_measures_batch
 from pmwm_pin.analysis.workspace.sweep import Sweep
+from pmwm_pin.model.backends import ArrayMath
+from pmwm_pin.model.equations import platform_joints
 from pmwm_pin.model.jacobian import singularity
-from pmwm_pin.model.kinematics import ArrayMath, platform_joints
 from pmwm_pin.task import DEFAULT_TASK, cylinder_grid
 
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pmwm_pin.model.kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES, COLUMN, JOINT_NAMES
+from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES, COLUMN, JOINT_NAMES
 from pmwm_pin.model.position import inverse_kinematics
 from pmwm_pin.model.statics import actuator_efforts_at
 from pmwm_pin.task import DEFAULT_TASK, Task, working_rotation

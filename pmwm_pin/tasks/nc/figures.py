@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pmwm_pin.model.kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES
+from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES
 
 #: Points drawn at most in a panel of the path figure
 PLOTTED = 50_000

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pmwm_pin.model.kinematics import ACTUATED_COLUMNS
+from pmwm_pin.model.joints import ACTUATED_COLUMNS
 from pmwm_pin.tasks.nc.slow import slow_line
 
 if TYPE_CHECKING:

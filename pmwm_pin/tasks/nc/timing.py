@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pmwm_pin.model.kinematics import ACTUATED_COLUMNS, ACTUATED_NAMES
+from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES
 from pmwm_pin.model.statics import actuator_efforts_at
 from pmwm_pin.tasks.nc.law import TimeLaw, hermite
 from pmwm_pin.tasks.nc.slow import slow_runs

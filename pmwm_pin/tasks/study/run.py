@@ -15,7 +15,8 @@ from pmwm_pin.tasks.study.content import CaseResult, report_blocks, summary
 
 def _cylinder_peaks(robot, depth: float, task) -> dict[str, float]:
     """Largest |angle| [rad] of the passive joint families over the whole desired cylinder."""
-    from pmwm_pin.model.kinematics import peak_abs_angles, platform_configurations
+    from pmwm_pin.model.joints import peak_abs_angles
+    from pmwm_pin.model.kinematics import platform_configurations
     from pmwm_pin.task import cylinder_grid
 
     pts = cylinder_grid(depth, task.radius, task.height, task.peak_spacing)

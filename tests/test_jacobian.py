@@ -9,8 +9,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pmwm_pin import InvalidInput, SingularConfiguration
-from pmwm_pin.model.jacobian import chains, motor_vectors, paper_matrices, slide_rows
+from pmwm_pin.model.jacobian import paper_matrices, slide_rows
 from pmwm_pin.model.joints import COLUMN
+from pmwm_pin.model.screws import chains, motor_vectors
 
 SETTINGS = settings(max_examples=25, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmwm_pin.model.equations import Geometry
-from pmwm_pin.model.jacobian import chains
 from pmwm_pin.model.joints import COLUMN
+from pmwm_pin.model.screws import chains
 from pmwm_pin.model.statics import effort_matrix
 from pmwm_pin.task import DEFAULT_TASK
 
@@ -169,7 +169,7 @@ def deformed_tool_pose(g: Geometry, joints: np.ndarray, deformation: np.ndarray,
     """
     import pinocchio as pin
 
-    from pmwm_pin.model.jacobian import rot
+    from pmwm_pin.model.screws import rot
 
     j = np.asarray(joints, float)
     lengths = j[[COLUMN[f"leg{i}_slide"] for i in (1, 2, 3)]]

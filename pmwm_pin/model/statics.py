@@ -24,14 +24,8 @@ import numpy as np
 
 from pmwm_pin.exceptions import SingularConfiguration
 from pmwm_pin.model.equations import Geometry
-from pmwm_pin.model.jacobian import (
-    SINGULAR_TOL,
-    Chains,
-    characteristic_length,
-    paper_matrices,
-    scaled,
-    sigma_min_3x3,
-)
+from pmwm_pin.model.jacobian import SINGULAR_TOL, characteristic_length, paper_matrices, scaled
+from pmwm_pin.model.screws import Chains, sigma_min_3x3
 from pmwm_pin.validation import finite_result, real_array
 
 
@@ -149,7 +143,7 @@ def central_axis_matrix(g: Geometry, joints: np.ndarray, *,
     zero, the work pushing on the tool with -w. ``chains``: the configurations'
     :func:`jacobian.chains`, when known.
     """
-    from pmwm_pin.model.jacobian import chains as chains_of
+    from pmwm_pin.model.screws import chains as chains_of
 
     return _central_axis(chains_of(g, joints) if chains is None else chains)
 
@@ -172,7 +166,7 @@ def _central_axis(c) -> np.ndarray:
 
 def central_axis_wrench(g: Geometry, joints: np.ndarray, wrench: np.ndarray) -> CentralAxisWrench:
     """Equilibrium of the platform and wrist under the tool wrench (:func:`central_axis_matrix`)."""
-    from pmwm_pin.model.jacobian import chains
+    from pmwm_pin.model.screws import chains
 
     c = chains(g, joints)
     w = _as_batch(wrench, len(c.o3), "wrench")

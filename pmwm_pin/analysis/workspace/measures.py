@@ -36,8 +36,8 @@ import numpy as np
 
 from pmwm_pin.model.backends import CHUNK, ArrayMath, wrap
 from pmwm_pin.model.equations import Geometry, platform_joints
-from pmwm_pin.model.jacobian import sigma_min_3x3
 from pmwm_pin.model.joints import COLUMN, JOINT_NAMES
+from pmwm_pin.model.screws import sigma_min_3x3
 from pmwm_pin.support.processes import signals_deferred, worker_init
 from pmwm_pin.task import DEFAULT_TASK, working_rotation
 

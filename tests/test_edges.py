@@ -334,7 +334,7 @@ def test_files_stay_inside_the_output_folder(tmp_path):
 
 def test_the_claims_describe_what_was_studied():
     """Table I's row only for the three cases as given; a user's design is its own."""
-    from pmwm_pin.tasks.study.content import claims
+    from pmwm_pin.tasks.study.claims import claims
 
     def case(name, meets=True, case=None):
         return {"meets_desired_workspace": meets, "case": case,

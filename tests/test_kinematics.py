@@ -368,7 +368,7 @@ def test_overflowing_efforts_are_an_error_not_inf(robots):
 
 
 def test_three_legs_in_one_call_give_the_same_values_bit_for_bit(robots):
-    """Up to kinematics.STACKED poses, each leg formula computes the three legs in one numpy
+    """Up to equations.STACKED poses, each leg formula computes the three legs in one numpy
     call ((3, n) arrays); beyond, leg by leg; and one pose at a time in floats. The same
     joint values and leg rates, bit for bit, whichever way (FloatMath as the reference)."""
     from pmwm_pin.model.backends import ArrayMath, FloatMath

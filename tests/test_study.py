@@ -119,7 +119,7 @@ def test_screw_motion_efforts_are_eq_12_and_pass_virtual_work(robots, study):
     for k in (0, 17, 42, 60):
         q = m.q[k]
         assert np.allclose(m.efforts[k], robot.actuator_efforts(q, m.wrench), rtol=1e-12)
-        a = robot.joints_from_q(q)[pmwm_pin.model.kinematics.ACTUATED_COLUMNS]
+        a = robot.joints_from_q(q)[pmwm_pin.model.joints.ACTUATED_COLUMNS]
         da = rng.normal(size=6) * 1e-6
         plus = robot.forward_kinematics(a + da, check_limits=False).pose
         minus = robot.forward_kinematics(a - da, check_limits=False).pose

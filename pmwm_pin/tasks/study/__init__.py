@@ -10,23 +10,16 @@ and swapped in at the end, so an interrupted or failed study leaves the previous
 ``report.md`` and ``report.html`` (figures embedded) carry the numbers of ``summary.json``.
 
 The package: :mod:`.config` (the settings), :mod:`.run` (computing each design and
-building the folder), :mod:`.content` (``summary.json`` and the report's blocks),
-:mod:`.report` (the blocks as Markdown and HTML).
+building the folder), :mod:`.summary` (``summary.json`` and the verdict), :mod:`.claims`
+(the paper's statements beside the measurements), :mod:`.blocks` (the report's blocks;
+:mod:`pmwm_pin.outputs.report` renders them as Markdown and HTML).
 """
 
+from pmwm_pin.tasks.study.blocks import report_blocks
+from pmwm_pin.tasks.study.claims import PAPER_PERCENT_LESS, PAPER_RANGES_DEG, PAPER_TABLE_II, claims
 from pmwm_pin.tasks.study.config import StudyConfig
-from pmwm_pin.tasks.study.content import (
-    PAPER_PERCENT_LESS,
-    PAPER_RANGES_DEG,
-    PAPER_TABLE_II,
-    CaseResult,
-    claims,
-    first_screen,
-    report_blocks,
-    select,
-    summary,
-)
 from pmwm_pin.tasks.study.run import STAGES, run_case, run_study
+from pmwm_pin.tasks.study.summary import CaseResult, first_screen, select, summary
 
 __all__ = ["PAPER_PERCENT_LESS", "PAPER_RANGES_DEG", "PAPER_TABLE_II", "STAGES", "CaseResult",
            "StudyConfig", "claims", "first_screen", "report_blocks", "run_case", "run_study",

@@ -9,8 +9,9 @@ from pmwm_pin.design.parameters import Design
 from pmwm_pin.outputs import report as rp
 from pmwm_pin.support.files import file_name_part, inside, write_atomic
 from pmwm_pin.support.folders import built_folder
+from pmwm_pin.tasks.study.blocks import report_blocks
 from pmwm_pin.tasks.study.config import StudyConfig
-from pmwm_pin.tasks.study.content import CaseResult, report_blocks, summary
+from pmwm_pin.tasks.study.summary import CaseResult, summary
 
 
 def _cylinder_peaks(robot, depth: float, task) -> dict[str, float]:

@@ -7,68 +7,15 @@ the axes are in mm, angles in degrees, forces in kN (labelled).
 from __future__ import annotations
 
 import io
-import math
 from pathlib import Path
 
 import numpy as np
 
-from pmwm_pin.analysis.workspace import CONSTRAINTS, Problem, candidate_box, evaluate, sections
+from pmwm_pin.analysis.workspace import Problem, candidate_box, evaluate, sections
 from pmwm_pin.exceptions import FigureError
+from pmwm_pin.outputs.legend import BINDING_GROUPS, GROUP_OF, binding_labels
 from pmwm_pin.support.files import figure_format, write_atomic
 from pmwm_pin.task import DEFAULT_TASK
-
-#: the groups of binding constraints the workspace figures colour, in legend order: (group,
-#: colour); a joint group's label gets its range from the design (:func:`binding_labels`)
-BINDING_GROUPS: tuple[tuple[str, str], ...] = (
-    ("leg length (l_min)", "#1f77b4"),
-    ("leg length (l_max)", "#6baed6"),
-    ("spherical joint", "#2ca02c"),
-    ("universal joint", "#98df8a"),
-    ("central U joint", "#ff7f0e"),
-    ("central slide", "#ffbb78"),
-    ("wrist joint", "#9467bd"),
-    ("singularity", "#d62728"),
-    ("self-collision", "#8c564b"),
-)
-_GROUP_RANGE = {"spherical joint": "spherical_range", "universal joint": "universal_range",
-                "central U joint": "central_u_range"}
-
-
-def _degrees(pair: tuple[float, float]) -> str:
-    """A joint range as a reader reads it: ±25° when symmetric, else [-20°, 25°]."""
-    lo, hi = (math.degrees(v) for v in pair)
-    if math.isclose(-lo, hi, rel_tol=1e-9):
-        return f"±{hi:.3g}°"
-    return f"[{lo:.3g}°, {hi:.3g}°]"
-
-
-def binding_labels(design) -> list[str]:
-    """The legend's label of each group of :data:`BINDING_GROUPS`, joint ranges of ``design``."""
-    return [f"{name} {_degrees(getattr(design, _GROUP_RANGE[name]))}" if name in _GROUP_RANGE
-            else name for name, _ in BINDING_GROUPS]
-
-
-def binding_group(constraint: str) -> int:
-    """Index in :data:`BINDING_GROUPS` of a constraint name of :data:`CONSTRAINTS`."""
-    name, _, side = constraint.rpartition(" ")
-    if constraint.endswith("singularity"):
-        return 7
-    if constraint == "self-collision":
-        return 8
-    if name.endswith("_slide") and name.startswith("leg"):
-        return 0 if side == "lower" else 1
-    if name.startswith("leg") and name[-2:] in ("sx", "sy", "sz"):
-        return 2
-    if name.startswith("leg"):
-        return 3
-    if name in ("central_ux", "central_uy"):
-        return 4
-    if name == "central_slide":
-        return 5
-    return 6
-
-
-GROUP_OF = np.array([binding_group(c) for c in CONSTRAINTS])
 
 
 def empty_axes(fig) -> list[str]:

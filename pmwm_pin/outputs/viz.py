@@ -140,7 +140,7 @@ class Viewer:
         ``"singularity"`` (the smaller scaled σ_min, dark red small to yellow large).
         """
         from pmwm_pin.exceptions import InvalidInput
-        from pmwm_pin.outputs.figures import BINDING_GROUPS, GROUP_OF
+        from pmwm_pin.outputs.legend import BINDING_GROUPS, GROUP_OF
 
         feasible = sweep.feasible
         pts = sweep.points[feasible]

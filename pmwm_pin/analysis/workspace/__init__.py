@@ -20,7 +20,6 @@ from pmwm_pin.analysis.workspace.cylinder import (
     SAFETY,
     CylinderCheck,
     check_cylinder,
-    prescreen,
 )
 from pmwm_pin.analysis.workspace.desired import (
     DesiredFit,
@@ -41,6 +40,7 @@ from pmwm_pin.analysis.workspace.measures import (
     sigma_min_3x3,
 )
 from pmwm_pin.analysis.workspace.report import workspace_report
+from pmwm_pin.analysis.workspace.screen import prescreen
 from pmwm_pin.analysis.workspace.sections import Section, sections, volume_from_sections
 from pmwm_pin.analysis.workspace.singular import SingularityReport, singularity_report
 from pmwm_pin.analysis.workspace.sweep import (

@@ -10,14 +10,13 @@ import numpy as np
 from pmwm_pin.analysis.workspace import band
 from pmwm_pin.analysis.workspace.cylinder import (
     CylinderCheck,
-    best_attempt,
     check_cylinder,
     check_cylinders,
     cylinder_cells,
-    prescreen,
     project_cells,
 )
 from pmwm_pin.analysis.workspace.measures import Problem
+from pmwm_pin.analysis.workspace.screen import best_attempt, prescreen
 from pmwm_pin.design.parameters import Design
 from pmwm_pin.model.kinematics import platform_configurations
 from pmwm_pin.task import DEFAULT_TASK

@@ -168,3 +168,21 @@ def test_no_dead_code():
     assert not dead, "\n".join(dead)
     assert out.returncode in (0, 3), out.stderr  # 3: findings, in the tests' fixtures only
 
+
+
+def test_modules_fit_in_a_head():
+    """At most 400 lines a module, and a cyclomatic complexity of at most 10 a function or
+    method as radon counts it."""
+    from radon.complexity import cc_visit
+
+    long = {f.relative_to(ROOT).as_posix(): n for f in PACKAGE.rglob("*.py")
+            if (n := len(f.read_text().splitlines())) > 400}
+    assert long == {}
+    def blocks(text):  # functions and methods (a class's own number is its methods')
+        for b in cc_visit(text):
+            yield from getattr(b, "methods", [b])
+
+    complex_ = {f"{f.relative_to(ROOT).as_posix()}:{b.fullname}": b.complexity
+                for f in PACKAGE.rglob("*.py") for b in blocks(f.read_text())
+                if b.complexity > 10}
+    assert complex_ == {}

@@ -158,27 +158,48 @@ def check_cylinders(robot, prob: Problem, cylinders, *, radius: float = DEFAULT_
     after its dive ended, in step with the others. Cheap where a check is likely to fail (a
     band end's last slabs), wasted where it fits.
     """
-    def cells(depth: float, height: float, k: int = 0) -> _Cells:
-        return _Cells(float(depth), *cylinder_cells(depth, radius, height, coarse), dive=k)
-
     dives = [dive] * len(cylinders) if isinstance(dive, int) else list(dive)
-    states = [cells(d, h, k) for (d, h), k in zip(cylinders, dives, strict=True)]
+    states = [_start(d, h, radius, coarse, k) for (d, h), k in zip(cylinders, dives, strict=True)]
     # the dives and the full refinements go level by level together; a dive that ends
     # undecided starts its cylinder's full refinement at the next level
-    while live := [c for c in states if c.result is None and len(c.centres)]:
+    while live := _live(states):
         _level(prob, live, radius, finest)
-        for i, c in enumerate(states):
-            if c.dive and c.result is None and not len(c.centres) and not c.unresolved:
-                states[i] = cells(*cylinders[i])
-    for c in states:
-        if c.result is None and c.unresolved:  # not verified: the worst cell may violate
+        for i in _undecided_dives(states):
+            states[i] = _start(*cylinders[i], radius, coarse)
+    _conclude(robot, prob, states, collision)
+    return [c.result for c in states]
+
+
+def _start(depth: float, height: float, radius: float, coarse: float, dive: int = 0) -> _Cells:
+    """The first cells of the cylinder at ``depth`` [m] of ``height`` [m]."""
+    return _Cells(float(depth), *cylinder_cells(depth, radius, height, coarse), dive=dive)
+
+
+def _conclude(robot, prob: Problem, states: list[_Cells], collision: bool) -> None:
+    """The verdict of every cylinder the refinement left open: unresolved, colliding or fit."""
+    for c in _open(states):
+        if c.unresolved:  # not verified: the worst cell may violate
             c.finish(False)
     if collision:
-        _collide(robot, prob, [c for c in states if c.result is None and c.checked])
-    for c in states:
-        if c.result is None:
-            c.finish(True)
-    return [c.result for c in states]
+        _collide(robot, prob, [c for c in _open(states) if c.checked])
+    for c in _open(states):
+        c.finish(True)
+
+
+def _open(states: list[_Cells]) -> list[_Cells]:
+    """The cylinders not decided yet."""
+    return [c for c in states if c.result is None]
+
+
+def _live(states: list[_Cells]) -> list[_Cells]:
+    """The undecided cylinders that still have cells to refine."""
+    return [c for c in _open(states) if len(c.centres)]
+
+
+def _undecided_dives(states: list[_Cells]) -> list[int]:
+    """Indices of the dives that ran out of cells without a verdict."""
+    return [i for i, c in enumerate(states)
+            if c.dive and c.result is None and not len(c.centres) and not c.unresolved]
 
 
 def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> None:
@@ -188,39 +209,51 @@ def _level(prob: Problem, live: list[_Cells], radius: float, finest: float) -> N
         c.centres, samples = project_cells(c.centres, c.size, radius)
         parts.append(samples)
     samples = np.vstack(parts)
-    n = len(samples)
-    pts, moved = samples.T.copy(), None
-    if n <= FUSED:  # one call for the samples and their moved copies
-        both = point_measures_batch(prob, np.hstack([pts, moved_points(pts)]))
-        measures, moved = both[:, :n], both[:, n:]
-    else:
-        measures = point_measures_batch(prob, pts)
+    measures, moved = _measured(prob, samples)
     raw = violations(prob, measures)  # cheap: no gradients, margins only where violated
-
-    def moved_of(idx: np.ndarray) -> np.ndarray | None:  # the moved copies of samples idx
-        return None if moved is None else moved[:, np.concatenate([idx, idx + n, idx + 2 * n])]
-
     ends = np.cumsum([0] + [len(p) for p in parts])
-    keep, bad = [], []
-    for c, a, b in zip(live, ends[:-1], ends[1:], strict=True):
-        if (raw[a:b] < 0).any():  # a violating sample: no need to refine
-            bad.append((c, a + int(np.argmin(raw[a:b])), b - a))
-        elif b > a:
-            keep.append((c, a, b))
-    if bad:  # their violating samples evaluated together, from the measures known
-        k = np.array([j for _, j, _ in bad])
-        ev = evaluate_serial(prob, samples[k], True, measures[:, k], moved=moved_of(k))
-        for j, (c, _, count) in enumerate(bad):
-            c.result = _violation(c.depth, samples[k[j]], ev.part(j), c.total + count,
-                                  c.unresolved)
-    if not keep:
-        return
+    spans = list(zip(live, ends[:-1], ends[1:], strict=True))
+    bad = [(c, a + int(np.argmin(raw[a:b])), b - a) for c, a, b in spans if (raw[a:b] < 0).any()]
+    keep = [(c, a, b) for c, a, b in spans if b > a and not (raw[a:b] < 0).any()]
+    if bad:  # a violating sample: no need to refine; evaluated together, measures known
+        _settle(prob, samples, measures, moved, bad)
+    if keep:
+        _refine(prob, samples, measures, moved, keep, finest, radius)
+
+
+def _measured(prob: Problem, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """The measures of ``samples`` and, for few of them, of their moved copies (one call)."""
+    n, pts = len(samples), samples.T.copy()
+    if n > FUSED:
+        return point_measures_batch(prob, pts), None
+    both = point_measures_batch(prob, np.hstack([pts, moved_points(pts)]))
+    return both[:, :n], both[:, n:]
+
+
+def _moved_of(moved: np.ndarray | None, n: int, idx: np.ndarray) -> np.ndarray | None:
+    """The moved copies of samples ``idx`` among ``n`` (None when they were not measured)."""
+    return None if moved is None else moved[:, np.concatenate([idx, idx + n, idx + 2 * n])]
+
+
+def _settle(prob: Problem, samples: np.ndarray, measures: np.ndarray, moved, bad: list) -> None:
+    """The cylinders that met a violating sample: each its violation, evaluated together."""
+    k = np.array([j for _, j, _ in bad])
+    ev = evaluate_serial(prob, samples[k], True, measures[:, k],
+                         moved=_moved_of(moved, len(samples), k))
+    for j, (c, _, count) in enumerate(bad):
+        c.result = _violation(c.depth, samples[k[j]], ev.part(j), c.total + count,
+                              c.unresolved)
+
+
+def _refine(prob: Problem, samples: np.ndarray, measures: np.ndarray, moved, keep: list,
+            finest: float, radius: float) -> None:
+    """The clean cylinders: their samples evaluated with reaches, their cells split or kept."""
     idx = np.concatenate([np.arange(a, b) for _, a, b in keep])
     # each point of the cylinder in a cell lies within the cell's half-size, plus the
     # sample's offset from the centre, of the sample along each axis
     half = np.vstack([c.size / 2 + np.abs(c.centres - samples[a:b]) for c, a, b in keep])
     ev = evaluate_serial(prob, samples[idx], True, measures[:, idx], half=half,
-                         moved=moved_of(idx))
+                         moved=_moved_of(moved, len(samples), idx))
     start = 0
     for c, a, b in keep:
         c.take(samples[a:b], ev.part(slice(start, start + b - a)), finest, radius)

@@ -14,26 +14,53 @@ from pmwm_pin.validation import MAX_FORCE, integer
 def _search_config(args: argparse.Namespace):
     """The search the ``optimize`` flags ask for (every value checked, named by its flag)."""
     from pmwm_pin.tasks import optimize as opt
+
+    bounds = _bounds(args)
+    names = _parameters(args.parameters)
+    names += [k for k in opt.PARAMETERS if k in bounds and k not in names]
+    population = None if args.population is None else integer(
+        "--population", args.population, 4, 100_000)
+    return opt.SearchConfig(
+        method=args.method, parameters=tuple(names), bounds=bounds, base=design_from(args),
+        task=task_from(args), objective=args.objective, reference=_reference(args.reference),
+        seed=integer("--seed", args.seed, 0, 2**32 - 1),
+        evaluations=integer("--evaluations", args.evaluations, 1, 10_000_000),
+        population=population)
+
+
+def _bounds(args: argparse.Namespace) -> dict[str, tuple[float, float]]:
+    """The search bounds of ``--bounds`` with each ``--bound-<parameter>`` over them."""
+    from pmwm_pin.tasks import optimize as opt
     from pmwm_pin.tasks.optimize.space import bound_pair
 
     bounds = opt.read_bounds(args.bounds) if args.bounds else {}
-    for key in opt.PARAMETERS:
-        value = getattr(args, f"bound_{key}")
-        if value is not None:
-            bounds[key] = bound_pair(f"--bound-{key.replace('_', '-')}", key, value)
-    if args.parameters is None:
-        names = list(opt.DEFAULT_PARAMETERS)
-    elif args.parameters.strip() == "all":
-        names = list(opt.PARAMETERS)
-    else:
-        names = [n.strip() for n in args.parameters.split(",")]
-        bad = [n for n in names if n not in opt.PARAMETERS]
-        if bad or len(set(names)) != len(names):
-            raise InvalidInput("--parameters", f"{args.parameters!r}: give names of "
-                               f"{', '.join(opt.PARAMETERS)} once each, or 'all'")
-    names += [k for k in opt.PARAMETERS if k in bounds and k not in names]
+    given = {key: getattr(args, f"bound_{key}") for key in opt.PARAMETERS}
+    bounds.update({key: bound_pair(f"--bound-{key.replace('_', '-')}", key, value)
+                   for key, value in given.items() if value is not None})
+    return bounds
+
+
+def _parameters(text: str | None) -> list[str]:
+    """The parameters of ``--parameters``: comma-separated names, 'all', or the default set."""
+    from pmwm_pin.tasks import optimize as opt
+
+    if text is None:
+        return list(opt.DEFAULT_PARAMETERS)
+    if text.strip() == "all":
+        return list(opt.PARAMETERS)
+    names = [n.strip() for n in text.split(",")]
+    if set(names) - set(opt.PARAMETERS) or len(set(names)) != len(names):
+        raise InvalidInput("--parameters", f"{text!r}: give names of "
+                           f"{', '.join(opt.PARAMETERS)} once each, or 'all'")
+    return names
+
+
+def _reference(items) -> dict[str, float]:
+    """The hypervolume's reference point: the default with each OBJECTIVE=VALUE given."""
+    from pmwm_pin.tasks import optimize as opt
+
     reference = dict(opt.REFERENCE_POINT)
-    for item in args.reference or ():
+    for item in items or ():
         key, sep, value = item.partition("=")
         if not sep or key not in opt.OBJECTIVES:
             raise InvalidInput("--reference", f"{item!r}: expected OBJECTIVE=VALUE with an "
@@ -43,14 +70,7 @@ def _search_config(args: argparse.Namespace):
         except ValueError:
             raise InvalidInput("--reference", f"{item!r}: {value!r} is not a number") from None
         reference[key] = bounded(f"--reference {key}", number, -MAX_FORCE, MAX_FORCE)
-    return opt.SearchConfig(
-        method=args.method, parameters=tuple(names), bounds=bounds, base=design_from(args),
-        task=task_from(args),
-        objective=args.objective, reference=reference, seed=integer("--seed", args.seed, 0,
-                                                                    2**32 - 1),
-        evaluations=integer("--evaluations", args.evaluations, 1, 10_000_000),
-        population=None if args.population is None else integer(
-            "--population", args.population, 4, 100_000))
+    return reference
 
 
 def _runner(args: argparse.Namespace, config, workers: int):

@@ -71,33 +71,46 @@ class StudyConfig:
                                    f"unknown; valid: {', '.join(sorted(known))}")
         kwargs: dict[str, object] = {k: v for k, v in data.items() if k == "output"}
         kwargs["task"] = Task.from_mapping({k: v for k, v in data.items() if k in settings})
-        designs: dict[str, Design] = {}
-        for name in text_list("config key 'cases'", data.get("cases", [])):
-            if name not in CASES:
-                raise InvalidInput("cases", f"{name!r} is not a case of Table I; "
-                                   f"the cases are {', '.join(CASES)}, written so")
-            if name in designs:
-                raise InvalidInput("cases", f"{name!r} is given twice")
-            designs[name] = Design.case(name)
-        table = data.get("designs", {})
-        if not isinstance(table, Mapping):
-            raise InvalidInput("config key 'designs'", "expected a table of designs (name = "
-                               f"{{parameters}}), got {type(table).__name__}")
-        for name, params in table.items():
-            if str(name).casefold() in {c.casefold() for c in CASES}:
-                raise InvalidInput(f"designs.{name}", "is the name of a case of Table I; a "
-                                   "design of your own needs its own name (list the case in "
-                                   "'cases' to study it as the paper gives it)")
-            if not isinstance(params, Mapping):
-                raise InvalidInput(f"designs.{name}", "expected a table of parameters, got "
-                                   f"{type(params).__name__}")
-            params = dict(params)
-            base = params.pop("case", None)
-            start = Design.case(base).parameters() if base is not None else {}
-            designs[str(name)] = replace(Design.from_mapping({**start, **params}), name=str(name))
         if "cases" in data or "designs" in data:  # exactly these: none is no study
-            kwargs["designs"] = designs
+            kwargs["designs"] = {**_cases(data.get("cases", [])),
+                                 **_designs(data.get("designs", {}))}
         return cls(**kwargs)
+
+
+def _cases(names: object) -> dict[str, Design]:
+    """The cases of Table I a config lists, by name (written as Table I writes them)."""
+    designs: dict[str, Design] = {}
+    for name in text_list("config key 'cases'", names):
+        if name not in CASES:
+            raise InvalidInput("cases", f"{name!r} is not a case of Table I; "
+                               f"the cases are {', '.join(CASES)}, written so")
+        if name in designs:
+            raise InvalidInput("cases", f"{name!r} is given twice")
+        designs[name] = Design.case(name)
+    return designs
+
+
+def _designs(table: object) -> dict[str, Design]:
+    """A config's own designs: name -> parameters (``case = "II"`` their starting point)."""
+    if not isinstance(table, Mapping):
+        raise InvalidInput("config key 'designs'", "expected a table of designs (name = "
+                           f"{{parameters}}), got {type(table).__name__}")
+    return {str(name): _design(str(name), params) for name, params in table.items()}
+
+
+def _design(name: str, params: object) -> Design:
+    """One design of a config's ``designs`` table (its name is not a case's)."""
+    if name.casefold() in {c.casefold() for c in CASES}:
+        raise InvalidInput(f"designs.{name}", "is the name of a case of Table I; a "
+                           "design of your own needs its own name (list the case in "
+                           "'cases' to study it as the paper gives it)")
+    if not isinstance(params, Mapping):
+        raise InvalidInput(f"designs.{name}", "expected a table of parameters, got "
+                           f"{type(params).__name__}")
+    params = dict(params)
+    base = params.pop("case", None)
+    start = Design.case(base).parameters() if base is not None else {}
+    return replace(Design.from_mapping({**start, **params}), name=name)
 
 
 def _check_design_name(name: object, design: object) -> None:

@@ -32,29 +32,42 @@ def record_problem(rec: object) -> str | None:
     """What keeps ``rec`` from being a record as :func:`evaluate_candidate` writes it, or None."""
     if not isinstance(rec, dict):
         return "not a JSON object"
+    problem = _head_problem(rec)
+    if problem or rec["status"] == "ok":
+        return problem or _objectives_problem(rec.get("objectives"))
+    if not _number(rec.get("violation")) or rec["violation"] < 0:
+        return f"violation {rec.get('violation')!r} is not a finite number >= 0"
+    return None
+
+
+def _table_of_numbers(value: object) -> bool:
+    """A JSON table of names to finite numbers."""
+    return isinstance(value, dict) and all(isinstance(k, str) and _number(v)
+                                           for k, v in value.items())
+
+
+def _head_problem(rec: dict) -> str | None:
+    """What is wrong with the fields every record has: id, status, params, reason, seconds."""
     if not isinstance(rec.get("id"), str) or _ID.fullmatch(rec["id"]) is None:
         return f"id {rec.get('id')!r} is not r<generation>-<index>"
     if rec.get("status") not in ("ok", "failed"):
         return f"status {rec.get('status')!r} is not 'ok' or 'failed'"
-    params = rec.get("params")
-    if not isinstance(params, dict) or not all(isinstance(k, str) and _number(v)
-                                               for k, v in params.items()):
+    if not _table_of_numbers(rec.get("params")):
         return "params is not a table of finite numbers"
     if not isinstance(rec.get("reason", ""), str):
         return f"reason {rec['reason']!r} is not text"
     if "seconds" in rec and not _number(rec["seconds"]):
         return f"seconds {rec['seconds']!r} is not a finite number"
-    if rec["status"] == "failed":
-        if not _number(rec.get("violation")) or rec["violation"] < 0:
-            return f"violation {rec.get('violation')!r} is not a finite number >= 0"
-        return None
-    objectives = rec.get("objectives")
+    return None
+
+
+def _objectives_problem(objectives: object) -> str | None:
+    """What is wrong with a record's objectives (the four, each a finite number), or None."""
     if not isinstance(objectives, dict) or set(objectives) != set(OBJECTIVES):
         return f"objectives are not the four of {', '.join(OBJECTIVES)}"
-    for key in OBJECTIVES:
-        if not _number(objectives[key]):
-            return f"objective {key!r} is {objectives[key]!r}, not a finite number"
-    return None
+    bad = next((k for k in OBJECTIVES if not _number(objectives[k])), None)
+    return None if bad is None else \
+        f"objective {bad!r} is {objectives[bad]!r}, not a finite number"
 
 
 def stored_search(path: Path) -> dict | None:
@@ -70,6 +83,21 @@ def stored_search(path: Path) -> dict | None:
     except (ValueError, KeyError, TypeError, OSError):
         return None
     return stored if isinstance(stored, dict) else None
+
+
+def _record(path: Path, number: int, line: bytes) -> tuple[str, dict]:
+    """Line ``number`` of a results file as (id, record); else why it is not one."""
+    try:
+        rec, problem = json.loads(line), None
+    except UnicodeDecodeError:
+        rec, problem = None, "not UTF-8"
+    except json.JSONDecodeError:
+        rec, problem = None, "not JSON"
+    problem = problem or record_problem(rec)
+    if problem:
+        raise InvalidInput("results", f"{path} line {number} is not a candidate "
+                           f"record ({problem}): {line[:60].decode(errors='replace')!r}")
+    return rec["id"], rec
 
 
 class ResultsFile:
@@ -108,20 +136,8 @@ class ResultsFile:
         if not isinstance(head, dict) or head.get("search") != fingerprint:
             raise InvalidInput("results", f"{path} belongs to another search; use another "
                                "output folder")
-        records: dict[str, dict] = {}
-        for number, line in enumerate(lines[1:], start=2):
-            try:
-                rec, problem = json.loads(line), None
-            except UnicodeDecodeError:
-                rec, problem = None, "not UTF-8"
-            except json.JSONDecodeError:
-                rec, problem = None, "not JSON"
-            problem = problem or record_problem(rec)
-            if problem:
-                raise InvalidInput("results", f"{path} line {number} is not a candidate "
-                                   f"record ({problem}): {line[:60].decode(errors='replace')!r}")
-            records[rec["id"]] = rec
-        return records
+        return dict(_record(path, number, line) for number, line in
+                    enumerate(lines[1:], start=2))
 
     def _drop_cut_line(self) -> bool:
         """Drop a last line cut by an interruption; whether a complete line is left."""

@@ -75,6 +75,26 @@ def _check_names(names: object) -> None:
         raise InvalidInput("parameters", f"a name is given twice: {list(names)}")
 
 
+def _bounds(bounds: object) -> dict[str, tuple[float, float]]:
+    """Every parameter's search bounds: those given (validated), the defaults for the rest."""
+    if not isinstance(bounds, Mapping):
+        raise InvalidInput("bounds", f"expected a table, got {type(bounds).__name__}")
+    for key in bounds:
+        if key not in PARAMETERS:
+            raise InvalidInput(f"bounds.{key}", f"unknown; valid: {', '.join(PARAMETERS)}")
+    return {k: bound_pair(f"bounds.{k}", k, bounds.get(k, DEFAULT_BOUNDS[k]))
+            for k in PARAMETERS}
+
+
+def _check_box(ideal: dict[str, float], reference: dict[str, float]) -> None:
+    """The reference point is worse than the ideal on every objective, in its own sense."""
+    for key, sense in OBJECTIVES.items():
+        better = ideal[key] > reference[key] if sense == "max" else ideal[key] < reference[key]
+        if not better:
+            raise InvalidInput(f"reference.{key}", f"{reference[key]} must be worse than the "
+                               f"ideal {ideal[key]} ({key}: {sense})")
+
+
 def _point(where: str, values: Mapping[str, object]) -> dict[str, float]:
     """A validated objective point (every objective, finite)."""
     if not isinstance(values, Mapping):
@@ -121,22 +141,11 @@ class SearchConfig:
         if self.objective not in OBJECTIVES:
             raise InvalidInput("objective", f"{self.objective!r}; valid: {', '.join(OBJECTIVES)}")
         _check_names(self.parameters)
-        if not isinstance(self.bounds, Mapping):
-            raise InvalidInput("bounds", f"expected a table, got {type(self.bounds).__name__}")
-        for key in self.bounds:
-            if key not in PARAMETERS:
-                raise InvalidInput(f"bounds.{key}", f"unknown; valid: {', '.join(PARAMETERS)}")
         object.__setattr__(self, "parameters", tuple(self.parameters))
-        object.__setattr__(self, "bounds", {k: bound_pair(f"bounds.{k}", k, self.bounds.get(
-            k, DEFAULT_BOUNDS[k])) for k in PARAMETERS})
+        object.__setattr__(self, "bounds", _bounds(self.bounds))
         object.__setattr__(self, "reference", _point("reference", self.reference))
         object.__setattr__(self, "ideal", _point("ideal", self.ideal))
-        for key, sense in OBJECTIVES.items():
-            better = self.ideal[key] > self.reference[key] if sense == "max" \
-                else self.ideal[key] < self.reference[key]
-            if not better:
-                raise InvalidInput(f"reference.{key}", f"{self.reference[key]} must be worse "
-                                   f"than the ideal {self.ideal[key]} ({key}: {sense})")
+        _check_box(self.ideal, self.reference)
         integer("evaluations", self.evaluations, 1, 10_000_000)
         if self.population is not None:
             integer("population", self.population, 4, 100_000)

@@ -34,6 +34,57 @@ from pmwm_pin.exceptions import PmwmError
 _AXES = {"X": 0, "Y": 1, "Z": 2}
 
 
+def _carriers(model: pin.Model, objs: list) -> set[int]:
+    """The joints that carry a body or an ancestor of one."""
+    needed: set[int] = set()
+    for obj in objs:
+        j = obj.parentJoint
+        while j > 0 and j not in needed:
+            needed.add(j)
+            j = model.parents[j]
+    return needed
+
+
+def _joint(model: pin.Model, i: int) -> tuple:
+    """Joint ``i`` as :class:`Bodies` holds it; a kind not bounded here is refused."""
+    name = model.joints[i].shortname()
+    kind, axis = name[-2:-1], name[-1:]
+    if not name.startswith("JointModel") or kind not in ("R", "P") \
+            or axis not in _AXES or model.joints[i].nq != 1:
+        raise PmwmError(f"joint {model.names[i]}: a {name} is not bounded here")
+    m = model.jointPlacements[i]
+    return (i, model.parents[i], m.rotation.copy(), m.translation.copy(), kind, _AXES[axis],
+            model.joints[i].idx_q)
+
+
+def _primitives(objs: list) -> tuple[np.ndarray, ...]:
+    """Parent joint, local axis and centre, half-length, radius and flatness of each body."""
+    rows = [(o.parentJoint, o.placement.rotation[:, 2], o.placement.translation,
+             o.geometry.halfLength, o.geometry.radius, type(o.geometry).__name__ == "Cylinder")
+            for o in objs]
+    return tuple(np.array(column) for column in zip(*rows, strict=True))
+
+
+def _moved(rp: list, pp: list, r_local: np.ndarray, t_local: np.ndarray, kind: str,
+           axis: int, v: np.ndarray) -> tuple[list, list]:
+    """A joint's frame in {0} (rows of its rotation, its origin), from its parent's and ``v``."""
+    p = [_combine(pp[i], rp[i], t_local) for i in range(3)]
+    r = [list(row) for row in rp] if np.array_equal(r_local, np.eye(3)) else \
+        [[_combine(None, rp[i], r_local[:, j]) for j in range(3)] for i in range(3)]
+    if kind == "P":
+        return r, [p[i] + r[i][axis] * v for i in range(3)]
+    return _turned(r, axis, v), p
+
+
+def _turned(r: list, axis: int, v: np.ndarray) -> list:
+    """Rows ``r`` of a rotation turned by R(v) about ``axis``: its two other columns turn."""
+    a, b = [k for k in range(3) if k != axis][:: -1 if axis == 1 else 1]
+    c, s = np.cos(v), np.sin(v)
+    for row in r:
+        row[a], row[b] = c * row[a] + s * row[b], c * row[b] - s * row[a]
+    return r
+
+
 @dataclass(frozen=True)
 class Bodies:
     """The collision bodies of a model as primitives, and the joints that place them.
@@ -65,34 +116,13 @@ class Bodies:
         Raises :class:`PmwmError` when a body or a joint is of a kind not bounded here.
         """
         objs = list(geom.geometryObjects)
-        needed = set()
-        for obj in objs:
-            j = obj.parentJoint
-            while j > 0 and j not in needed:
-                needed.add(j)
-                j = model.parents[j]
-        joints = []
-        for i in sorted(needed):
-            name = model.joints[i].shortname()
-            kind, axis = name[-2:-1], name[-1:]
-            if not name.startswith("JointModel") or kind not in ("R", "P") \
-                    or axis not in _AXES or model.joints[i].nq != 1:
-                raise PmwmError(f"joint {model.names[i]}: a {name} is not bounded here")
-            m = model.jointPlacements[i]
-            joints.append((i, model.parents[i], m.rotation.copy(), m.translation.copy(), kind,
-                           _AXES[axis], model.joints[i].idx_q))
         for obj in objs:
             shape = type(obj.geometry).__name__
             if shape not in ("Capsule", "Cylinder"):
                 raise PmwmError(f"collision body {obj.name}: a {shape} is not bounded here")
-        return cls(tuple(joints), np.array([o.parentJoint for o in objs]),
-                   np.array([o.placement.rotation[:, 2] for o in objs]),
-                   np.array([o.placement.translation for o in objs]),
-                   np.array([o.geometry.halfLength for o in objs]),
-                   np.array([o.geometry.radius for o in objs]),
-                   np.array([type(o.geometry).__name__ == "Cylinder" for o in objs]),
-                   np.array([p.first for p in geom.collisionPairs], dtype=int),
-                   np.array([p.second for p in geom.collisionPairs], dtype=int))
+        joints = tuple(_joint(model, i) for i in sorted(_carriers(model, objs)))
+        pairs = np.array([(p.first, p.second) for p in geom.collisionPairs], int).reshape(-1, 2)
+        return cls(joints, *_primitives(objs), pairs[:, 0].copy(), pairs[:, 1].copy())
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Axes (3, G, N) and centres (3, G, N) of the bodies in {0} at q (N, nq)."""
@@ -101,19 +131,8 @@ class Bodies:
         rot = {0: [[one if i == j else zero for j in range(3)] for i in range(3)]}
         pos = {0: [zero, zero, zero]}
         for index, parent, r_local, t_local, kind, axis, iq in self.joints:
-            rp, pp = rot[parent], pos[parent]
-            p = [_combine(pp[i], rp[i], t_local) for i in range(3)]
-            r = [list(row) for row in rp] if np.array_equal(r_local, np.eye(3)) else \
-                [[_combine(None, rp[i], r_local[:, j]) for j in range(3)] for i in range(3)]
-            v = q[:, iq]
-            if kind == "P":
-                p = [p[i] + r[i][axis] * v for i in range(3)]
-            else:  # R(v) about the axis turns the two other columns
-                a, b = [k for k in range(3) if k != axis][:: -1 if axis == 1 else 1]
-                c, s = np.cos(v), np.sin(v)
-                for row in r:
-                    row[a], row[b] = c * row[a] + s * row[b], c * row[b] - s * row[a]
-            rot[index], pos[index] = r, p
+            rot[index], pos[index] = _moved(rot[parent], pos[parent], r_local, t_local, kind,
+                                            axis, q[:, iq])
         axes = np.empty((3, len(self.parent), n))
         centres = np.empty_like(axes)
         for g, j in enumerate(self.parent):

@@ -12,7 +12,8 @@ programmed; :mod:`.results` writes the results (:mod:`.figures` on request).
 from pmwm_pin.tasks.nc.analysis import NcResult, analyse
 from pmwm_pin.tasks.nc.interpreter import InterpreterMissing, canonical, find_rs274
 from pmwm_pin.tasks.nc.results import write_results
-from pmwm_pin.tasks.nc.toolpath import ToolPath, from_calls, from_csv, load_path
+from pmwm_pin.tasks.nc.sources import from_csv, load_path
+from pmwm_pin.tasks.nc.toolpath import ToolPath, from_calls
 
 __all__ = ["InterpreterMissing", "NcResult", "ToolPath", "analyse", "canonical", "find_rs274",
            "from_calls", "from_csv", "load_path", "write_results"]

@@ -13,19 +13,15 @@ counter-clockwise (G3); a magnitude k > 1 adds k - 1 full turns.
 
 from __future__ import annotations
 
-import csv
 import math
-import os
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from pmwm_pin.exceptions import InvalidInput
-from pmwm_pin.support.files import read_input
 from pmwm_pin.tasks.nc import spline
 from pmwm_pin.tasks.nc.canon import INERT, MOTIONS, REFUSED, ROTARY_ZERO, SPLINES, STATE, Canon
-from pmwm_pin.tasks.nc.interpreter import Call, canonical
+from pmwm_pin.tasks.nc.interpreter import Call
 from pmwm_pin.validation import MAX_FEED, MAX_LENGTH, MAX_SAMPLES, MIN_FEED
 
 #: plane -> indices (in x, y, z) of its first, second and normal axes
@@ -98,14 +94,14 @@ def feed_wrenches(rotations: np.ndarray, rapid: np.ndarray, wrench_tool: np.ndar
 MAX_AXIS_COMPONENT = 1e3
 
 
-def _check_feed(feed: float, where: str, given: str) -> None:
+def check_feed(feed: float, where: str, given: str) -> None:
     """A feed [m/s] within [MIN_FEED, MAX_FEED]; ``given`` is the value as written."""
     if not MIN_FEED <= feed <= MAX_FEED:
         raise InvalidInput(where, f"feed {given} is outside [{MIN_FEED * 6e4:g}, "
                            f"{MAX_FEED * 6e4:g}] mm/min")
 
 
-def _within_reach(pts: np.ndarray, where: str, first_row: int | None = None) -> np.ndarray:
+def within_reach(pts: np.ndarray, where: str, first_row: int | None = None) -> np.ndarray:
     """``pts`` (N, 3) [m] in {P}, when every coordinate is within MAX_LENGTH of program zero.
 
     ``first_row``: the CSV row of ``pts[0]``, to name the row of a point beyond it.
@@ -126,7 +122,7 @@ def _too_many(length: float, where: str, step: float) -> InvalidInput:
                                f"{MAX_SAMPLES:,} points ({step * 1e3:g} mm apart)")
 
 
-def _budget(count: float, done: int, length: float, where: str, step: float) -> int:
+def budget(count: float, done: int, length: float, where: str, step: float) -> int:
     """The number of points of a move (``count``, rounded up), within the path's budget."""
     if not done + count <= MAX_SAMPLES:
         raise _too_many(length, where, step)
@@ -151,7 +147,7 @@ class _Builder:
         return f"{self.source}: line {call.line}" if self.source else f"line {call.line}"
 
     def _emit(self, pts: np.ndarray, call: Call, rapid: bool, speed: float) -> None:
-        pts = _within_reach(pts, self.where(call))
+        pts = within_reach(pts, self.where(call))
         for p in pts:
             self.out.append((p, call.line, call.n or "", rapid, speed, self.moves))
         self.pos = pts[-1].copy()
@@ -159,8 +155,8 @@ class _Builder:
 
     def line(self, end: np.ndarray, call: Call, rapid: bool, speed: float) -> None:
         where = self.where(call)
-        length = float(np.linalg.norm(_within_reach(end[None], where)[0] - self.pos))
-        n = _budget(length / self.step, len(self.out), length, where, self.step)
+        length = float(np.linalg.norm(within_reach(end[None], where)[0] - self.pos))
+        n = budget(length / self.step, len(self.out), length, where, self.step)
         s = np.arange(1, n + 1)[:, None] / n
         self._emit(self.pos + s * (end - self.pos), call, rapid, speed)
 
@@ -186,7 +182,7 @@ class _Builder:
         r = max(r0, r1, 1e-12)
         dtheta = 2 * math.acos(max(-1.0, 1 - self.tolerance / r)) if self.tolerance < r else math.pi
         length = abs(sweep) * r
-        n = _budget(max(abs(sweep) / dtheta if dtheta > 0 else math.inf, length / self.step),
+        n = budget(max(abs(sweep) / dtheta if dtheta > 0 else math.inf, length / self.step),
                     len(self.out), length, self.where(call), self.step)
         s = np.arange(1, n + 1) / n
         theta = t0 + sweep * s
@@ -205,7 +201,7 @@ class _Builder:
                                "speed (S)")
         if not speed > 0:
             raise InvalidInput(self.where(call), "a feed move without a feed rate F")
-        _check_feed(speed, self.where(call), given)
+        check_feed(speed, self.where(call), given)
         return speed
 
     def _motion(self, call: Call) -> None:
@@ -232,7 +228,7 @@ class _Builder:
                                                           start[:2], self.where(call))
         speed = self._feed(call)
         where = self.where(call)
-        _within_reach(self.canon.machine(np.column_stack(  # the curve lies in their hull
+        within_reach(self.canon.machine(np.column_stack(  # the curve lies in their hull
             [pts, np.full(len(pts), start[2])]) * scale), f"{where}: a control point")
         try:
             xy = spline.sample(pts, weights, order, self.tolerance / scale, self.step / scale,
@@ -290,95 +286,3 @@ def from_calls(calls: list[Call], *, tolerance: float = 1e-5, step: float = 0.00
     return ToolPath(pts, axes, np.array([o[1] for o in b.out]), np.array([o[2] for o in b.out]),
                     np.array([o[3] for o in b.out]), np.array([o[4] for o in b.out], float),
                     b.moves, source, dwell, np.array([o[5] for o in b.out]))
-
-
-def load_path(program: str | os.PathLike, *, tolerance: float = 1e-5,
-              tool_table: str | os.PathLike | None = None,
-              subroutine_path: list[str | os.PathLike] | None = None) -> ToolPath:
-    """The tool path of a file: CAM points (``.csv``) or an RS274NGC program.
-
-    A program goes through LinuxCNC's interpreter (:func:`canonical`, with the tool table
-    and the subroutine folders given).
-    """
-    source = Path(program)
-    if source.suffix.lower() == ".csv":
-        return from_csv(source)
-    calls = canonical(source, tool_table=tool_table, subroutine_path=subroutine_path)
-    return from_calls(calls, tolerance=tolerance, source=str(source))
-
-
-def from_csv(path: str | os.PathLike, *, step: float = 0.002) -> ToolPath:
-    """CAM tool points from a CSV: columns x, y, z [mm] (in {P}).
-
-    Optional i, j, k (the tool axis, from the tip into the holder, in {P}) and feed
-    [mm/min] (default 3000). Rows are joined by lines sampled every ``step`` [m]; the tool
-    axis is interpolated between rows.
-    """
-    p = Path(path)
-    text = _text(read_input(p, str(p)))  # a regular file
-    try:
-        rows = list(csv.DictReader(text.splitlines()))
-    except csv.Error as exc:
-        raise InvalidInput(str(p), f"cannot read the CSV: {exc}") from None
-    if not rows or not {"x", "y", "z"} <= set(rows[0]):
-        raise InvalidInput(str(p), "expected a header with x, y, z [mm] (optional i, j, k, feed)")
-    columns = ["x", "y", "z", *("ijk" if "i" in rows[0] else ""),
-               *(["feed"] if "feed" in rows[0] else [])]
-    table = np.array([[_number(r, c, f"{p}: row {k + 2}, column {c}") for c in columns]
-                      for k, r in enumerate(rows)])
-    xyz = _within_reach(table[:, :3] * 1e-3, str(p), first_row=2)
-    ijk = table[:, 3:6] if "i" in rows[0] else np.tile([0.0, 0.0, 1.0], (len(rows), 1))
-    feed = table[:, -1] * 1e-3 / 60 if "feed" in rows[0] else np.full(len(rows), 0.05)
-    for k in np.flatnonzero(~((feed >= MIN_FEED) & (feed <= MAX_FEED)))[:1]:
-        _check_feed(feed[k], f"{p}: row {k + 2}, column feed", f"{table[k, -1]:g}")
-    huge = np.argwhere(~(np.abs(ijk) <= MAX_AXIS_COMPONENT))
-    if len(huge):
-        k, j = huge[0]
-        raise InvalidInput(f"{p}: row {k + 2}, column {'ijk'[j]}",
-                           f"{ijk[k, j]:g} is beyond {MAX_AXIS_COMPONENT:g} (the tool axis "
-                           "is a direction; give its components of a unit vector)")
-    norm = np.linalg.norm(ijk, axis=1)
-    if (norm < 1e-9).any():
-        raise InvalidInput(str(p), f"row {int(np.argmin(norm)) + 2}: the tool axis is zero")
-    seg = np.linalg.norm(np.diff(xyz, axis=0), axis=1)
-    counts = np.maximum(1, np.ceil(seg / step))
-    total = 1 + np.cumsum(counts)
-    if len(total) and total[-1] > MAX_SAMPLES:  # refused before a point is built
-        k = int(np.argmax(total > MAX_SAMPLES))  # the first row past the budget: it raises
-        _budget(counts[k], int(total[k] - counts[k]), float(seg[k]), f"{p}: row {k + 3}", step)
-    axes = -ijk / norm[:, None]
-    pts, ax, line, speed = [xyz[0]], [axes[0]], [2], [feed[0]]
-    for k in range(1, len(xyz)):
-        n = int(counts[k - 1])
-        for s in np.arange(1, n + 1) / n:
-            pts.append(xyz[k - 1] + s * (xyz[k] - xyz[k - 1]))
-            a = axes[k - 1] + s * (axes[k] - axes[k - 1])
-            ax.append(a / np.linalg.norm(a))
-            line.append(k + 2)
-            speed.append(feed[k])
-    count = len(pts)
-    return ToolPath(np.array(pts), np.array(ax), np.array(line), np.full(count, ""),
-                    np.zeros(count, bool), np.array(speed), len(xyz), str(p),
-                    move=np.array(line) - 2)
-
-
-def _text(data: bytes) -> str:
-    """A CSV's text: UTF-8 (a spreadsheet's byte-order mark dropped), else Latin-1."""
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        return data.decode("latin-1")
-
-
-def _number(row: dict, column: str, where: str) -> float:
-    """The finite number in ``column`` of a CSV row; ``where`` names the row and column."""
-    text = row.get(column)
-    if text is None or not text.strip():
-        raise InvalidInput(where, "missing")
-    try:
-        value = float(text)
-    except ValueError:
-        raise InvalidInput(where, f"{text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise InvalidInput(where, f"{text!r} is not finite")
-    return value

@@ -67,35 +67,55 @@ def main(argv: Sequence[str] | None = None) -> int:
     flags: dict[str, str] = {}
     try:
         return _run(argv, flags)
-    except BrokenPipeError:
-        _silence_stdout()
-        return 141
-    except KeyboardInterrupt:
-        print("pmwm: interrupted", file=sys.stderr)
-        return 130
-    except _Terminated:
-        print("pmwm: terminated", file=sys.stderr)
-        return 143
-    except InvalidInput as exc:  # named by the flag the user typed, where it came from one
-        name = flags.get(exc.argument, exc.argument)
-        print(f"pmwm: error: {_one_line(f'{name}: {exc.reason}')}", file=sys.stderr)
-    except PmwmError as exc:  # UsageError among them
-        print(f"pmwm: error: {_one_line(exc)}", file=sys.stderr)
-    except OSError as exc:
-        where = f"{exc.filename}: " if exc.filename else ""
-        print(f"pmwm: error: {where}{exc.strerror or exc}", file=sys.stderr)
-    except MemoryError:
-        print("pmwm: error: out of memory: use a coarser grid or fewer samples", file=sys.stderr)
-    except ValueError as exc:  # e.g. numpy rejecting a malformed rotation
-        print(f"pmwm: error: {_one_line(InvalidInput('input', str(exc)))}", file=sys.stderr)
+    except (BrokenPipeError, KeyboardInterrupt, _Terminated, PmwmError, OSError, MemoryError,
+            ValueError) as exc:
+        return _reported(exc, flags)
     finally:
-        if previous is not None and program:  # done: a signal now would cut the exit short
-            signal.signal(signal.SIGTERM, signal.SIG_IGN)
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-        elif previous is not None:
-            signal.signal(signal.SIGTERM, previous[0])
-            signal.signal(signal.SIGINT, previous[1])
-    return 2
+        _restore(previous, program)
+
+
+def _oserror_line(exc: OSError) -> str:
+    where = f"{exc.filename}: " if exc.filename else ""
+    return f"pmwm: error: {where}{exc.strerror or exc}"
+
+
+#: What each kind of ending prints (one line on stderr, or nothing) and its exit code, in
+#: the order they are tried: InvalidInput is named by the flag the user typed, where it came
+#: from one; a ValueError is e.g. numpy rejecting a malformed rotation.
+_ENDINGS = (
+    (BrokenPipeError, 141, lambda exc, flags: None),
+    (KeyboardInterrupt, 130, lambda exc, flags: "pmwm: interrupted"),
+    (_Terminated, 143, lambda exc, flags: "pmwm: terminated"),
+    (InvalidInput, 2, lambda exc, flags: "pmwm: error: " + _one_line(
+        f"{flags.get(exc.argument, exc.argument)}: {exc.reason}")),
+    (PmwmError, 2, lambda exc, flags: f"pmwm: error: {_one_line(exc)}"),
+    (OSError, 2, lambda exc, flags: _oserror_line(exc)),
+    (MemoryError, 2, lambda exc, flags: "pmwm: error: out of memory: use a coarser grid or "
+     "fewer samples"),
+    (ValueError, 2, lambda exc, flags: "pmwm: error: " + _one_line(InvalidInput("input",
+                                                                               str(exc)))),
+)
+
+
+def _reported(exc: BaseException, flags: dict[str, str]) -> int:
+    """The one line of how pmwm ended (stderr) and its exit code."""
+    kind, code, line = next(e for e in _ENDINGS if isinstance(exc, e[0]))
+    if kind is BrokenPipeError:
+        _silence_stdout()
+    text = line(exc, flags)
+    if text:
+        print(text, file=sys.stderr)
+    return code
+
+
+def _restore(previous, program: bool) -> None:
+    """The signal handlers after the run: ignored while pmwm itself exits, else restored."""
+    if previous is not None and program:  # done: a signal now would cut the exit short
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    elif previous is not None:
+        signal.signal(signal.SIGTERM, previous[0])
+        signal.signal(signal.SIGINT, previous[1])
 
 
 def _run(argv: list[str], flags: dict[str, str]) -> int:

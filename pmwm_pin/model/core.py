@@ -33,6 +33,14 @@ from pmwm_pin.validation import real_array
 GRAVITY_W = np.array([0.0, 0.0, 9.81])  #: gravity in the world frame [m/s²], along z_W
 
 
+def _check_template(template: object, urdf_xml, srdf_xml, mesh_dir) -> None:
+    """A template is a :class:`PmwmModel`, given without XML."""
+    if not isinstance(template, PmwmModel):
+        raise InvalidInput("template", f"expected a PmwmModel, got {type(template).__name__}")
+    if urdf_xml is not None or srdf_xml is not None or mesh_dir is not None:
+        raise InvalidInput("template", "give a template or XML, not both")
+
+
 class PmwmModel(RobotWrapper):
     """A loaded PMWM design: model, geometry, closures and the joint-name mapping.
 
@@ -63,11 +71,7 @@ class PmwmModel(RobotWrapper):
             raise InvalidInput("design", f"expected a Design, got {type(design).__name__}")
         self.mesh_dir = str(description.MESH_DIR if mesh_dir is None else mesh_dir)
         if template is not None:
-            if not isinstance(template, PmwmModel):
-                raise InvalidInput("template", f"expected a PmwmModel, got "
-                                   f"{type(template).__name__}")
-            if urdf_xml is not None or srdf_xml is not None or mesh_dir is not None:
-                raise InvalidInput("template", "give a template or XML, not both")
+            _check_template(template, urdf_xml, srdf_xml, mesh_dir)
             model, collision_model = pin.Model(template.model), template.collision_model.copy()
             redimension(model, collision_model, design)
             loops = template.closures.loops
@@ -89,6 +93,12 @@ class PmwmModel(RobotWrapper):
         self.constraint_datas = closures.rigid_datas
         self.anchor_constraint_models = closures.anchor_models
         self.geometry = Geometry.from_design(design)
+        self._index_joints(model)
+        self._references: dict[str, np.ndarray] | None = None
+        self._q0 = None  # RobotWrapper set the neutral configuration
+
+    def _index_joints(self, model: pin.Model) -> None:
+        """Where each joint of ``JOINT_NAMES`` sits in q and v, and the joints' ranges."""
         ids = [model.getJointId(n) for n in JOINT_NAMES]
         if min(ids) < 1 or max(ids) >= model.njoints or model.nq != len(ids):
             raise DescriptionError("the description's joints do not match the conventions")
@@ -101,8 +111,6 @@ class PmwmModel(RobotWrapper):
         self.lower = model.lowerPositionLimit[self.q_index].copy()
         self.upper = model.upperPositionLimit[self.q_index].copy()
         self._lower, self._upper = self.lower.tolist(), self.upper.tolist()
-        self._references: dict[str, np.ndarray] | None = None
-        self._q0 = None  # RobotWrapper set the neutral configuration
 
     @property
     def urdf(self) -> str:

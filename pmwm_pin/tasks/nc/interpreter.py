@@ -115,12 +115,8 @@ def canonical(program: str | os.PathLike, *, timeout: float | None = None,
     if tool_table is not None:
         tools = read_input(tool_table, "--tool-table").decode("latin-1")
     tools = inch_table(tools, str(tool_table or "the default tool table"))
-    folders = [Path(f) for f in (subroutine_path or [path.parent])]
-    for folder in folders:
-        if not folder.is_dir():
-            raise InvalidInput("--subroutine-path", f"{folder} is not a folder")
+    folders = _folders(subroutine_path or [path.parent])
     exe, env = find_rs274()
-    timeout = TIMEOUT if timeout is None else timeout
     with tempfile.TemporaryDirectory(prefix="pmwm-nc-") as tmp:
         work = Path(tmp)
         (work / "tool.tbl").write_text(tools)
@@ -128,13 +124,28 @@ def canonical(program: str | os.PathLike, *, timeout: float | None = None,
             str(f.resolve()) for f in folders) + "\n")
         copy, origin = marked(data)
         (work / "program.ngc").write_bytes(copy)
-        error, output = _run(exe, env, work, timeout)
-    if error:  # rs274 names its copy of the program and its lines: the user's instead
-        error = re.sub(r"(from line: )(\d+)", lambda m: m.group(1) + str(
-            origin[int(m.group(2)) - 1] if 0 < int(m.group(2)) <= len(origin) else m.group(2)),
-            error.replace("program.ngc", path.name))
-        raise InvalidInput(str(path), error)
+        error, output = _run(exe, env, work, TIMEOUT if timeout is None else timeout)
+    if error:
+        raise InvalidInput(str(path), _users_lines(error, path.name, origin))
     return parse_calls(output)
+
+
+def _folders(given: list) -> list[Path]:
+    """The subroutine folders, each an existing folder."""
+    folders = [Path(f) for f in given]
+    for folder in folders:
+        if not folder.is_dir():
+            raise InvalidInput("--subroutine-path", f"{folder} is not a folder")
+    return folders
+
+
+def _users_lines(error: str, name: str, origin: list[int]) -> str:
+    """rs274's message about its copy of the program, about the user's file and lines."""
+    def line(m: re.Match) -> str:
+        k = int(m.group(2))
+        return m.group(1) + str(origin[k - 1] if 0 < k <= len(origin) else k)
+
+    return re.sub(r"(from line: )(\d+)", line, error.replace("program.ngc", name))
 
 
 _TOOL_WORDS = re.compile(r"([TPXYZABCUVWDIJQ])\s*([-+]?(?:\d+\.?\d*|\.\d+))", re.IGNORECASE)
@@ -158,19 +169,7 @@ def inch_table(text: str, where: str) -> str:
         body = raw.split(";", 1)[0].strip()
         if not body:
             continue
-        words = _TOOL_WORDS.findall(body)
-        rest = _TOOL_WORDS.sub("", body).strip()
-        letters = [w[0].upper() for w in words]
-        if rest:
-            raise InvalidInput("--tool-table", f"{where}: line {number}: {rest!r} is not a "
-                               "tool-table word (T P X Y Z A B C U V W D I J Q)")
-        if len(set(letters)) != len(letters) or "T" not in letters or "P" not in letters:
-            raise InvalidInput("--tool-table", f"{where}: line {number}: each of T (tool) "
-                               "and P (pocket) once, and no word twice")
-        values = dict(zip(letters, (float(w[1]) for w in words), strict=True))
-        if values["T"] != int(values["T"]) or values["T"] < 0 or values["P"] < 0:
-            raise InvalidInput("--tool-table", f"{where}: line {number}: T and P are whole "
-                               "numbers >= 0")
+        values = _tool_line(body, f"{where}: line {number}")
         if int(values["T"]) in seen:
             raise InvalidInput("--tool-table", f"{where}: line {number}: tool "
                                f"T{int(values['T'])} is given twice")
@@ -178,6 +177,23 @@ def inch_table(text: str, where: str) -> str:
         out.append(" ".join(f"{k}{v / 25.4 if k in _LENGTH_WORDS else v:.12g}"
                             for k, v in values.items()))
     return "\n".join(out) + "\n"
+
+
+def _tool_line(body: str, where: str) -> dict[str, float]:
+    """The words of a tool-table line (its comment cut off) by letter, checked."""
+    words = _TOOL_WORDS.findall(body)
+    rest = _TOOL_WORDS.sub("", body).strip()
+    letters = [w[0].upper() for w in words]
+    if rest:
+        raise InvalidInput("--tool-table", f"{where}: {rest!r} is not a tool-table word "
+                           "(T P X Y Z A B C U V W D I J Q)")
+    if len(set(letters)) != len(letters) or "T" not in letters or "P" not in letters:
+        raise InvalidInput("--tool-table", f"{where}: each of T (tool) and P (pocket) once, "
+                           "and no word twice")
+    values = dict(zip(letters, (float(w[1]) for w in words), strict=True))
+    if values["T"] != int(values["T"]) or values["T"] < 0 or values["P"] < 0:
+        raise InvalidInput("--tool-table", f"{where}: T and P are whole numbers >= 0")
+    return values
 
 
 class _Output:
@@ -234,9 +250,6 @@ def _run(exe: str, env: dict, work: Path, timeout: float) -> tuple[str | None, s
     rs274 reports an error and goes on, and a program without an end makes it repeat that
     error forever: it is stopped at the first error, or at a bound.
     """
-    import selectors
-    import time
-
     from pmwm_pin.support.processes import die_with_parent, signals_deferred
 
     line_buffered = ["stdbuf", "-oL"] if shutil.which("stdbuf") else []
@@ -247,17 +260,8 @@ def _run(exe: str, env: dict, work: Path, timeout: float) -> tuple[str | None, s
                                 stderr=subprocess.STDOUT, start_new_session=True,
                                 preexec_fn=die_with_parent)
     out = _Output()
-    deadline = time.monotonic() + timeout
     try:
-        with selectors.DefaultSelector() as sel:
-            sel.register(proc.stdout, selectors.EVENT_READ, out.take)
-            while sel.get_map() and out.bound is None:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    out.bound = f"the interpreter ran past {timeout:g} s (an endless loop?)"
-                    break
-                for key, _ in sel.select(min(left, 1.0)):
-                    _take(sel, key)
+        _read(proc, out, timeout)
     finally:  # on a bound, an error, Ctrl-C or SIGTERM alike: rs274 ends now
         if proc.poll() is None:
             proc.kill()
@@ -273,6 +277,23 @@ def _run(exe: str, env: dict, work: Path, timeout: float) -> tuple[str | None, s
     if proc.returncode != 0:
         return f"the interpreter stopped (exit {proc.returncode})", ""
     return None, b"\n".join(out.chunks).decode("latin-1")
+
+
+def _read(proc, out: _Output, timeout: float) -> None:
+    """Read rs274's output into ``out`` until it ends, passes a bound or runs past ``timeout``."""
+    import selectors
+    import time
+
+    deadline = time.monotonic() + timeout
+    with selectors.DefaultSelector() as sel:
+        sel.register(proc.stdout, selectors.EVENT_READ, out.take)
+        while sel.get_map() and out.bound is None:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                out.bound = f"the interpreter ran past {timeout:g} s (an endless loop?)"
+                return
+            for key, _ in sel.select(min(left, 1.0)):
+                _take(sel, key)
 
 
 def _take(sel, key) -> None:

@@ -137,21 +137,38 @@ class Splines:
 
 def _nurbs(caps: list[Capture], start: np.ndarray, where: str):
     """G5.2 blocks up to G5.3: control points, weights and order (``convert_nurbs``)."""
+    blocks = _nurbs_blocks(caps, where)
+    points = [c for c in blocks if "x" in c.words and "y" in c.words]  # control points
+    pts = [start] + [_point_of(c, start) for c in points]
+    weights = [_first_weight(blocks[0].words)] + [c.words.get("p", 1.0) for c in points]
+    return np.array(pts), np.array(weights), _order(blocks)
+
+
+def _point_of(c: Capture, start: np.ndarray) -> np.ndarray:
+    """The control point of a G5.2 block with X and Y (G91: from the start point)."""
+    p = np.array([c.words["x"], c.words["y"]])
+    return start + p if c.incremental else p
+
+
+def _nurbs_blocks(caps: list[Capture], where: str) -> list[Capture]:
+    """The G5.2 blocks of a NURBS that ends in G5.3; else it is refused."""
     first = next((k for k, c in enumerate(caps) if c.kind == "5.2"), None)
     if first is None or caps[-1].kind != "5.3":
         raise InvalidInput(where, "a G5.2 NURBS pmwm could not read: refused")
-    blocks = [c for c in caps[first:] if c.kind == "5.2"]
-    w0 = blocks[0].words
-    weight0 = w0["p"] if "x" not in w0 and "y" not in w0 and w0.get("p", 0) > 0 else 1.0
-    pts, weights, order = [start.copy()], [weight0], 3
-    for c in blocks:
-        if c.words.get("l", -1) > 3:
-            order = int(c.words["l"])
-        if "x" in c.words and "y" in c.words:
-            p = np.array([c.words["x"], c.words["y"]])
-            pts.append(start + p if c.incremental else p)
-            weights.append(c.words.get("p", 1.0))
-    return np.array(pts), np.array(weights), order
+    return [c for c in caps[first:] if c.kind == "5.2"]
+
+
+def _first_weight(words: dict[str, float]) -> float:
+    """The start point's weight: a first block's P without X Y (positive), else 1."""
+    if "x" not in words and "y" not in words and words.get("p", 0) > 0:
+        return words["p"]
+    return 1.0
+
+
+def _order(blocks: list[Capture]) -> int:
+    """The NURBS order: the last L above 3 of its blocks, else 3."""
+    orders = [int(c.words["l"]) for c in blocks if c.words.get("l", -1) > 3]
+    return orders[-1] if orders else 3
 
 
 def knots(count: int, order: int) -> np.ndarray:

@@ -97,18 +97,24 @@ def real_array(name: str, value: object, shape: Sequence[int | None]) -> np.ndar
         what = {"c": "complex", "b": "boolean"}.get(arr.dtype.kind, f"not numeric "
                                                                   f"({arr.dtype})")
         raise InvalidInput(name, f"expected real numbers, got {what} values")
-    if arr.ndim != len(shape) or any(s is not None and s != n for s, n in
-                                     zip(shape, arr.shape, strict=False)):
-        want = ", ".join("N" if s is None else str(s) for s in shape)
-        trail = "," if len(shape) == 1 else ""
-        raise InvalidInput(name, f"expected shape ({want}{trail}), got {arr.shape}")
+    _check_shape(name, arr, shape)
     arr = arr.astype(float, copy=False)
     finite = np.isfinite(arr)
     if not finite.all():
         where = np.unravel_index(int(np.argmin(finite.ravel())), arr.shape)
-        raise InvalidInput(name, f"non-finite value {arr[where]} at index "
-                           f"{tuple(int(i) for i in where) if arr.ndim > 1 else int(where[0])}")
+        index = tuple(int(i) for i in where) if arr.ndim > 1 else int(where[0])
+        raise InvalidInput(name, f"non-finite value {arr[where]} at index {index}")
     return arr
+
+
+def _check_shape(name: str, arr: np.ndarray, shape: Sequence[int | None]) -> None:
+    """``arr`` has ``shape`` (None: any length there)."""
+    fits = arr.ndim == len(shape) and all(s is None or s == n for s, n in
+                                          zip(shape, arr.shape, strict=False))
+    if not fits:
+        want = ", ".join("N" if s is None else str(s) for s in shape)
+        trail = "," if len(shape) == 1 else ""
+        raise InvalidInput(name, f"expected shape ({want}{trail}), got {arr.shape}")
 
 
 def finite_result(quantity: str, value: np.ndarray) -> np.ndarray:

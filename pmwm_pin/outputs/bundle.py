@@ -184,21 +184,25 @@ def _read_meta(root: Path) -> dict:
         raise DescriptionError(f"{path}: not valid JSON ({exc})") from None
     if not isinstance(meta, dict):
         raise DescriptionError(f"{path}: expected a JSON object, got {type(meta).__name__}")
+    _check_fields(path, meta)
+    if _design_hash(meta) != meta["design_sha256"]:
+        raise DescriptionError(f"{path} was changed after export (its hash does not match "
+                               "its content); export the design again")
+    return meta
+
+
+def _check_fields(path: Path, meta: dict) -> None:
+    """design.json's fields have their types, and its file entries are inside the bundle."""
     kinds = {"name": str, "parameters": dict, "files": dict, "design_sha256": str}
     for key, kind in kinds.items():
         if not isinstance(meta.get(key), kind):
             raise DescriptionError(f"{path}: {key!r} missing or not a {kind.__name__} (written "
                                    "by another version of pmwm_pin? export the design again)")
-    files = meta["files"]
-    for name, digest in files.items():
+    for name, digest in meta["files"].items():
         parts = Path(name).parts
         if (not isinstance(digest, str) or not parts or Path(name).is_absolute()
                 or ".." in parts):
             raise DescriptionError(f"{path}: file entry {name!r} is not a file of the bundle")
-    if _design_hash(meta) != meta["design_sha256"]:
-        raise DescriptionError(f"{path} was changed after export (its hash does not match "
-                               "its content); export the design again")
-    return meta
 
 
 def _checked_file(root: Path, name: str, digest: str) -> bytes:

@@ -20,17 +20,21 @@ from pmwm_pin.task import DEFAULT_TASK
 
 def empty_axes(fig) -> list[str]:
     """Titles of the axes of ``fig`` that show no data (axes turned off are legends)."""
-    out = []
-    for ax in fig.axes:
-        if not ax.axison:
-            continue
-        data = [ln for ln in ax.lines if len(ln.get_xdata()) and np.isfinite(
-            np.asarray(ln.get_xdata(), float)).any()]
-        shown = data or ax.images or [c for c in ax.collections if len(c.get_offsets())
-                                      or getattr(c, "get_array", lambda: None)() is not None]
-        if not shown:
-            out.append(ax.get_title() or ax.get_ylabel() or "(untitled)")
-    return out
+    return [ax.get_title() or ax.get_ylabel() or "(untitled)" for ax in fig.axes
+            if ax.axison and not _shows_data(ax)]
+
+
+def _shows_data(ax) -> bool:
+    """A line with a finite point, an image, or a collection with offsets or values."""
+    lines = any(len(ln.get_xdata()) and np.isfinite(np.asarray(ln.get_xdata(), float)).any()
+                for ln in ax.lines)
+    return bool(lines or ax.images or any(_holds_data(c) for c in ax.collections))
+
+
+def _holds_data(collection) -> bool:
+    """A collection with points or with values mapped to colours."""
+    values = getattr(collection, "get_array", lambda: None)()
+    return bool(len(collection.get_offsets())) or values is not None
 
 
 def save_figure(fig, path: str | Path) -> Path:

@@ -103,27 +103,32 @@ def check_output_folder(path: str | os.PathLike, command: str, *,
     if not out.is_dir():
         raise OutputError(user, f"exists and is not a folder; the {command} output needs a "
                           "folder: choose another --output")
+    _check_entries(user, out, command, replace, writes)
+    return out
+
+
+def _check_entries(user: Path, out: Path, command: str, replace: bool,
+                   writes: tuple[str, ...]) -> None:
+    """An existing output folder: pmwm's, this command's, and holding nothing to be lost."""
     entries = _entries(out)
     manifest = read_manifest(out)
     if manifest is None:
         if entries:
             raise OutputError(user, f"is a folder that pmwm did not make (no {MANIFEST}) and "
                               "is not empty: choose another --output, or an empty folder")
-        return out
+        return
     if owner(manifest) != f"pmwm {command}":
         raise OutputError(user, f"was made by {owner(manifest)}, not pmwm {command}; "
                           "choose another --output")
     listed = _listed(manifest)
-    if replace:
-        foreign = sorted(entries - listed)
-        if foreign:
-            raise OutputError(user, f"holds {foreign[0]!r}, which pmwm did not make; the "
-                              f"{command} would replace this folder: move it first")
+    foreign = sorted(entries - listed) if replace else []
+    if foreign:
+        raise OutputError(user, f"holds {foreign[0]!r}, which pmwm did not make; the "
+                          f"{command} would replace this folder: move it first")
     foreign = sorted(name for name in writes if name in entries and name not in listed)
     if foreign:
         raise OutputError(user, f"holds {foreign[0]!r}, which pmwm did not make; the "
                           f"{command} would overwrite it: move it first")
-    return out
 
 
 def write_manifest(folder: Path, command: str, entries: list[str] | set[str]) -> None:

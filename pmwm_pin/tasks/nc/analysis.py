@@ -130,35 +130,35 @@ def _place(robot, path: ToolPath, origin: np.ndarray, rotate: float):
 
 def _failures(robot, path: ToolPath, joints, violated, par, wrist, hit, threshold) -> list[dict]:
     """The first failing constraint of each failing line, with the worst excess on it."""
-    out, seen = [], {}
-    lo, hi = robot.lower, robot.upper
-    for k in np.flatnonzero(violated.any(axis=1) | (par < threshold) | (wrist < threshold)
-                            | hit):
-        if violated[k].any():
-            j = int(np.argmax(violated[k] * np.maximum(joints[k] - hi, lo - joints[k])
-                              + np.where(np.isnan(joints[k]), np.inf, 0.0)))
-            v = joints[k, j]
-            side = "upper" if v > hi[j] else "lower"
-            excess = float(v - hi[j] if side == "upper" else lo[j] - v)
-            name = f"{JOINT_NAMES[j]} {side}"
-            unit = "m" if JOINT_NAMES[j].endswith("_slide") else "rad"
-        elif hit[k]:
-            name, excess, unit = "self-collision", 0.0, ""
-        else:
-            which = "parallel" if par[k] < threshold else "wrist"
-            name = f"{which} singularity"
-            excess, unit = float(threshold - min(par[k], wrist[k])), "σ"
+    best: dict[int, tuple[float, dict]] = {}  # line -> (excess, entry), in order of lines met
+    failing = violated.any(axis=1) | (par < threshold) | (wrist < threshold) | hit
+    for k in np.flatnonzero(failing):
+        name, excess, unit = _failure_at(robot, joints[k], violated[k], par[k], wrist[k],
+                                         hit[k], threshold)
         line = int(path.line[k])
-        if line in seen and seen[line]["excess"] >= excess:
+        if line in best and best[line][0] >= excess:
             continue
-        entry = {"line": line, "n": str(path.n[k]) or None, "joint": name,
-                 "excess": excess if math.isfinite(excess) else None, "unit": unit}
-        if line in seen:
-            out[seen[line]["index"]] = entry
-        else:
-            out.append(entry)
-        seen[line] = {"excess": excess, "index": len(out) - 1}
-    return out
+        best[line] = (excess, {"line": line, "n": str(path.n[k]) or None, "joint": name,
+                               "excess": excess if math.isfinite(excess) else None,
+                               "unit": unit})
+    return [entry for _, entry in best.values()]
+
+
+def _failure_at(robot, joints, violated, par, wrist, hit, threshold) -> tuple[str, float, str]:
+    """What fails at one point: a joint range (the worst), self-collision, or a singularity."""
+    if violated.any():
+        lo, hi = robot.lower, robot.upper
+        j = int(np.argmax(violated * np.maximum(joints - hi, lo - joints)
+                          + np.where(np.isnan(joints), np.inf, 0.0)))
+        v = joints[j]
+        side = "upper" if v > hi[j] else "lower"
+        excess = float(v - hi[j] if side == "upper" else lo[j] - v)
+        return f"{JOINT_NAMES[j]} {side}", excess, \
+            "m" if JOINT_NAMES[j].endswith("_slide") else "rad"
+    if hit:
+        return "self-collision", 0.0, ""
+    which = "parallel" if par < threshold else "wrist"
+    return f"{which} singularity", float(threshold - min(par, wrist)), "σ"
 
 
 #: The steps of :func:`analyse`, for a progress bar (a path that cannot run skips the last two)

@@ -139,6 +139,31 @@ def _pool(robot, threads: int):
 BOUND_GUARD = 1e-9
 
 
+def _screened(model, data, geom, gdata, bodies, q: np.ndarray, below: float):
+    """The pairs that may be nearest kept active, and the configurations by their bound.
+
+    Every pair is measured at the first configuration; a pair whose lower bound stays above
+    that distance (and above zero) everywhere is deactivated. Returns the order in which to
+    measure the configurations and each one's bound (the smallest of its kept pairs').
+    """
+    k = pin.computeDistances(model, data, geom, gdata, q[0])
+    upper = max(min(float(gdata.distanceResults[k].min_distance), below), 0.0) + BOUND_GUARD
+    placed = bodies.placements(q)
+    # a pair stays unless a bound clears it everywhere (a NaN bound clears nothing)
+    keep = ~(bodies.sphere_bounds(placed).min(axis=1) >= upper)
+    near = np.flatnonzero(keep)
+    lower = bodies.lower_bounds(placed, near)
+    keep[near] = ~(lower.min(axis=1) >= upper)
+    keep[k] = True
+    for index in np.flatnonzero(~keep):
+        gdata.deactivateCollisionPair(int(index))
+    # a configuration's bound: the smallest of its kept pairs' (-inf when the pair the
+    # first configuration found has no bound: its sphere bound was NaN)
+    bound = lower[keep[near]].min(axis=0) if k in near else np.full(len(q), -np.inf)
+    bound[np.isnan(bound)] = -np.inf
+    return np.argsort(bound, kind="stable"), bound
+
+
 def min_distance(robot, q: np.ndarray, *,
                  below: float = math.inf) -> tuple[float, tuple[str, str] | None]:
     """Smallest distance between active pairs over configurations q (N, nq) [m], and its pair.
@@ -163,22 +188,7 @@ def min_distance(robot, q: np.ndarray, *,
     bodies = bodies_of(robot)
     order, bound = range(len(q)), None
     if bodies is not None and len(q) > 1:
-        k = pin.computeDistances(model, data, geom, gdata, q[0])
-        upper = max(min(float(gdata.distanceResults[k].min_distance), below), 0.0) + BOUND_GUARD
-        placed = bodies.placements(q)
-        # a pair stays unless a bound clears it everywhere (a NaN bound clears nothing)
-        keep = ~(bodies.sphere_bounds(placed).min(axis=1) >= upper)
-        near = np.flatnonzero(keep)
-        lower = bodies.lower_bounds(placed, near)
-        keep[near] = ~(lower.min(axis=1) >= upper)
-        keep[k] = True
-        for index in np.flatnonzero(~keep):
-            gdata.deactivateCollisionPair(int(index))
-        # a configuration's bound: the smallest of its kept pairs' (-inf when the pair the
-        # first configuration found has no bound: its sphere bound was NaN)
-        bound = lower[keep[near]].min(axis=0) if k in near else np.full(len(q), -np.inf)
-        bound[np.isnan(bound)] = -np.inf
-        order = np.argsort(bound, kind="stable")
+        order, bound = _screened(model, data, geom, gdata, bodies, q, below)
     best, at, pair = np.inf, -1, None
     for n in order:
         if bound is not None and bound[n] >= max(min(best, below), 0.0) + BOUND_GUARD:

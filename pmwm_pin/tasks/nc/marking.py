@@ -92,13 +92,12 @@ def _spline_capture(line: str, nurbs: bool) -> tuple[list[str], bool]:
         words = block_words(code)
     except ValueError:  # not a block pmwm can split: its spline, if any, is refused
         return [], nurbs
-    kind, deleted = spline.spline_code(words), code.startswith("/")
     if 87 in g_codes(words):
         return [f"(DEBUG, {spline.TAG} G87 inc 0)"], nurbs
-    if kind in ("5", "5.1"):
-        return spline.capture_lines(words, kind, deleted), nurbs
-    if kind == "5.2" or (nurbs and kind is None and any(w in "xyp" for w, _ in words)):
-        return spline.capture_lines(words, "5.2", deleted), True
-    if kind == "5.3":
-        return spline.capture_lines(words, "5.3", deleted), False
-    return [], nurbs
+    kind = spline.spline_code(words)
+    if kind is None and nurbs and any(w in "xyp" for w, _ in words):
+        kind = "5.2"  # a control point of the NURBS going on
+    if kind is None:
+        return [], nurbs
+    return spline.capture_lines(words, kind, code.startswith("/")), \
+        {"5.2": True, "5.3": False}.get(kind, nurbs)

@@ -178,23 +178,16 @@ class Design:
         Ranges may be given as a pair or as ``<range>_lower`` / ``<range>_upper`` entries,
         which is how the xacro args spell them.
         """
-        valid = {f.name for f in fields(cls)} - {"name"}
-        kwargs: dict[str, object] = {}
-        pending: dict[str, list[object | None]] = {}
         if not isinstance(values, Mapping):
             raise InvalidDesign("design", values, "expected a table of parameters")
+        kwargs: dict[str, object] = {}
+        pending: dict[str, list[object | None]] = {}  # a range's ends given one by one
         for key, value in values.items():
-            if not isinstance(key, str):
-                raise InvalidDesign(str(key), value, "parameter names are strings")
-            if key in valid:
-                kwargs[key] = value
-                continue
-            stem, _, side = key.rpartition("_")
-            if side in ("lower", "upper") and f"{stem}_range" in valid:
-                pair = pending.setdefault(f"{stem}_range", [None, None])
-                pair[0 if side == "lower" else 1] = value
-                continue
-            raise InvalidDesign(key, value, f"unknown parameter; valid: {', '.join(sorted(valid))}")
+            field_name, end = _parameter_of(key, value)
+            if end is None:
+                kwargs[field_name] = value
+            else:
+                pending.setdefault(field_name, [None, None])[end] = value
         defaults = cls()
         for rng, (lo, hi) in pending.items():
             base = _check_range(rng, kwargs.get(rng, getattr(defaults, rng)))
@@ -263,6 +256,18 @@ class Design:
             else:
                 args[key] = repr(float(value))
         return args
+
+
+def _parameter_of(key: object, value: object) -> tuple[str, int | None]:
+    """The parameter a mapping's key sets: (field, None), or (range field, 0 lower / 1 upper)."""
+    if not isinstance(key, str):
+        raise InvalidDesign(str(key), value, "parameter names are strings")
+    if key in _FIELDS:
+        return key, None
+    stem, _, side = key.rpartition("_")
+    if side in ("lower", "upper") and f"{stem}_range" in _FIELDS:
+        return f"{stem}_range", 0 if side == "lower" else 1
+    raise InvalidDesign(key, value, f"unknown parameter; valid: {', '.join(sorted(_FIELDS))}")
 
 
 def _check_positive(name: str, value: object) -> float:

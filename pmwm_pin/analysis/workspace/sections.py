@@ -57,54 +57,64 @@ def sections(robot, depths: Sequence[float], *, n_rays: int = 360, samples: int 
     r_max = hi if r_max is None else r_max
     psi = np.linspace(0.0, 2 * math.pi, n_rays, endpoint=False)
     radii = np.linspace(0.0, r_max, samples)
-    out = []
-    for z in depths:
-        rr, pp = np.meshgrid(radii, psi)  # (n_rays, samples)
-        pts = np.stack([rr * np.cos(pp), rr * np.sin(pp), np.full_like(rr, z)]).reshape(3, -1)
-        f, _ = feasibility(prob, pts)
-        ok = (f >= 0).reshape(n_rays, samples)
-        change = np.flatnonzero((ok[:, 1:] != ok[:, :-1]).ravel())
-        ray, k = np.divmod(change, samples - 1)
-        a, b = radii[k], radii[k + 1]
-        inside_a = ok[ray, k]
-        for _ in range(int(math.ceil(math.log2(max(r_max / samples / tol, 2))))):
-            mid = 0.5 * (a + b)
-            fm, _ = feasibility(prob, np.stack([mid * np.cos(psi[ray]), mid * np.sin(psi[ray]),
-                                                 np.full_like(mid, z)]))
-            same = (fm >= 0) == inside_a
-            a, b = np.where(same, mid, a), np.where(same, b, mid)
-        root = 0.5 * (a + b)
-        # the constraint binding at each root: evaluated just outside the feasible side
-        out_r = np.where(inside_a, b, a)
-        _, arg = feasibility(prob, np.stack([out_r * np.cos(psi[ray]),
-                                              out_r * np.sin(psi[ray]), np.full_like(out_r, z)]))
-        names = np.array(CONSTRAINTS)[arg]
-        intervals, binding = [], []
-        area = 0.0
-        xs, ys = [], []
-        for j in range(n_rays):
-            sel = np.flatnonzero(ray == j)
-            ends = list(root[sel])
-            tags = list(names[sel])
-            start_ok, end_ok = ok[j, 0], ok[j, -1]
-            if start_ok:
-                ends.insert(0, 0.0)
-                tags.insert(0, "")
-            if end_ok:
-                ends.append(r_max)
-                tags.append("candidate region")
-            ivs = [(ends[i], ends[i + 1]) for i in range(0, len(ends) - 1, 2)]
-            tg = [(tags[i], tags[i + 1]) for i in range(0, len(tags) - 1, 2)]
-            intervals.append(ivs)
-            binding.append(tg)
-            for r0, r1 in ivs:
-                area += 0.5 * (r1 * r1 - r0 * r0) * (2 * math.pi / n_rays)
-                for r in (r0, r1):
-                    xs.append(r * math.cos(psi[j]))
-                    ys.append(r * math.sin(psi[j]))
-        ext = (min(xs), max(xs), min(ys), max(ys)) if xs else (math.nan,) * 4
-        out.append(Section(float(z), psi, intervals, binding, area, ext))
-    return out
+    return [_section(prob, float(z), psi, radii, tol) for z in depths]
+
+
+def _on_rays(r: np.ndarray, psi: np.ndarray, z: float) -> np.ndarray:
+    """Points (3, N) at radii ``r`` on the rays of angles ``psi`` at depth ``z``."""
+    return np.stack([r * np.cos(psi), r * np.sin(psi), np.full_like(r, z)])
+
+
+def _section(prob: Problem, z: float, psi: np.ndarray, radii: np.ndarray,
+             tol: float) -> Section:
+    """The section at depth ``z``: each ray's feasible intervals, their binding, the area."""
+    n_rays, samples, r_max = len(psi), len(radii), radii[-1]
+    rr, pp = np.meshgrid(radii, psi)  # (n_rays, samples)
+    f, _ = feasibility(prob, _on_rays(rr, pp, z).reshape(3, -1))
+    ok = (f >= 0).reshape(n_rays, samples)
+    change = np.flatnonzero((ok[:, 1:] != ok[:, :-1]).ravel())
+    ray, k = np.divmod(change, samples - 1)
+    root, names = _roots(prob, z, psi[ray], radii[k], radii[k + 1], ok[ray, k],
+                         int(math.ceil(math.log2(max(r_max / samples / tol, 2)))))
+    rays = [_ray(list(root[ray == j]), list(names[ray == j]), ok[j, 0], ok[j, -1], r_max)
+            for j in range(n_rays)]
+    intervals, binding = [iv for iv, _ in rays], [tg for _, tg in rays]
+    return Section(z, psi, intervals, binding, *_area_and_extent(intervals, psi))
+
+
+def _roots(prob: Problem, z: float, psi: np.ndarray, a: np.ndarray, b: np.ndarray,
+           inside_a: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each sign change between radii ``a`` and ``b`` bisected ``steps`` times [m].
+
+    With the constraint binding there (evaluated just outside the feasible side).
+    """
+    for _ in range(steps):
+        mid = 0.5 * (a + b)
+        fm, _ = feasibility(prob, _on_rays(mid, psi, z))
+        same = (fm >= 0) == inside_a
+        a, b = np.where(same, mid, a), np.where(same, b, mid)
+    _, arg = feasibility(prob, _on_rays(np.where(inside_a, b, a), psi, z))
+    return 0.5 * (a + b), np.array(CONSTRAINTS)[arg]
+
+
+def _area_and_extent(intervals: list, psi: np.ndarray) -> tuple[float, tuple]:
+    """The section's area [m²] and its x, y extent [m] from the rays' intervals."""
+    n_rays = len(psi)
+    area = sum(0.5 * (r1 * r1 - r0 * r0) * (2 * math.pi / n_rays)
+               for ivs in intervals for r0, r1 in ivs)
+    ends = [(r, psi[j]) for j, ivs in enumerate(intervals) for iv in ivs for r in iv]
+    xs, ys = [r * math.cos(t) for r, t in ends], [r * math.sin(t) for r, t in ends]
+    return area, (min(xs), max(xs), min(ys), max(ys)) if xs else (math.nan,) * 4
+
+
+def _ray(ends: list, tags: list, start_ok: bool, end_ok: bool, r_max: float):
+    """One ray's feasible intervals [m] and the constraints binding at their ends."""
+    if start_ok:
+        ends, tags = [0.0, *ends], ["", *tags]
+    if end_ok:
+        ends, tags = [*ends, r_max], [*tags, "candidate region"]
+    return ([(ends[i], ends[i + 1]) for i in range(0, len(ends) - 1, 2)],
+            [(tags[i], tags[i + 1]) for i in range(0, len(tags) - 1, 2)])
 
 
 def volume_from_sections(secs: Sequence[Section]) -> float:

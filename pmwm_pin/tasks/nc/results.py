@@ -63,46 +63,64 @@ def _blocks(res: NcResult, figures: Path | None) -> list:
     The figures are drawn into ``figures``; None gives a line saying how to get them.
     """
     from pmwm_pin.outputs import report as rp
-    from pmwm_pin.tasks.nc.figures import actuators_figure, path_figure
 
     s = res.summary()
     verdict = "The robot can run it." if s["reachable"] else "The robot cannot run it."
     out = [rp.Heading(f"{Path(s['program']).name} on the PMWM", 1),
            rp.Paragraph(f"{s['moves']} moves, {s['points']} points. {verdict}")]
-    if s["reachable"]:
-        limited = s["actuator_limited_lines"]
-        out.append(rp.Paragraph(
-            f"Cycle time {s['cycle_time_s']:.2f} s achievable against "
-            f"{s['programmed_time_s']:.2f} s programmed; F sets the speed on "
-            f"{100 * s['feed_limited_share']:.0f} % of the path, the actuators' limits on the "
-            f"rest{f' (lines {_lines(limited)})' if limited else ''}."))
-        slow = slow_line(res)
-        if slow:
-            out.append(rp.Paragraph(slow[0].upper() + slow[1:] + "."))
-    else:
-        out.append(rp.Table(("line", "N", "constraint", "excess"), tuple(
-            (str(f["line"]), f["n"] or "", f["joint"], _excess(f) or "–")
-            for f in s["failures"])))
+    out += _timing_blocks(res, s) if s["reachable"] else [rp.Table(
+        ("line", "N", "constraint", "excess"),
+        tuple((str(f["line"]), f["n"] or "", f["joint"], _excess(f) or "–")
+              for f in s["failures"]))]
     out.append(rp.Paragraph(f"Smallest singularity measure along the path: "
                             f"{s['min_sigma']:.3f}; self-collisions: {s['collisions']}."))
-    ld = s["loads"]
-    if ld:
-        out.append(rp.Paragraph(
-            f"Under the process wrench, gravity and inertia: peak leg force "
-            f"{ld['peak_leg_force_N'] / 1e3:.2f} kN (line {ld['peak_leg_force_line']}), "
-            f"peak motor torques {ld['peak_leg_motor_torque_Nm']:.2f} N·m (legs) and "
-            f"{ld['peak_wrist_motor_torque_Nm']:.3g} N·m (wrist); largest TCP deflection "
-            f"{ld['max_deflection_m'] * 1e3:.3f} mm (line {ld['max_deflection_line']}), "
-            f"largest contour error {ld['max_contour_error_m'] * 1e3:.3f} mm (line "
-            f"{ld['max_contour_error_line']})."))
+    if s["loads"]:
+        out.append(_loads_block(s["loads"]))
+    return out + _figure_blocks(res, figures)
+
+
+def _timing_blocks(res: NcResult, s: dict) -> list:
+    """The cycle time against the programmed one, and where the path runs slower."""
+    from pmwm_pin.outputs import report as rp
+
+    limited = s["actuator_limited_lines"]
+    out = [rp.Paragraph(
+        f"Cycle time {s['cycle_time_s']:.2f} s achievable against "
+        f"{s['programmed_time_s']:.2f} s programmed; F sets the speed on "
+        f"{100 * s['feed_limited_share']:.0f} % of the path, the actuators' limits on the "
+        f"rest{f' (lines {_lines(limited)})' if limited else ''}.")]
+    slow = slow_line(res)
+    if slow:
+        out.append(rp.Paragraph(slow[0].upper() + slow[1:] + "."))
+    return out
+
+
+def _loads_block(ld: dict):
+    """The loads along the path: leg forces, dynamic motor torques, deflection, contour."""
+    from pmwm_pin.outputs import report as rp
+
+    return rp.Paragraph(
+        f"Under the process wrench, gravity and inertia: peak leg force "
+        f"{ld['peak_leg_force_N'] / 1e3:.2f} kN (line {ld['peak_leg_force_line']}), "
+        f"peak dynamic motor torques {ld['peak_leg_motor_torque_Nm']:.2f} N·m (legs) and "
+        f"{ld['peak_wrist_motor_torque_Nm']:.3g} N·m (wrist); largest TCP deflection "
+        f"{ld['max_deflection_m'] * 1e3:.3f} mm (line {ld['max_deflection_line']}), "
+        f"largest contour error {ld['max_contour_error_m'] * 1e3:.3f} mm (line "
+        f"{ld['max_contour_error_line']}).")
+
+
+def _figure_blocks(res: NcResult, figures: Path | None) -> list:
+    """The figures drawn into ``figures``, or how to get them."""
+    from pmwm_pin.outputs import report as rp
+    from pmwm_pin.tasks.nc.figures import actuators_figure, path_figure
+
     if figures is None:
-        out.append(rp.Paragraph("Figures of the path and of the actuators against time: run "
-                                "again with --figures."))
-        return out
+        return [rp.Paragraph("Figures of the path and of the actuators against time: run "
+                             "again with --figures.")]
     path_figure(res, figures / "path.png")
-    out.append(rp.Figure("figures/path.png", "The tool path in the workpiece frame, from "
-                         "above and from the side, coloured by the TCP deflection and by the "
-                         "smallest joint-range margin"))
+    out = [rp.Figure("figures/path.png", "The tool path in the workpiece frame, from above "
+                     "and from the side, coloured by the TCP deflection and by the smallest "
+                     "joint-range margin")]
     if res.times is not None:
         actuators_figure(res, figures / "actuators.png")
         out.append(rp.Figure("figures/actuators.png", "Actuator positions, speeds and efforts "

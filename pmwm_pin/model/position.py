@@ -170,6 +170,16 @@ def inverse_kinematics_batch(model, positions: np.ndarray, rotations: np.ndarray
 # ------------------------------------------------------------------ forward kinematics
 
 
+def _check_actuated(model, a: np.ndarray) -> None:
+    """Each actuated coordinate within its range; else :class:`Unreachable`, naming them."""
+    lo, hi = model.lower[ACTUATED_COLUMNS], model.upper[ACTUATED_COLUMNS]
+    bad = [Violation(name, v, float(lo[k]), float(hi[k]))
+           for k, (name, v) in enumerate(zip(ACTUATED_NAMES, a, strict=True))
+           if not lo[k] <= v <= hi[k]]
+    if bad:
+        raise Unreachable(bad)
+
+
 def forward_kinematics(model, a: np.ndarray, *, guess: np.ndarray | None = None,
                        check_limits: bool = True) -> ForwardResult:
     """Forward kinematics of actuated coordinates ``a`` (Newton on eq. 2, then closed form).
@@ -187,12 +197,7 @@ def forward_kinematics(model, a: np.ndarray, *, guess: np.ndarray | None = None,
     a = _check_vector("a", a, 6)
     g = None if guess is None else _check_vector("guess", guess, 3)
     if check_limits:  # the actuated ranges first: no Newton on impossible lengths
-        lo, hi = model.lower[ACTUATED_COLUMNS], model.upper[ACTUATED_COLUMNS]
-        bad = [Violation(name, v, float(lo[k]), float(hi[k]))
-               for k, (name, v) in enumerate(zip(ACTUATED_NAMES, a, strict=True))
-               if not lo[k] <= v <= hi[k]]
-        if bad:
-            raise Unreachable(bad)
+        _check_actuated(model, a)
     try:
         joints, pos, rot, residual, it = kin.forward_one(model.geometry, a, g)
     except ZeroDivisionError:

@@ -127,10 +127,17 @@ def _set_inertias(model: pin.Model, inertias: dict[str, pin.Inertia]) -> None:
         if f.name in inertias:
             model.inertias[f.parentJoint] = (model.inertias[f.parentJoint]
                                              + f.placement.act(inertias[f.name]))
-    for k, f in enumerate(model.frames):  # a fixed joint's frame keeps its child's inertial
+    _set_fixed_inertias(model, bodies, inertias)
+
+
+def _set_fixed_inertias(model: pin.Model, bodies: list, inertias: dict[str, pin.Inertia]):
+    """A fixed joint's frame keeps its child link's inertial, as the parser gives it."""
+    child: dict[int, str] = {}
+    for b in bodies:  # a frame's first child link
+        child.setdefault(b.parentFrame, b.name)
+    for k, f in enumerate(model.frames):
         if f.type == pin.FrameType.FIXED_JOINT and k:
-            link = next(b.name for b in bodies if b.parentFrame == k)
-            f.inertia = inertias.get(link, pin.Inertia.Zero())
+            f.inertia = inertias.get(child[k], pin.Inertia.Zero())
 
 
 def _set_collision(model: pin.Model, geom: pin.GeometryModel,

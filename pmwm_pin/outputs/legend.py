@@ -44,24 +44,23 @@ def binding_labels(design) -> list[str]:
             else name for name, _ in BINDING_GROUPS]
 
 
+def _joint_group(name: str, side: str) -> int:
+    """The group of a joint-range constraint: leg slides by side, then joint families."""
+    if name.startswith("leg"):
+        if name.endswith("_slide"):
+            return 0 if side == "lower" else 1
+        return 2 if name[-2:] in ("sx", "sy", "sz") else 3
+    return {"central_ux": 4, "central_uy": 4, "central_slide": 5}.get(name, 6)
+
+
 def binding_group(constraint: str) -> int:
     """Index in :data:`BINDING_GROUPS` of a constraint name of :data:`CONSTRAINTS`."""
-    name, _, side = constraint.rpartition(" ")
     if constraint.endswith("singularity"):
         return 7
     if constraint == "self-collision":
         return 8
-    if name.endswith("_slide") and name.startswith("leg"):
-        return 0 if side == "lower" else 1
-    if name.startswith("leg") and name[-2:] in ("sx", "sy", "sz"):
-        return 2
-    if name.startswith("leg"):
-        return 3
-    if name in ("central_ux", "central_uy"):
-        return 4
-    if name == "central_slide":
-        return 5
-    return 6
+    name, _, side = constraint.rpartition(" ")
+    return _joint_group(name, side)
 
 
 GROUP_OF = np.array([binding_group(c) for c in CONSTRAINTS])

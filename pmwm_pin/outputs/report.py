@@ -79,26 +79,35 @@ def _inline(text: str) -> str:
     return "".join(f"<b>{p}</b>" if k % 2 else p for k, p in enumerate(parts))
 
 
+def _html_table(b: Table) -> str:
+    head = "".join(f"<th>{_inline(h)}</th>" for h in b.header)
+    rows = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in row) + "</tr>"
+                   for row in b.rows)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>"
+
+
+def _html_figure(b: Figure, folder: Path) -> str:
+    data = base64.b64encode((folder / b.path).read_bytes()).decode()
+    return (f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(b.caption)}">'
+            f"<figcaption>{_inline(b.caption)}</figcaption></figure>")
+
+
+def _html_of(b: Block, folder: Path) -> str:
+    """One block as HTML (a figure embedded from ``folder``)."""
+    if isinstance(b, Heading):
+        return f"<h{b.level}>{_inline(b.text)}</h{b.level}>"
+    if isinstance(b, Paragraph):
+        return f"<p>{_inline(b.text)}</p>"
+    if isinstance(b, Bullets):
+        return "<ul>" + "".join(f"<li>{_inline(i)}</li>" for i in b.items) + "</ul>"
+    if isinstance(b, Table):
+        return _html_table(b)
+    return _html_figure(b, folder)
+
+
 def to_html(blocks: list[Block], folder: Path, title: str) -> str:
     """The document as one HTML page, figures from ``folder`` embedded as data URIs."""
-    body = []
-    for b in blocks:
-        if isinstance(b, Heading):
-            body.append(f"<h{b.level}>{_inline(b.text)}</h{b.level}>")
-        elif isinstance(b, Paragraph):
-            body.append(f"<p>{_inline(b.text)}</p>")
-        elif isinstance(b, Bullets):
-            body.append("<ul>" + "".join(f"<li>{_inline(i)}</li>" for i in b.items) + "</ul>")
-        elif isinstance(b, Table):
-            head = "".join(f"<th>{_inline(h)}</th>" for h in b.header)
-            rows = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in row) + "</tr>"
-                           for row in b.rows)
-            body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
-        elif isinstance(b, Figure):
-            data = base64.b64encode((folder / b.path).read_bytes()).decode()
-            body.append(f'<figure><img src="data:image/png;base64,{data}" '
-                        f'alt="{html.escape(b.caption)}"><figcaption>{_inline(b.caption)}'
-                        "</figcaption></figure>")
+    body = [_html_of(b, folder) for b in blocks]
     style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45}"
              "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;"
              "padding:3px 8px;text-align:right}th{background:#eee}img{max-width:100%}"

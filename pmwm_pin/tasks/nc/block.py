@@ -55,6 +55,14 @@ def _bracket_end(code: str, i: int) -> int:
     raise ValueError("unbalanced [")
 
 
+def _function_end(code: str, i: int, name: str) -> int:
+    """The index after the function ``name[...]`` at ``i`` (``atan[...]/[...]`` whole)."""
+    end = _bracket_end(code, i + len(name))
+    if name == "atan" and code.startswith("/[", end):
+        end = _bracket_end(code, end + 1)
+    return end
+
+
 def _value_end(code: str, i: int) -> int:
     """The index after the real value starting at ``i``.
 
@@ -70,12 +78,9 @@ def _value_end(code: str, i: int) -> int:
         if code[i + 1:i + 2] == "<":
             return code.index(">", i) + 1
         return _value_end(code, i + 1)
-    for name in _FUNCTIONS:
-        if code.startswith(name + "[", i):
-            end = _bracket_end(code, i + len(name))
-            if name == "atan" and code.startswith("/[", end):
-                end = _bracket_end(code, end + 1)
-            return end
+    name = next((f for f in _FUNCTIONS if code.startswith(f + "[", i)), None)
+    if name is not None:
+        return _function_end(code, i, name)
     number = NUMBER.match(code, i)
     if not number:
         raise ValueError(f"no value at {code[i:i + 10]!r}")

@@ -309,7 +309,8 @@ def test_a_dask_cluster_that_loses_a_worker_gives_the_serial_results(serial, tmp
         res = opt.search(cfg, tmp_path / "results.jsonl", opt.dask_runner(cfg, client),
                          progress=kill_one)
         assert killed
-        assert client.run(os.getpid) != pids  # the nanny restarted the killed worker
+        client.wait_for_workers(2, timeout=120)  # the nanny restarts the killed worker
+        assert client.run(os.getpid) != pids
         # every worker, the restarted one too, started with one thread and the malloc settings
         threads = client.run(lambda: {k: os.environ.get(k) for k in opt.run.WORKER_THREADS})
         assert list(threads.values()) == [opt.run.WORKER_THREADS] * 2
@@ -480,7 +481,7 @@ def test_a_local_cluster_is_quiet_when_dasks_default_port_is_taken(tmp_path):
 def test_the_hypervolume_legend_names_only_what_is_drawn(tmp_path, monkeypatch):
     """A Latin hypercube has no generations: no curve of them, none in the legend."""
     import pmwm_pin.outputs.figures as figs
-    from pmwm_pin.tasks.optimize.report import hypervolume_figure
+    from pmwm_pin.tasks.optimize.outcome import hypervolume_figure
 
     drawn = {}
 

@@ -84,7 +84,7 @@ def test_a_search_fingerprint_keeps_0_3s_form_and_names_what_changed():
 
 
 def test_the_winner_is_studied_with_the_searchs_settings(tmp_path, monkeypatch):
-    from pmwm_pin.tasks.optimize import report
+    from pmwm_pin.tasks.optimize import outcome
 
     seen = []
     monkeypatch.setattr("pmwm_pin.tasks.study.run_study", lambda config, **_: seen.append(config))
@@ -93,6 +93,22 @@ def test_the_winner_is_studied_with_the_searchs_settings(tmp_path, monkeypatch):
     cfg = opt.SearchConfig(method="lhs", evaluations=4, seed=2, task=task)
     result = opt.search(cfg, tmp_path / "results.jsonl", opt.serial_runner(cfg))
     assert result.best is not None
-    report.write_outputs(cfg, result, tmp_path, study=True)
+    outcome.write_outputs(cfg, result, tmp_path, study=True)
     assert [c.task for c in seen] == [task]
     assert json.loads((tmp_path / "summary.json").read_text())["task"] == task.as_json()
+
+
+def test_pmwm_nc_takes_its_settings_and_records_them(tmp_path, rs274, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "p.ngc").write_text("G21 G90\nG0 X20\nG1 X0 F600\nM2\n")
+    runs = {}
+    for rapid in (0.5, 0.1):
+        out = f"nc{rapid}"
+        assert main(["nc", "p.ngc", "--output", out, "--quiet", "--no-collision",
+                     "--rapid", str(rapid), "--sigma-threshold", "0.04"]) == 0
+        runs[rapid] = json.loads((tmp_path / out / "summary.json").read_text())
+    for rapid, s in runs.items():
+        assert s["task"] == Task(rapid=rapid, collision=False, sigma_threshold=0.04).as_json()
+    # the 20 mm rapid is programmed at the rapid speed: 5x slower, 0.16 s more
+    extra = runs[0.1]["programmed_time_s"] - runs[0.5]["programmed_time_s"]
+    assert extra == pytest.approx(0.02 / 0.1 - 0.02 / 0.5, rel=1e-9)

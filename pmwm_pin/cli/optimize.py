@@ -110,7 +110,7 @@ def optimize(args: argparse.Namespace) -> int:
     config = _search_config(args)
     workers = integer("--workers", args.workers, 1, 256)  # checked before any work
     out = Path(args.output)
-    check_output_folder(out, "optimize", replace=False, writes=opt.report.WRITES)
+    check_output_folder(out, "optimize", replace=False, writes=opt.outcome.WRITES)
     config = opt.continuing(config, out / "results.jsonl")  # more --evaluations go on
     opt.ResultsFile.check(out / "results.jsonl", config.fingerprint())
     runner, client = _runner(args, config, workers)

@@ -12,7 +12,7 @@ a function of the point. The modules, each on the one below it:
 - :mod:`.band`: the search for the bands of centre depths, on checkers given to it;
 - :mod:`.desired`: the desired fit of a design, its working depth and placement;
 - :mod:`.singular`: the singularity measures over the desired cylinder and the sweep;
-- :mod:`.report`: the workspace figures of one design as a JSON-ready dict.
+- :mod:`.overview`: the workspace figures of one design as a JSON-ready dict.
 """
 
 from pmwm_pin.analysis.workspace.cylinder import (
@@ -39,7 +39,7 @@ from pmwm_pin.analysis.workspace.measures import (
     raw_margins,
     sigma_min_3x3,
 )
-from pmwm_pin.analysis.workspace.report import workspace_report
+from pmwm_pin.analysis.workspace.overview import workspace_report
 from pmwm_pin.analysis.workspace.screen import prescreen
 from pmwm_pin.analysis.workspace.sections import Section, sections, volume_from_sections
 from pmwm_pin.analysis.workspace.singular import SingularityReport, singularity_report

@@ -93,6 +93,7 @@ class NcResult:
     deflection: np.ndarray | None = None  # (N,) |TCP deflection| under the process wrench [m]
     effort_points: np.ndarray | None = None  # (M,) indices of the points the efforts are at
     efforts: np.ndarray | None = None  # (M, 6) leg forces [N] and wrist torques [N·m] there
+    task: Task = DEFAULT_TASK  # the settings it was analysed with (rapid, threshold, collision)
 
     @property
     def reachable(self) -> bool:
@@ -110,7 +111,7 @@ class NcResult:
                 "slower_than_programmed": self.slow_runs,
                 "peak_leg_force_N": self.loads.get("peak_leg_force_N"),
                 "max_deflection_m": self.loads.get("max_deflection_m"),
-                "loads": self.loads}
+                "loads": self.loads, "task": self.task.as_json()}
 
 
 def _place(robot, path: ToolPath, origin: np.ndarray, rotate: float):
@@ -232,7 +233,7 @@ def _checked(robot, path: ToolPath, origin: np.ndarray, rotate: float, task: Tas
     margin = np.minimum(joints - robot.lower, robot.upper - joints).min(axis=1)
     return NcResult(path, positions, rotations, joints, q, np.nan_to_num(margin, nan=-np.inf),
                     failures, int(hit.sum()), float(np.min(np.minimum(par, wrist))),
-                    path.programmed_time(task.rapid))
+                    path.programmed_time(task.rapid), task=task)
 
 
 def process_wrenches(res: NcResult, wrench_tool: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ hypercube (``"lhs"``, the baseline), both reproducible from the seed. Each recor
 to ``results.jsonl`` (:mod:`~pmwm_pin.tasks.optimize.results`) as soon as it is known; a search
 started again with the same settings replays the same candidates and evaluates only the
 missing ones. Evaluations run on Dask (:mod:`~pmwm_pin.tasks.optimize.run`): a local cluster or any
-scheduler; a worker that dies loses no result. The output (:mod:`~pmwm_pin.tasks.optimize.report`):
+scheduler; a worker that dies loses no result. The output (:mod:`~pmwm_pin.tasks.optimize.outcome`):
 ``summary.json`` (the hypervolume, final and as it grew, and the Pareto designs), figures,
 and the winner's URDF and study.
 """
@@ -20,7 +20,7 @@ and the winner's URDF and study.
 from pmwm_pin.tasks.optimize.evaluation import design_of, evaluate_candidate
 from pmwm_pin.tasks.optimize.front import hypervolume, pareto
 from pmwm_pin.tasks.optimize.methods import lhs_candidates
-from pmwm_pin.tasks.optimize.report import write_outputs
+from pmwm_pin.tasks.optimize.outcome import write_outputs
 from pmwm_pin.tasks.optimize.results import ResultsFile, order
 from pmwm_pin.tasks.optimize.run import (
     SearchResult,

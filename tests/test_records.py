@@ -8,6 +8,7 @@ numbers to 1e-12 relative (an order of additions may change in a move, nothing m
 
 import json
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -87,8 +88,25 @@ def test_the_search_records_keep_their_fields(tmp_path):
     assert kept(old, new) == []
 
 
+#: xacro's header comment names the folder the xacro ran from (the checkout), so the URDF's
+#: and SRDF's bytes, their digests and design.json's own hash depend on where pmwm_pin lies
+PLACE_BOUND = ("pmwm.urdf", "pmwm.srdf")
+
+
+def _uncommented(text: str) -> list[str]:
+    return re.sub(r"<!--.*?-->", "", text, flags=re.DOTALL).split()
+
+
 def test_the_bundles_design_keeps_its_fields(tmp_path):
     assert main(["export", "--case", "III", "--output", str(tmp_path / "b")]) == 0
     new = json.loads((tmp_path / "b" / "design.json").read_text())
-    assert kept(json.loads((BEFORE / "export_design.json").read_text()), new) == []
+    old = json.loads((BEFORE / "export_design.json").read_text())
+    for meta in (old, new):
+        del meta["design_sha256"]
+        for name in PLACE_BOUND:
+            del meta["files"][name]
+    assert kept(old, new) == []
+    for name in PLACE_BOUND:  # the same description, comments aside
+        made = (tmp_path / "b" / name).read_text()
+        assert _uncommented(made) == _uncommented((BEFORE / f"export_{name}").read_text())
 

@@ -149,6 +149,6 @@ def optimize(args: argparse.Namespace) -> int:
 
 def _objectives_text(o) -> str:
     """The four objectives of a design or point, in the units people read."""
-    return (f"margin {o['margin'] * 1e3:.1f} mm, peak leg force {o['force'] / 1e3:.2f} kN, "
-            f"deflection {o['deflection'] * 1e3:.3f} mm, "
-            f"peak static motor torque {o['torque']:.2f} N·m")
+    from pmwm_pin.tasks.optimize.space import OBJECTIVE_TABLE
+
+    return ", ".join(obj.text(o[k]) for k, obj in OBJECTIVE_TABLE.items())

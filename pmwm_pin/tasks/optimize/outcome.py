@@ -14,11 +14,16 @@ from pmwm_pin.tasks.optimize.evaluation import design_of
 from pmwm_pin.tasks.optimize.front import history_marks, hypervolumes
 from pmwm_pin.tasks.optimize.results import order
 from pmwm_pin.tasks.optimize.run import SearchResult
-from pmwm_pin.tasks.optimize.space import OBJECTIVE_UNITS, OBJECTIVES, UNITS, SearchConfig
+from pmwm_pin.tasks.optimize.space import (
+    OBJECTIVE_TABLE,
+    OBJECTIVE_UNITS,
+    OBJECTIVES,
+    UNITS,
+    SearchConfig,
+)
 
-#: How each objective is shown: (label, factor from SI).
-_SHOWN = {"margin": ("margin [mm]", 1e3), "force": ("peak leg force [kN]", 1e-3),
-          "deflection": ("deflection [mm]", 1e3), "torque": ("peak static motor torque [N·m]", 1.0)}
+#: How each objective is shown: (label with its unit, factor from SI).
+_SHOWN = {k: (f"{o.label} [{o.shown_unit}]", o.factor) for k, o in OBJECTIVE_TABLE.items()}
 FIGURES = ("pareto.png", "hypervolume.png", "parallel.png")
 #: Every entry a search writes in its folder (none of them is overwritten unless it made it).
 WRITES = ("results.jsonl", "summary.json", "winner.urdf", "study", *FIGURES)

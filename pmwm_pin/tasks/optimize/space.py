@@ -45,8 +45,31 @@ def _upper(key: str) -> float:
     return limits_of(key)[1]
 
 
-OBJECTIVES = {"margin": "max", "force": "min", "deflection": "min", "torque": "min"}
-OBJECTIVE_UNITS = {"margin": "m", "force": "N", "deflection": "m", "torque": "N·m"}
+@dataclass(frozen=True)
+class Objective:
+    """One objective: its sense, SI unit, and how people read it (label, unit, factor, digits)."""
+
+    sense: str
+    unit: str
+    label: str
+    shown_unit: str
+    factor: float
+    digits: int
+
+    def text(self, value: float) -> str:
+        """``value`` [SI] as people read it: ``peak leg force 21.67 kN``."""
+        return f"{self.label} {value * self.factor:.{self.digits}f} {self.shown_unit}"
+
+
+#: The four objectives, described once (see the module doc).
+OBJECTIVE_TABLE = {
+    "margin": Objective("max", "m", "margin", "mm", 1e3, 1),
+    "force": Objective("min", "N", "peak leg force", "kN", 1e-3, 2),
+    "deflection": Objective("min", "m", "deflection", "mm", 1e3, 3),
+    "torque": Objective("min", "N·m", "peak static motor torque", "N·m", 1.0, 2),
+}
+OBJECTIVES = {k: o.sense for k, o in OBJECTIVE_TABLE.items()}  #: each objective's sense
+OBJECTIVE_UNITS = {k: o.unit for k, o in OBJECTIVE_TABLE.items()}  #: each one's SI unit
 #: The hypervolume's box, in each objective's own sense and unit: the ideal point (every
 #: design is worse) and the reference point (a design must beat it to count).
 IDEAL_POINT = {"margin": 0.25, "force": 0.0, "deflection": 0.0, "torque": 0.0}

@@ -8,8 +8,6 @@ import math
 import numpy as np
 
 from pmwm_pin.cli.flags import bounded, design_from, task_from
-from pmwm_pin.exceptions import InvalidInput
-from pmwm_pin.task import Task
 from pmwm_pin.validation import MAX_FORCE
 
 
@@ -49,16 +47,3 @@ def nc(args: argparse.Namespace) -> int:
         return 0
     print(f"cannot run: {len(res.failures)} failing lines; results in {folder}")
     return 1
-
-
-def program_motion(robot, program: str, frames: int):
-    """Closed configurations (≤ ``frames``, evenly in time) and the TCP path of a program."""
-    from pmwm_pin.tasks import nc as machining
-
-    res = machining.analyse(robot, machining.load_path(program), task=Task(collision=False))
-    if not res.reachable:
-        first = machining.results.failure_lines(res)[0]
-        raise InvalidInput(program, f"the robot cannot run it ({first}); see pmwm nc")
-    t = np.linspace(0.0, res.times[-1], frames)
-    pick = np.minimum(np.searchsorted(res.times, t), len(res.times) - 1)
-    return res.q[pick], res.positions

@@ -46,24 +46,18 @@ def rotation_of(args: argparse.Namespace) -> np.ndarray:
 
 
 def singularity_note(robot, q) -> dict:
-    """The singularity measures of ``q``; a warning on stderr when one is below threshold.
+    """:meth:`Singularity.near` at ``q`` against the task's threshold.
 
-    The threshold is the workspace's, on the scaled σ_min.
+    A warning on stderr for each singularity it is below.
     """
     from pmwm_pin.task import DEFAULT_TASK
 
-    sing = robot.singularity(q)
-    note = {"threshold": DEFAULT_TASK.sigma_threshold,
-            "sigma_min_serial": float(sing.sigma_min_serial),
-            "sigma_min_parallel": float(sing.sigma_min_parallel),
-            "serial": bool(sing.sigma_min_serial < DEFAULT_TASK.sigma_threshold),
-            "parallel": bool(sing.sigma_min_parallel < DEFAULT_TASK.sigma_threshold)}
+    note = robot.singularity(q).near(DEFAULT_TASK.sigma_threshold)
     for kind, what in (("serial", "wrist_pitch near 0: θ4 and θ6 act about one axis"),
                        ("parallel", "the legs do not hold the platform")):
         if note[kind]:
             print(f"pmwm: warning: {kind} singularity ({what}); scaled σ_min "
-                  f"{note[f'sigma_min_{kind}']:.3g} < {DEFAULT_TASK.sigma_threshold}",
-                  file=sys.stderr)
+                  f"{note[f'sigma_min_{kind}']:.3g} < {note['threshold']}", file=sys.stderr)
     return note
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 from pmwm_pin.cli.flags import design_from
-from pmwm_pin.cli.nc import program_motion
 from pmwm_pin.validation import integer
 
 
@@ -16,6 +15,7 @@ def view(args: argparse.Namespace) -> int:
 
     from pmwm_pin.outputs.viz import screw_motion_scene
     from pmwm_pin.robot import load
+    from pmwm_pin.tasks.nc.results import program_frames
 
     integer("--samples", args.samples, 2, 10_000)
     if args.html:
@@ -28,7 +28,7 @@ def view(args: argparse.Namespace) -> int:
         from pmwm_pin.analysis.workspace import sweep
 
         workspace = sweep(robot, spacing=0.04, collision=False)
-    program = program_motion(robot, args.nc, args.samples) if args.nc else None
+    program = program_frames(robot, args.nc, args.samples) if args.nc else None
     quiet = contextlib.redirect_stdout(io.StringIO()) if args.html else contextlib.nullcontext()
     with quiet:  # meshcat prints its server's address; a page written to a file has none
         viewer, qs = screw_motion_scene(robot, samples=args.samples, frames=args.frames,

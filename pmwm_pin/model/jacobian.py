@@ -257,6 +257,17 @@ class Singularity:
     sigma_min_J: np.ndarray
     cond_J: np.ndarray
 
+    def near(self, threshold: float) -> dict:
+        """How near one configuration is to each singularity, against ``threshold``.
+
+        The scaled σ_min of the serial and parallel parts and whether each is below it (the
+        workspace's test, :attr:`pmwm_pin.task.Task.sigma_threshold`).
+        """
+        serial, parallel = float(self.sigma_min_serial), float(self.sigma_min_parallel)
+        return {"threshold": threshold, "sigma_min_serial": serial,
+                "sigma_min_parallel": parallel, "serial": bool(serial < threshold),
+                "parallel": bool(parallel < threshold)}
+
 
 def singularity(g: Geometry, joints: np.ndarray, *, length: float | None = None,
                 tol: float = SINGULAR_TOL) -> Singularity:

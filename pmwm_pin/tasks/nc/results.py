@@ -155,3 +155,25 @@ def failure_lines(res: NcResult) -> list[str]:
         verb = "by" if f["unit"] == "σ" else "exceeded by"
         out.append(f"{where}: {f['joint']}" + (f" {verb} {excess}" if excess else ""))
     return out
+
+
+def program_frames(robot, program: str, frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """Closed configurations (``frames``, evenly in time) and the TCP path of a program.
+
+    For an animation (``pmwm view --nc``): the program analysed without the coal checks.
+
+    Raises:
+        InvalidInput: the robot cannot run the program (its first failing line named).
+    """
+    from pmwm_pin.exceptions import InvalidInput
+    from pmwm_pin.task import Task
+    from pmwm_pin.tasks.nc.analysis import analyse
+    from pmwm_pin.tasks.nc.sources import load_path
+
+    res = analyse(robot, load_path(program), task=Task(collision=False))
+    if not res.reachable:
+        raise InvalidInput(program, f"the robot cannot run it ({failure_lines(res)[0]}); "
+                           "see pmwm nc")
+    t = np.linspace(0.0, res.times[-1], frames)
+    pick = np.minimum(np.searchsorted(res.times, t), len(res.times) - 1)
+    return res.q[pick], res.positions

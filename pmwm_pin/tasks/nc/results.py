@@ -1,4 +1,4 @@
-"""The results of a machining program's analysis: the folder, the report, the failure lines.
+"""The results of a machining program's analysis: the folder, the report, the failures, frames.
 
 ``write_results`` builds the output folder (owned by ``pmwm nc``, swapped in whole):
 ``summary.json``, ``trajectory.csv`` (the time law's rows, :meth:`.law.TimeLaw.rows`),

@@ -1,5 +1,6 @@
 """The bundle outside Python: moved, then read by urdfdom, yourdfpy, Pinocchio, MuJoCo and us."""
 
+import os
 import shutil
 import subprocess
 
@@ -198,3 +199,28 @@ def test_cli_export_follows_the_write_rule(tmp_path, capsys, monkeypatch):
     with pytest.raises(OutputError):
         pmwm_pin.export(pmwm_pin.Design.case("II"), tmp_path / "b")
     assert (tmp_path / "b" / "notes.txt").read_text() == "mine"
+
+
+def test_two_checkouts_in_other_folders_export_the_same_bytes(tmp_path):
+    """A bundle names nothing of where pmwm_pin lies: the same design, the same bytes."""
+    import sys
+    from pathlib import Path
+
+    root = Path(pmwm_pin.__file__).resolve().parent.parent
+    bundles = []
+    for where in ("a", "deeper/b"):
+        checkout = tmp_path / where
+        shutil.copytree(root / "pmwm_pin", checkout / "pmwm_pin",
+                        ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(root / "description", checkout / "description")
+        out = tmp_path / f"bundle-{len(bundles)}"
+        subprocess.run([sys.executable, "-c", "import sys; from pmwm_pin.cli import main; "
+                        f"sys.exit(main(['export', '--case', 'I', '--output', {str(out)!r}]))"],
+                       cwd=checkout, env={**os.environ, "PYTHONPATH": str(checkout)},
+                       check=True, capture_output=True, timeout=300)
+        bundles.append(out)
+    files = [sorted(p.relative_to(b).as_posix() for p in b.rglob("*") if p.is_file())
+             for b in bundles]
+    assert files[0] == files[1] and "design.json" in files[0]
+    for name in files[0]:
+        assert (bundles[0] / name).read_bytes() == (bundles[1] / name).read_bytes(), name

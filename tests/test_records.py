@@ -88,8 +88,8 @@ def test_the_search_records_keep_their_fields(tmp_path):
     assert kept(old, new) == []
 
 
-#: xacro's header comment names the folder the xacro ran from (the checkout), so the URDF's
-#: and SRDF's bytes, their digests and design.json's own hash depend on where pmwm_pin lies
+#: 0.3.0's URDF and SRDF carried xacro's banner naming the folder the xacro ran from (since
+#: 0.4.0 it names the file alone), so their digests and design.json's own hash differ
 PLACE_BOUND = ("pmwm.urdf", "pmwm.srdf")
 
 

@@ -60,7 +60,9 @@ def _render(path: Path, design: Design, mesh_dir: str | None = None) -> str:
             doc = xacro.process_file(str(path), mappings=mappings)
     except Exception as exc:  # xacro raises bare Exceptions and XacroExceptions
         raise DescriptionError(f"xacro failed on {path.name}: {exc}") from exc
-    return doc.toprettyxml(indent="  ")
+    # xacro's banner names the source by its absolute path: by its name instead, so that a
+    # description (a bundle's) is the same bytes from any checkout or install
+    return doc.toprettyxml(indent="  ").replace(str(path), path.name, 1)
 
 
 @functools.lru_cache(maxsize=32)

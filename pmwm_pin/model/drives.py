@@ -48,21 +48,20 @@ def motor_speeds(design: Design, rates: np.ndarray) -> np.ndarray:
 
 
 
-def peak_static_motor_torque(design: Design, efforts: np.ndarray) -> float:
-    """The peak static motor torque [N·m]: the largest |τ_motor| of the quasi-static efforts.
+def peak_motor_torques(design: Design, efforts: np.ndarray) -> np.ndarray:
+    """(6,) the largest |τ_motor| [N·m] of each drive over efforts (N, 6).
 
-    ``efforts`` (N, 6): the actuated efforts that balance the process wrench alone (no
-    inertia, no gravity; e.g. :attr:`pmwm_pin.analysis.screw.ScrewMotion.efforts`). The design
-    search's ``torque`` objective.
-    """
-    return float(np.abs(motor_torques(design, efforts)).max())
-
-
-def peak_dynamic_motor_torques(design: Design, efforts: np.ndarray) -> np.ndarray:
-    """(6,) the peak dynamic motor torque of each drive [N·m].
-
-    ``efforts`` (N, 6): the total actuated efforts of a timed motion (inertia, gravity and
-    the process wrench; e.g. :attr:`pmwm_pin.analysis.screw.ScrewDynamics.total`). The study's
-    ``peak_motor_torque``.
+    Which torque it is, the efforts say: *static* for the efforts that balance the process
+    wrench alone (:attr:`pmwm_pin.analysis.screw.ScrewMotion.efforts`), *dynamic* for the
+    total efforts of a timed motion, inertia and gravity included
+    (:attr:`pmwm_pin.analysis.screw.ScrewDynamics.total`).
     """
     return np.abs(motor_torques(design, efforts)).max(axis=0)
+
+
+def peak_static_motor_torque(design: Design, efforts: np.ndarray) -> float:
+    """The peak static motor torque [N·m] of all six drives: the search's ``torque``.
+
+    ``efforts`` (N, 6): the quasi-static efforts of the push alone (no inertia, no gravity).
+    """
+    return float(peak_motor_torques(design, efforts).max())

@@ -280,7 +280,7 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
     """
     from pmwm_pin.analysis.dynamics import complete_motion, inverse_dynamics
     from pmwm_pin.analysis.stiffness import Materials, compliance
-    from pmwm_pin.model.drives import motor_torques
+    from pmwm_pin.model.drives import peak_motor_torques
 
     path = res.path
     w = process_wrenches(res, wrench_tool)
@@ -306,11 +306,11 @@ def _loads(robot, res: NcResult, wrench_tool: np.ndarray, samples: int = 400) ->
     at = kept[picks]
     res.effort_points, res.efforts = at, efforts
     legs = np.abs(efforts[:, :3]).max(axis=1)
-    motors = np.abs(motor_torques(robot.design, efforts))
+    motors = peak_motor_torques(robot.design, efforts)  # dynamic: inertia and gravity in
     kd, kc, kf = int(np.argmax(res.deflection)), int(np.argmax(contour)), int(np.argmax(legs))
     res.loads = {"peak_leg_force_N": float(legs[kf]), "peak_leg_force_line": int(path.line[at[kf]]),
-                 "peak_leg_motor_torque_Nm": float(motors[:, :3].max()),
-                 "peak_wrist_motor_torque_Nm": float(motors[:, 3:].max()),
+                 "peak_leg_motor_torque_Nm": float(motors[:3].max()),
+                 "peak_wrist_motor_torque_Nm": float(motors[3:].max()),
                  "max_deflection_m": float(res.deflection[kd]),
                  "max_deflection_line": int(path.line[kd]),
                  "max_contour_error_m": float(contour[kc]),

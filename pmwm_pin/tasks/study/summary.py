@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmwm_pin.design.parameters import CASES, Design
-from pmwm_pin.model.drives import motor_torques, peak_dynamic_motor_torques
+from pmwm_pin.model.drives import peak_motor_torques
 
 
 @dataclass
@@ -78,11 +78,11 @@ def _legs_and_wrist(peaks: np.ndarray) -> dict[str, float]:
 
 def _motor_torques(r: CaseResult) -> dict:
     """The peak motor torques, dynamic (the timed motion) and static (the push alone)."""
-    dynamic = _legs_and_wrist(peak_dynamic_motor_torques(r.design, r.dynamics.total))
-    static = np.abs(motor_torques(r.design, r.motion.efforts)).max(axis=0)
+    dynamic = _legs_and_wrist(peak_motor_torques(r.design, r.dynamics.total))
     return {"peak_dynamic_motor_torque": dynamic,
             "peak_motor_torque": dict(dynamic),  # 0.3's name of the dynamic one
-            "peak_static_motor_torque": _legs_and_wrist(static)}
+            "peak_static_motor_torque": _legs_and_wrist(peak_motor_torques(
+                r.design, r.motion.efforts))}
 
 
 def _dynamics_entry(dyn) -> dict:

@@ -8,7 +8,7 @@ private attributes.
 from __future__ import annotations
 
 import argparse
-from dataclasses import fields, replace
+from dataclasses import fields
 
 from pmwm_pin.design.parameters import CASES, Design
 from pmwm_pin.exceptions import UsageError
@@ -57,6 +57,18 @@ class Parser(argparse.ArgumentParser):
         return group
 
 
+def _described(f) -> str:
+    """A parameter's or setting's help: its text and, unless a pure number or a switch, unit."""
+    unit = f.metadata["unit"]  # its own description (design/parameters.py, task.py)
+    return f"{f.metadata['help']} [{unit}]" if unit not in ("1", "") else f.metadata["help"]
+
+
+def _given(args: argparse.Namespace, prefix: str) -> dict[str, object]:
+    """The flags of ``prefix`` given (not None), by the name after the prefix."""
+    return {k[len(prefix):]: v for k, v in vars(args).items()
+            if k.startswith(prefix) and v is not None}
+
+
 def design_parent() -> argparse.ArgumentParser:
     """The design flags every command that builds a robot takes (``parents=``)."""
     p = Parser(add_help=False)
@@ -69,8 +81,7 @@ def design_parent() -> argparse.ArgumentParser:
             continue
         flag = "--" + f.name.replace("_", "-")
         value = getattr(case_ii, f.name)
-        unit = f.metadata["unit"]  # the parameter's own description (design.py)
-        what = f"{f.metadata['help']} [{unit}]" if unit != "1" else f.metadata["help"]
+        what = _described(f)
         if f.name.endswith("_range"):
             g.add_argument(flag, dest=f"design_{f.name}", nargs=2, type=float,
                            metavar=("LOWER", "UPPER"), default=None,
@@ -91,9 +102,7 @@ def task_parent(command: str) -> argparse.ArgumentParser:
     p = Parser(add_help=False)
     g = p.add_argument_group("task and analysis settings (SI)")
     for f in task_fields(command):
-        flag, default = f.name.replace("_", "-"), getattr(DEFAULT_TASK, f.name)
-        unit = f.metadata["unit"]
-        what = f"{f.metadata['help']} [{unit}]" if unit not in ("1", "") else f.metadata["help"]
+        flag, default, what = f.name.replace("_", "-"), getattr(DEFAULT_TASK, f.name), _described(f)
         if f.metadata["bounds"] is None:
             g.add_argument(f"--no-{flag}", dest=f"task_{f.name}", action="store_false",
                            default=None, help=f"do not {what} (default: done)")
@@ -104,11 +113,14 @@ def task_parent(command: str) -> argparse.ArgumentParser:
     return p
 
 
-def task_from(args: argparse.Namespace, base: Task = DEFAULT_TASK) -> Task:
-    """``base`` with the task flags given applied (each checked, named by its setting)."""
-    given = {k[len("task_"):]: v for k, v in vars(args).items()
-             if k.startswith("task_") and v is not None}
-    return replace(base, **given)
+def task_settings(args: argparse.Namespace) -> dict[str, object]:
+    """The task settings given as flags, by name (those not given left out)."""
+    return _given(args, "task_")
+
+
+def task_from(args: argparse.Namespace) -> Task:
+    """The task of the flags given, the defaults for the rest (each checked, named)."""
+    return Task(**task_settings(args))
 
 
 def json_parent() -> argparse.ArgumentParser:
@@ -121,9 +133,7 @@ def json_parent() -> argparse.ArgumentParser:
 
 def design_from(args: argparse.Namespace) -> Design:
     """The design of ``--case`` with the design flags given applied."""
-    overrides = {k[len("design_"):]: v for k, v in vars(args).items()
-                 if k.startswith("design_") and v is not None}
-    return Design.case(args.case, **overrides)
+    return Design.case(args.case, **_given(args, "design_"))
 
 
 def bounded(flag: str, value: float, lo: float, hi: float, *, lo_open: bool = False) -> float:

@@ -8,14 +8,15 @@ import json
 
 def study(args: argparse.Namespace) -> int:
     """``pmwm study``: the design study (the main job)."""
+    from pmwm_pin.cli.flags import task_settings
     from pmwm_pin.tasks.study import StudyConfig, first_screen, run_study
 
-    settings = {"cases": args.cases, "output": args.output,
-                **{k[len("task_"):]: v for k, v in vars(args).items() if k.startswith("task_")}}
+    given = {k: v for k, v in (("cases", args.cases), ("output", args.output)) if v is not None}
+    settings = {**given, **task_settings(args)}
     if args.config:
         config = StudyConfig.from_file(args.config, **settings)
     else:
-        config = StudyConfig.from_mapping({k: v for k, v in settings.items() if v is not None})
+        config = StudyConfig.from_mapping(settings)
     path = run_study(config, progress=not args.quiet)  # checks its folder before the work
     for line in first_screen(json.loads((path.parent / "summary.json").read_text())):
         print(line)

@@ -53,6 +53,9 @@ def unit_of(name: str) -> str:
     return _FIELDS[name].metadata["unit"]
 
 
+LIMIT = "_limit"  #: a range searched as its symmetric half width: ``<stem>_limit``
+
+
 def searchable() -> dict[str, tuple[str, tuple[float, float]]]:
     """What a design search can vary: name -> (unit, default search bounds).
 
@@ -62,9 +65,14 @@ def searchable() -> dict[str, tuple[str, tuple[float, float]]]:
     out = {}
     for name, f in _FIELDS.items():
         if f.metadata["search"] is not None:
-            key = name[: -len("_range")] + "_limit" if name.endswith("_range") else name
+            key = name[: -len("_range")] + LIMIT if name.endswith("_range") else name
             out[key] = (f.metadata["unit"], f.metadata["search"])
     return out
+
+
+def limited_range(key: str) -> str | None:
+    """The range parameter a searched ``<stem>_limit`` stands for; None for another key."""
+    return key[: -len(LIMIT)] + "_range" if key.endswith(LIMIT) else None
 
 
 def limits_of(name: str) -> tuple[float, float]:

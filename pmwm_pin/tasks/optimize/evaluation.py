@@ -21,7 +21,7 @@ import math
 import time
 from collections.abc import Mapping
 
-from pmwm_pin.design.parameters import Design
+from pmwm_pin.design.parameters import Design, limited_range
 from pmwm_pin.exceptions import PmwmError
 from pmwm_pin.task import Task
 
@@ -37,10 +37,8 @@ def design_of(base: Design, params: Mapping[str, float]) -> Design:
     """
     changes: dict[str, object] = {}
     for key, value in params.items():
-        if key.endswith("_limit"):
-            changes[key[: -len("_limit")] + "_range"] = (-value, value)
-        else:
-            changes[key] = value
+        rng = limited_range(key)
+        changes[rng or key] = (-value, value) if rng else value
     return base.replace(**changes)
 
 
@@ -71,28 +69,20 @@ def evaluate_candidate(cid: str, params: Mapping[str, float], base: Design, task
 
 
 def _evaluate(design: Design, task: Task, reference: bool) -> dict:
-    from pmwm_pin.analysis.screw import screw_motion
-    from pmwm_pin.analysis.stiffness import stiffness_map
-    from pmwm_pin.analysis.workspace import desired_fit
+    from pmwm_pin.analysis.with_task import desired_fit_of, screw_motion_of, stiffness_map_of
     from pmwm_pin.model.core import PmwmModel
     from pmwm_pin.model.drives import peak_static_motor_torque
-    from pmwm_pin.task import working_wrench
 
     model = PmwmModel(design, template=None if reference else _template())
-    cylinder = {"radius": task.radius, "height": task.height}
-    fit = desired_fit(model, **cylinder, resolution=task.resolution, scan_step=task.scan_step,
-                      sigma_threshold=task.sigma_threshold, collision=task.collision,
-                      explain=False, smallest_margin=True)
+    fit = desired_fit_of(model, task, explain=False, smallest_margin=True)
     if not fit.meets:
         best = fit.limits[0]
         miss = -best.clearance if math.isfinite(best.clearance) else NO_DISTANCE
         return {"status": "failed", "violation": max(miss, 1e-9),
                 "reason": f"does not meet the desired workspace (least violated at centre "
                           f"depth {best.depth:.3f} m: {best.binding})"}
-    motion = screw_motion(model, fit.working_depth, force=task.force, **cylinder,
-                          turns=task.turns, samples=task.samples)
-    smap = stiffness_map(model, fit.working_depth, **cylinder, spacing=task.stiffness_spacing,
-                         wrench=working_wrench(force=task.force))
+    motion = screw_motion_of(model, fit.working_depth, task)
+    smap = stiffness_map_of(model, fit.working_depth, task)
     margins = fit.margins()
     binding = min(margins, key=margins.get)
     return {"status": "ok", "reason": "", "depth_band": list(fit.depth_band),

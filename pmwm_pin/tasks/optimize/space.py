@@ -24,7 +24,7 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-from pmwm_pin.design.parameters import Design, limits_of, searchable
+from pmwm_pin.design.parameters import Design, limited_range, limits_of, searchable
 from pmwm_pin.exceptions import InvalidInput
 from pmwm_pin.support.files import read_settings
 from pmwm_pin.task import DEFAULT_TASK, Task
@@ -40,8 +40,9 @@ DEFAULT_PARAMETERS = ("r_B", "r_P", "l_min", "stroke")  #: the set a search vari
 
 def _upper(key: str) -> float:
     """Largest value of a searched parameter's bounds: the design's own physical limit."""
-    if key.endswith("_limit"):  # the half width of a range: within both its ends' limits
-        return min(abs(v) for v in limits_of(key[: -len("_limit")] + "_range"))
+    rng = limited_range(key)
+    if rng:  # the half width of a range: within both its ends' limits
+        return min(abs(v) for v in limits_of(rng))
     return limits_of(key)[1]
 
 

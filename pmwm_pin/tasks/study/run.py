@@ -37,12 +37,11 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     meet the desired workspace counts its last three as done, skipped: the total stays).
     """
     from pmwm_pin.analysis import workspace as ws
-    from pmwm_pin.analysis.screw import screw_dynamics, screw_motion
-    from pmwm_pin.analysis.stiffness import stiffness_map
+    from pmwm_pin.analysis.screw import screw_dynamics
+    from pmwm_pin.analysis.with_task import desired_fit_of, screw_motion_of, stiffness_map_of
     from pmwm_pin.design.description import write_urdf
     from pmwm_pin.model.core import PmwmModel
     from pmwm_pin.outputs import figures
-    from pmwm_pin.task import working_wrench
 
     file_name_part(name, "design name")  # it names files: no separator, no '..'
     done = [0]
@@ -58,9 +57,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     write_urdf(design, inside(folder, "urdf", f"pmwm_{name}.urdf"))
     task, cylinder = config.task, {"radius": config.task.radius, "height": config.task.height}
     step("desired workspace")
-    fit = ws.desired_fit(robot, **cylinder, resolution=task.resolution,
-                         scan_step=task.scan_step, sigma_threshold=task.sigma_threshold,
-                         collision=task.collision)
+    fit = desired_fit_of(robot, task)
     step("workspace sweep")
     sweep = ws.sweep(robot, spacing=task.sweep_spacing, collision=task.collision,
                      sigma_threshold=task.sigma_threshold)
@@ -74,8 +71,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
     motion = peaks = dynamics = smap = None
     if fit.meets:
         step("screw motion")
-        motion = screw_motion(robot, fit.working_depth, force=task.force, **cylinder,
-                              turns=task.turns, samples=task.samples)
+        motion = screw_motion_of(robot, fit.working_depth, task)
         peaks = _cylinder_peaks(robot, fit.working_depth, task)
         figures.joints_figure(motion, inside(folder, "figures", f"joints_{name}.png"),
                               name=name)
@@ -86,9 +82,7 @@ def run_case(name: str, design: Design, config: StudyConfig, folder: Path,
         figures.dynamics_figure(dynamics, inside(folder, "figures", f"dynamics_{name}.png"),
                                 name=name)
         step("stiffness")
-        smap = stiffness_map(robot, fit.working_depth, **cylinder,
-                             spacing=task.stiffness_spacing,
-                             wrench=working_wrench(force=task.force))
+        smap = stiffness_map_of(robot, fit.working_depth, task)
         figures.stiffness_figure(smap, inside(folder, "figures", f"stiffness_{name}.png"),
                                  name=name)
     if bar is not None:  # the steps a design without a band skips count as done

@@ -340,6 +340,36 @@ def test_a_stopped_study_exits_with_one_line_and_leaves_nothing(tmp_path, sig, c
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize(("sig", "code", "word"), [(signal.SIGINT, 130, "interrupted"),
+                                                   (signal.SIGTERM, 143, "terminated")])
+def test_a_signal_inside_a_callback_still_ends_the_run_with_one_line(monkeypatch, capsys, sig,
+                                                                     code, word):
+    """A handler that runs inside a weakref callback (as in importlib's module locks): Python
+    would print the exception as "ignored" and go on; pmwm delivers it again instead."""
+    import weakref
+
+    import pmwm_pin.cli as cli
+
+    def work(argv, flags):
+        class Held:
+            pass
+
+        def callback(ref):  # what the handler does, at this moment
+            signal.getsignal(sig)(sig, None)
+
+        held = Held()
+        ref = weakref.ref(held, callback)
+        del held
+        time.sleep(5)  # the signal, delivered again, cuts this short
+        return 0 if ref() is None else 1
+
+    monkeypatch.setattr(cli, "_run", work)
+    start = time.monotonic()
+    assert main(["study"]) == code
+    assert time.monotonic() - start < 2
+    assert capsys.readouterr().err.splitlines() == [f"pmwm: {word}"]
+
+
 def test_an_interrupted_search_keeps_its_records_and_resumes(tmp_path):
     argv = [sys.executable, "-m", "pmwm_pin.cli", "optimize", "--serial", "--quiet",
             "--no-study", "--method", "lhs", "--evaluations", "6", "--output", "o"]

@@ -45,6 +45,31 @@ def _on_sigint(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+def _on_unraisable(unraisable) -> None:
+    """A signal's exception that Python could not raise: delivered again, not printed.
+
+    A handler runs between any two bytecodes, also inside a weakref callback or a
+    ``__del__`` (importlib's module locks have one), where Python prints the exception as
+    "ignored" and goes on. The signal is sent again to the main thread from a helper thread
+    a moment later, once this hook has returned (sent from the main thread, the handler
+    would run at once, inside the hook), so that it ends the run where the run can end,
+    with its one line, and cuts a blocking call short as the first did. Anything else goes
+    to Python's own hook.
+    """
+    if not (issubclass(unraisable.exc_type, (KeyboardInterrupt, _Terminated)) and _RECEIVED):
+        sys.__unraisablehook__(unraisable)
+        return
+    import threading
+
+    again = threading.Timer(0.01, signal.pthread_kill,
+                            args=(threading.main_thread().ident, _RECEIVED[-1]))
+    again.daemon = True
+    try:
+        again.start()
+    except RuntimeError:  # the interpreter is shutting down: the run has ended anyway
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``pmwm``; returns the exit code.
 
@@ -62,7 +87,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = None
     if threading.current_thread() is threading.main_thread():  # before any heavy import
         previous = (signal.signal(signal.SIGTERM, _on_sigterm),
-                    signal.signal(signal.SIGINT, _on_sigint))
+                    signal.signal(signal.SIGINT, _on_sigint), sys.unraisablehook)
+        sys.unraisablehook = _on_unraisable
     _RECEIVED.clear()
     flags: dict[str, str] = {}
     try:
@@ -116,6 +142,7 @@ def _restore(previous, program: bool) -> None:
     elif previous is not None:
         signal.signal(signal.SIGTERM, previous[0])
         signal.signal(signal.SIGINT, previous[1])
+        sys.unraisablehook = previous[2]
 
 
 def _run(argv: list[str], flags: dict[str, str]) -> int:

@@ -6,9 +6,13 @@
   Frames, joint names, zero positions and signs follow docs/conventions.md of pmwm_pin.
   SI units throughout: m, rad, kg, kg m^2.
 
-  The root link is `base_link` = frame {0}: origin at the centre of the central axis' universal
-  joint, z0 down toward the work, x0 toward B1. The world frame {W} is a fixed child with
-  0M_W = Ry(mount_tilt) (so R_W0 = Ry(-mount_tilt)); gravity is +9.81 m/s^2 along z_W.
+  `base_link` is frame {0}: origin at the centre of the central axis' universal joint, z0 down
+  toward the work, x0 toward B1. The world frame {W} is a fixed child with 0M_W = Ry(mount_tilt)
+  (so R_W0 = Ry(-mount_tilt)); gravity is +9.81 m/s^2 along z_W.
+  The root link is `ground`, at O0 with z up (z_ground = -z_W, x_ground = x_W): a tool that puts
+  gravity at -9.81 m/s^2 along its root's z (Pinocchio's buildModelFromUrdf, MuJoCo, Gepetto's
+  loader) gets it right with no setting. pmwm_pin itself works in {0}: it drops `ground` and
+  takes gravity from `world`.
 
   The three loops are declared by <loop_closure> elements below (one per leg): the frame after
   leg{i}_uy (`leg{i}_end`) coincides in 6D with the platform-fixed frame `platform_p{i}`.
@@ -143,7 +147,14 @@
     </link>
   </xacro:macro>
 
-  <!-- ===== base {0} and world {W} ===== -->
+  <!-- ===== ground (root, z up), base {0} and world {W} ===== -->
+  <link name="ground"/>
+  <joint name="ground_mount" type="fixed">
+    <parent link="ground"/>
+    <child link="base_link"/>
+    <!-- groundM0 = Rx(pi) Ry(-mount_tilt) = Ry(mount_tilt) Rx(pi) -->
+    <origin xyz="0 0 0" rpy="${pi} $(arg mount_tilt) 0"/>
+  </joint>
   <link name="base_link">
     <visual>
       <origin xyz="0 0 ${z_base}" rpy="0 0 0"/>

@@ -14,8 +14,8 @@ from pmwm_pin.analysis import dynamics
 from pmwm_pin.cli import main
 from pmwm_pin.design import description
 from pmwm_pin.exceptions import DescriptionError, OutputError
-from pmwm_pin.model import closure
-from pmwm_pin.model.joints import ACTUATED_NAMES, JOINT_NAMES
+from pmwm_pin.model import closure, collision, kinematics
+from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES, JOINT_NAMES
 from pmwm_pin.outputs import mjcf
 
 
@@ -44,7 +44,7 @@ def test_urdfdom_checks_the_moved_urdf(bundle, check_urdf):
     res = subprocess.run([check_urdf, str(bundle / "pmwm.urdf")], capture_output=True,
                          text=True, timeout=60)
     assert res.returncode == 0, res.stdout + res.stderr
-    assert "Successfully Parsed XML" in res.stdout and "root Link: base_link" in res.stdout
+    assert "Successfully Parsed XML" in res.stdout and "root Link: ground" in res.stdout
 
 
 def test_yourdfpy_finds_every_mesh(bundle):
@@ -65,6 +65,67 @@ def test_pinocchio_builds_model_and_geometry_from_the_moved_bundle(bundle):
     visual = pin.buildGeomFromUrdf(model, str(bundle / "pmwm.urdf"), pin.GeometryType.VISUAL,
                                    package_dirs=[str(bundle)])
     assert model.nq == 24 and visual.ngeoms == 26
+
+
+def _plain(bundle):
+    """The bundle as a plain Pinocchio user builds it, and a map from our q to its q."""
+    model = pin.buildModelFromUrdf(str(bundle / "pmwm.urdf"))
+
+    def q_of(robot, q):
+        joints = robot.joints_from_q(q)
+        out = pin.neutral(model)
+        for k, name in enumerate(JOINT_NAMES):
+            out[model.idx_qs[model.getJointId(name)]] = joints[k]
+        return out
+    return model, q_of
+
+
+def _closed_configurations(robot, n, seed):
+    rng = np.random.default_rng(seed)
+    lo, hi = robot.lower[ACTUATED_COLUMNS], robot.upper[ACTUATED_COLUMNS]
+    fk = kinematics.forward_batch(robot.geometry, lo + (hi - lo) * rng.random((n, 6)))
+    return np.array([robot.q_from_joints(j) for j in fk.joints[fk.converged]])
+
+
+def test_plain_pinocchio_gets_the_projects_gravity_and_holding_forces(bundle, robots):
+    """buildModelFromUrdf puts gravity at -9.81 along the root's z: the root ``ground`` has z
+    up, so the tilt reaches a plain user; generalized gravity and the actuators' holding
+    forces (virtual work through the closed chain) are the project's."""
+    robot = robots["II"]
+    model, q_of = _plain(bundle)
+    data = model.createData()
+    assert model.frames[1].name == "ground" and np.allclose(model.gravity.linear, [0, 0, -9.81])
+    by_name = [model.idx_vs[model.getJointId(n)] for n in JOINT_NAMES]
+    for q in [robot.q0, *_closed_configurations(robot, 5, 11)]:
+        ours = pin.computeGeneralizedGravity(robot.model, robot.data, q)[robot.v_index]
+        theirs = pin.computeGeneralizedGravity(model, data, q_of(robot, q))[by_name]
+        assert np.abs(ours - theirs).max() < 1e-9 * np.abs(ours).max()
+        pin.framesForwardKinematics(model, data, q_of(robot, q))
+        base = data.oMf[model.getFrameId("base_link")]
+        tool = base.actInv(data.oMf[model.getFrameId("tool")])
+        assert tool.isApprox(robot.tool_placement(q), 1e-12)
+    held = dynamics.actuated_inertia(robot, robot.q0)[1]  # S^T g: the holding efforts
+    s = dynamics.complete_motion(robot, robot.q0, np.eye(6)[0], np.zeros(6)).v
+    g_plain = pin.computeGeneralizedGravity(model, data, q_of(robot, robot.q0))[by_name]
+    assert s[robot.v_index] @ g_plain == pytest.approx(held[0], rel=1e-9)  # leg 1, virtual work
+    assert held[0] > 0 > held[1]  # case II tilted: leg 1 pushes, legs 2 and 3 pull
+
+
+def test_the_srdf_states_give_every_joint_closed(bundle, robots):
+    """loadReferenceConfigurations of the bundle's SRDF gives closed configurations."""
+    robot = robots["II"]
+    model, q_of = _plain(bundle)
+    data = model.createData()
+    pin.loadReferenceConfigurations(model, str(bundle / "pmwm.srdf"), False)
+    states = {e.key(): e.data() for e in model.referenceConfigurations}
+    assert set(states) == {"q0", "home"}
+    for name, q in states.items():
+        pin.framesForwardKinematics(model, data, q)
+        for i in (1, 2, 3):
+            gap = data.oMf[model.getFrameId(f"leg{i}_end")].actInv(
+                data.oMf[model.getFrameId(f"platform_p{i}")])
+            assert np.abs(pin.log6(gap).vector).max() < 1e-9, (name, i)
+        assert np.abs(q - q_of(robot, robot.reference_configurations[name])).max() < 1e-15
 
 
 def test_load_bundle_gives_the_same_robot(bundle, robots):
@@ -135,12 +196,43 @@ def test_mujoco_has_the_same_bodies_masses_and_mass_matrix(mj):
     dofs = [model.jnt_dofadr[model.joint(n).id] for n in JOINT_NAMES]
     assert np.abs(full[np.ix_(dofs, dofs)] - crba[np.ix_(robot.v_index, robot.v_index)]).max() \
         < 1e-9
-    assert np.abs(model.opt.gravity - robot.model.gravity.linear).max() < 1e-12
-    assert np.abs(data.body("tool").xpos - robot.tool_placement(robot.q0).translation).max() \
-        < 1e-12
+    base = data.body("base_link").xmat.reshape(3, 3)  # MuJoCo's world is ``ground``, z up
+    assert np.abs(base.T @ model.opt.gravity - robot.model.gravity.linear).max() < 1e-12
+    position, rotation = mjcf.in_base(model, data, "tool")
+    tool = robot.tool_placement(robot.q0)
+    assert np.abs(position - tool.translation).max() < 1e-12
+    assert np.abs(rotation - tool.rotation).max() < 1e-12
     for a, b in mjcf.LOOPS:  # the loops hold at the keyframe
         assert np.abs(data.site(f"{a}_site").xpos - data.site(f"{b}_site").xpos).max() < 1e-9
         assert np.abs(data.site(f"{a}_site").xmat - data.site(f"{b}_site").xmat).max() < 1e-9
+
+
+def test_mujoco_collides_the_shapes_pinocchio_does(mj):
+    """Capsules where Pinocchio has capsules; the self-collision verdicts of 1,000 closed
+    configurations (every colliding one of 40,000 random, the rest free) agree."""
+    import coal
+    import mujoco
+
+    model, data, robot = mj
+    capsules = {g.name.rsplit("_", 1)[0] for g in robot.collision_model.geometryObjects
+                if isinstance(g.geometry, coal.Capsule)}
+    assert len(capsules) == 8
+    for k in range(model.ngeom):
+        kind = mujoco.mjtGeom.mjGEOM_CAPSULE if model.geom(k).name in capsules \
+            else mujoco.mjtGeom.mjGEOM_CYLINDER
+        assert model.geom_type[k] == kind, model.geom(k).name
+    q = _closed_configurations(robot, 40_000, 5)
+    ours = collision.in_collision_batch(robot, q)
+    pick = np.r_[np.flatnonzero(ours), np.flatnonzero(~ours)[:1000 - ours.sum()]]
+    assert len(pick) == 1000 and 20 <= ours.sum() < 400
+    data = mujoco.MjData(model)
+    theirs = []
+    for k in pick:
+        data.qpos[:] = mjcf.qpos_from_q(model, robot, q[k])
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_collision(model, data)
+        theirs.append(any(data.contact[c].dist < 0 for c in range(data.ncon)))
+    assert np.array_equal(np.array(theirs), ours[pick])
 
 
 def test_mujoco_holds_still_under_the_projects_gravity_compensation(mj):

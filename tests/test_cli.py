@@ -34,8 +34,9 @@ def test_urdf_with_explicit_parameters(tmp_path, capsys):
                      "--universal-range", "-0.3", "0.3", "-o", str(target))
     assert code == 0
     model = pin.buildModelFromXML(target.read_text())
-    jid = model.getJointId("leg1_sx")
-    assert model.jointPlacements[jid].translation[0] == pytest.approx(0.45)
+    jid = model.getJointId("leg1_sx")  # B_1 in {0} (the root ``ground`` carries the tilt)
+    base = model.frames[model.getFrameId("base_link")].placement
+    assert base.actInv(model.jointPlacements[jid]).translation == pytest.approx([0.45, 0, 0])
     upper = model.upperPositionLimit
     assert upper[model.idx_qs[model.getJointId("leg2_slide")]] == pytest.approx(1.5)
     assert upper[model.idx_qs[model.getJointId("leg3_uy")]] == 0.3

@@ -14,6 +14,7 @@ import yourdfpy
 from pmwm_pin import Design
 from pmwm_pin.design import description
 from pmwm_pin.design.description import URDF_XACRO, loop_closures, reference_states
+from pmwm_pin.exceptions import DescriptionError
 
 LEG_JOINTS = [("sx", "RX", 25), ("sy", "RY", 25), ("sz", "RZ", 25), ("slide", "PZ", None),
               ("ux", "RX", 20), ("uy", "RY", 20)]
@@ -57,7 +58,8 @@ def test_urdf_loads_in_yourdfpy_and_meshes_resolve(case):
                                load_collision_meshes=True)
     assert robot.validate()
     assert robot.validate_filenames()
-    assert len(robot.robot.joints) == 24 + 6  # + world mount, 3 platform frames, rod, tool
+    # + ground and world mounts, 3 platform frames, rod, tool
+    assert len(robot.robot.joints) == 24 + 7 and robot.base_link == "ground"
     meshes = [v.geometry.mesh.filename for link in robot.robot.links for v in link.visuals
               if v.geometry.mesh is not None]
     assert len(meshes) == 3 * 2 + 7
@@ -154,3 +156,22 @@ def test_the_xacro_declares_the_designs_arguments_and_no_other():
     declared = set(re.findall(r'<xacro:arg\s+name="([^"]+)"', Path(URDF_XACRO).read_text()))
     declared -= {"mesh_dir"}  # where the meshes are: not a design parameter
     assert declared == set(Design.case("II").xacro_args())
+
+
+def test_the_root_ground_carries_the_tilt_and_is_dropped_for_the_base_frame():
+    """ground -> base_link is Rx(π) Ry(-tilt) (z_ground = -z_W, up); pmwm's own tree starts
+    at base_link; a ground that is not one link fixed to base_link is refused by name."""
+    design = Design.case("I", mount_tilt=0.3)
+    xml = description.urdf(design)
+    model = pin.buildModelFromXML(xml)
+    base = model.frames[model.getFrameId("base_link")].placement.rotation
+    world = model.frames[model.getFrameId("world")].placement.rotation
+    flip = np.diag([1.0, -1.0, -1.0])  # Rx(π)
+    assert np.abs(world - flip).max() < 1e-15  # z_W = -z_ground, whatever the tilt
+    assert np.abs(base - flip @ pin.rpy.rpyToMatrix(0, -0.3, 0)).max() < 1e-15
+    inner = description.rooted_at_base(xml)
+    assert description.rooted_at_base(inner) == inner
+    assert pin.buildModelFromXML(inner).frames[1].name == "base_link"
+    with pytest.raises(DescriptionError, match="ground"):
+        description.rooted_at_base(xml.replace('<child link="base_link"/>',
+                                               '<child link="world"/>', 1))

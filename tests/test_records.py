@@ -8,11 +8,13 @@ numbers to 1e-12 relative (an order of additions may change in a move, nothing m
 
 import json
 import math
-import re
 import shutil
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from pmwm_pin.cli import main
+from pmwm_pin.design.description import rooted_at_base
+from pmwm_pin.outputs.bundle import WHOLE_GROUP
 from pmwm_pin.task import Task
 from pmwm_pin.tasks import optimize as opt
 from pmwm_pin.tasks.study import StudyConfig, run_study
@@ -89,15 +91,27 @@ def test_the_search_records_keep_their_fields(tmp_path):
 
 
 #: 0.3.0's URDF and SRDF carried xacro's banner naming the folder the xacro ran from (since
-#: 0.4.0 it names the file alone), so their digests and design.json's own hash differ
-PLACE_BOUND = ("pmwm.urdf", "pmwm.srdf")
+#: 0.4.0 it names the file alone), so their digests and design.json's own hash differ; the
+#: MJCF's too, since MuJoCo's world is ``ground`` and its tubes capsules (issue 30)
+PLACE_BOUND = ("pmwm.urdf", "pmwm.srdf", "pmwm.xml")
 
 
-def _uncommented(text: str) -> list[str]:
-    return re.sub(r"<!--.*?-->", "", text, flags=re.DOTALL).split()
+def _tree(text: str):
+    """An XML text as nested (tag, attributes, children), comments and layout aside."""
+    def walk(el):
+        return [el.tag, dict(el.attrib), [walk(c) for c in el]]
+    return walk(ET.fromstring(text.encode()))
+
+
+def _states(text: str) -> dict:
+    return {s.get("name"): {j.get("name"): float(j.get("value")) for j in s.iter("joint")}
+            for s in ET.fromstring(text.encode()).iter("group_state")}
 
 
 def test_the_bundles_design_keeps_its_fields(tmp_path):
+    """The same description, with what issue 30 added: the root ``ground`` above base_link
+    (the rest of the URDF as it was), and in the SRDF the passive joints of each state and
+    a group of every joint (every old joint value kept)."""
     assert main(["export", "--case", "III", "--output", str(tmp_path / "b")]) == 0
     new = json.loads((tmp_path / "b" / "design.json").read_text())
     old = json.loads((BEFORE / "export_design.json").read_text())
@@ -106,7 +120,11 @@ def test_the_bundles_design_keeps_its_fields(tmp_path):
         for name in PLACE_BOUND:
             del meta["files"][name]
     assert kept(old, new) == []
-    for name in PLACE_BOUND:  # the same description, comments aside
-        made = (tmp_path / "b" / name).read_text()
-        assert _uncommented(made) == _uncommented((BEFORE / f"export_{name}").read_text())
-
+    made = (tmp_path / "b" / "pmwm.urdf").read_text()
+    assert _tree(rooted_at_base(made)) == _tree((BEFORE / "export_pmwm.urdf").read_text())
+    made = (tmp_path / "b" / "pmwm.srdf").read_text()
+    before = (BEFORE / "export_pmwm.srdf").read_text()
+    assert kept(_states(before), _states(made)) == []
+    old_rest, new_rest = (_tree(t)[2] for t in (before, made))
+    assert [e for e in old_rest if e[0] != "group_state"] == \
+        [e for e in new_rest if e[0] != "group_state" and e[1].get("name") != WHOLE_GROUP]

@@ -100,6 +100,45 @@ def loop_closures(urdf_xml: str) -> tuple[LoopClosure, ...]:
     return tuple(loops)
 
 
+#: The root link above {0} (z up, so that gravity at -9.81 m/s² along the root's z is right)
+#: and its fixed joint to ``base_link``; pmwm_pin's own model is rooted at {0} without them.
+GROUND_LINK, GROUND_JOINT = "ground", "ground_mount"
+
+
+def rooted_at_base(urdf_xml: str) -> str:
+    """``urdf_xml`` without the ``ground`` root and its joint: the tree rooted at {0}.
+
+    The description's root ``ground`` carries the mount tilt for tools that read gravity
+    along the root's z; pmwm_pin computes in the base frame {0} (``base_link``, Pinocchio's
+    universe) and takes gravity from the ``world`` frame. A URDF already rooted at
+    ``base_link`` is returned as it is.
+    """
+    try:
+        root = ET.fromstring(urdf_xml.encode())
+    except ET.ParseError as exc:
+        raise DescriptionError(f"URDF is not well-formed XML: {exc}") from exc
+    found = _ground_of(root)
+    if found is None:
+        return urdf_xml
+    for element in found:
+        root.remove(element)
+    return ET.tostring(root, encoding="unicode")
+
+
+def _ground_of(root: ET.Element) -> tuple[ET.Element, ET.Element] | None:
+    """The ``ground`` link and its joint to ``base_link``; None if the URDF has neither."""
+    links = root.findall(f"link[@name='{GROUND_LINK}']")
+    joints = root.findall(f"joint[@name='{GROUND_JOINT}']")
+    if not links + joints:
+        return None
+    ends = [j.find(f"parent[@link='{GROUND_LINK}']") for j in joints] + \
+        [j.find("child[@link='base_link']") for j in joints]
+    if len(links) != 1 or len(joints) != 1 or None in ends:
+        raise DescriptionError(f"the URDF's {GROUND_LINK!r} root is not one link fixed to "
+                               f"base_link by the joint {GROUND_JOINT!r}")
+    return links[0], joints[0]
+
+
 def reference_states(srdf_xml: str) -> dict[str, dict[str, float]]:
     """Named ``<group_state>`` entries of an SRDF: ``{state: {joint: value}}`` (SI)."""
     root = ET.fromstring(srdf_xml.encode())

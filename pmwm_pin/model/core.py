@@ -9,9 +9,10 @@ joint names of :data:`pmwm_pin.model.joints.JOINT_NAMES`. It imports no analysis
 analyses (position, jacobian, statics, dynamics, collision, workspace, ...) take it, and
 :class:`pmwm_pin.robot.Robot` adds their convenience methods on top.
 
-Frames and units: the root link ``base_link`` is the base frame {0} (Pinocchio's universe), in
-m and rad. The model's gravity is +9.81 m/s² along z_W, expressed in {0} through the ``world``
-frame of the description (R_W0 = Ry(-mount_tilt)).
+Frames and units: ``base_link`` is the base frame {0} and Pinocchio's universe (the
+description's root ``ground`` above it is dropped, :func:`pmwm_pin.design.description.
+rooted_at_base`), in m and rad. The model's gravity is +9.81 m/s² along z_W, expressed in {0}
+through the ``world`` frame of the description (R_W0 = Ry(-mount_tilt)).
 """
 
 from __future__ import annotations
@@ -78,8 +79,9 @@ class PmwmModel(RobotWrapper):
         else:
             urdf_xml = description.urdf(design) if urdf_xml is None else urdf_xml
             srdf_xml = description.srdf(design) if srdf_xml is None else srdf_xml
-            model = pin.buildModelFromXML(urdf_xml)
-            collision_model = collision.build_collision_model(model, urdf_xml, srdf_xml,
+            in_base = description.rooted_at_base(urdf_xml)
+            model = pin.buildModelFromXML(in_base)
+            collision_model = collision.build_collision_model(model, in_base, srdf_xml,
                                                               self.mesh_dir)
             loops = description.loop_closures(urdf_xml)
         world = model.frames[model.getFrameId("world")]
@@ -164,7 +166,7 @@ class PmwmModel(RobotWrapper):
         """Visual geometry (the description's meshes), built on first access."""
         if self.__dict__.get("_visual_model") is None:
             self._visual_model = pin.buildGeomFromUrdfString(
-                self.model, self.urdf, pin.GeometryType.VISUAL,
+                self.model, description.rooted_at_base(self.urdf), pin.GeometryType.VISUAL,
                 package_dirs=[self.mesh_dir])
         return self._visual_model
 

@@ -8,9 +8,13 @@ module adds what URDF cannot say:
 - the three loops as 6D ``weld`` equalities between sites at ``leg{i}_end`` and
   ``platform_p{i}``, stiff enough to hold the chain: ``solref`` = :data:`SOLREF`, ``solimp`` =
   :data:`SOLIMP` (a 1 s hold under gravity compensation drifts by about 0.1 µm);
-- gravity along z_W expressed in {0}: MuJoCo's world is the base frame {0} (its URDF reader
-  takes the link named ``world`` for its own world and drops it), so the mount tilt lives in
-  the gravity vector;
+- MuJoCo's world is the description's root ``ground`` (z up, the mount tilt in the fixed
+  placement of ``base_link`` under it), so that MuJoCo's own gravity, -9.81 m/s² along z,
+  is the PMWM's (+9.81 along z_W); positions in the base frame {0} are those relative to the
+  body ``base_link`` (:func:`in_base`). MuJoCo's URDF reader drops the leaf link ``world``;
+- the collision shapes Pinocchio has: the links the URDF marks with
+  ``<collision_checking><capsule>`` (actuator tubes, rods, central axis) collide as capsules
+  of the cylinder's radius and half-length, as in Pinocchio, the rest as cylinders;
 - a motor on each actuated joint (``<joint>_motor``, unit gear: ctrl is the leg force [N] or
   the wrist torque [N·m]);
 - contacts of the SRDF's disabled pairs excluded;
@@ -31,7 +35,22 @@ from pmwm_pin.model.joints import ACTUATED_NAMES, JOINT_NAMES
 
 SOLREF = (0.004, 1.0)  #: weld time constant [s] and damping ratio
 SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)  #: weld impedance: near-hard constraints
+GRAVITY = (0.0, 0.0, -9.81)  #: MuJoCo's gravity in its world, the ``ground`` frame (z up) [m/s²]
 LOOPS = tuple((f"leg{i}_end", f"platform_p{i}") for i in (1, 2, 3))
+
+
+def capsule_links(urdf_xml: str) -> list[str]:
+    """The links whose collision cylinders Pinocchio reads as capsules (URDF extension)."""
+    root = ET.fromstring(urdf_xml.encode())
+    return [e.attrib["name"] for e in root.iter("capsule")]
+
+
+def in_base(model, data, body: str) -> tuple[np.ndarray, np.ndarray]:
+    """Position [m] and rotation of MuJoCo body ``body`` in the base frame {0}."""
+    base = model.body("base_link").id
+    rot0 = data.xmat[base].reshape(3, 3)
+    i = model.body(body).id
+    return rot0.T @ (data.xpos[i] - data.xpos[base]), rot0.T @ data.xmat[i].reshape(3, 3)
 
 
 def _disabled_pairs(srdf_xml: str) -> list[tuple[str, str]]:
@@ -56,7 +75,10 @@ def build_spec(design: Design, urdf_path: str | os.PathLike, srdf_xml: str):
     working = working_placement(robot)  # the key q0: the working placement, if any
     if working is not None:
         robot.q0 = working
-    spec.option.gravity = robot.model.gravity.linear.copy()
+    spec.option.gravity = GRAVITY
+    for name in capsule_links(robot.urdf):
+        for geom in spec.body(name).geoms:
+            geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE
     for a, b in LOOPS:
         spec.body(a).add_site(name=f"{a}_site")
         spec.body(b).add_site(name=f"{b}_site")
@@ -104,7 +126,6 @@ def _fmt(values) -> str:
 
 def _full_precision(xml: str, model) -> str:
     root = ET.fromstring(xml)
-    root.find("option").set("gravity", _fmt(model.opt.gravity))
     for body in root.iter("body"):
         i = model.body(body.get("name")).id
         body.set("pos", _fmt(model.body_pos[i]))

@@ -65,6 +65,12 @@
        them; pmwm_pin's path timing (pmwm nc) uses them beside <limit velocity> -->
   <xacro:arg name="leg_accel_limit" default="5.0"/>
   <xacro:arg name="wrist_accel_limit" default="20.0"/>
+  <!-- motors [kg m^2, N m]: rotor inertias and peak torques; pmwm_pin's simulation and the
+       MJCF (joint armature, actuator force ranges) use them -->
+  <xacro:arg name="leg_rotor_inertia" default="0.00015"/>
+  <xacro:arg name="wrist_rotor_inertia" default="2e-05"/>
+  <xacro:arg name="leg_motor_torque" default="20.0"/>
+  <xacro:arg name="wrist_motor_torque" default="6.0"/>
   <!-- where the meshes are; by default the absolute path of meshes/ beside this file -->
   <xacro:arg name="mesh_dir" default="${xacro.abs_filename('meshes')}"/>
 

@@ -39,6 +39,7 @@ def _setting(default, unit: str, text: str, bounds: tuple[float, float] | None =
 
 
 _EVERY = ("study", "optimize", "nc")
+_MOTION = ("study", "optimize", "simulate")  #: the settings of the screw motion
 
 
 @dataclass(frozen=True)
@@ -50,16 +51,19 @@ class Task:
     text (``pmwm study --help`` lists them).
     """
 
-    radius: float = _setting(0.3, "m", "radius of the desired cylinder", (0.0, 2.0))
-    height: float = _setting(0.4, "m", "height of the desired cylinder", (0.0, 2.0))
+    radius: float = _setting(0.3, "m", "radius of the desired cylinder", (0.0, 2.0),
+                             commands=_MOTION)
+    height: float = _setting(0.4, "m", "height of the desired cylinder", (0.0, 2.0),
+                             commands=_MOTION)
     force: float = _setting(10_000.0, "N", "push of the tool on the work along its axis z6",
-                            (0.0, MAX_FORCE))
-    turns: float = _setting(2.0, "1", "turns of the screw motion's helix", (0.0, 100.0))
+                            (0.0, MAX_FORCE), commands=_MOTION)
+    turns: float = _setting(2.0, "1", "turns of the screw motion's helix", (0.0, 100.0),
+                            commands=_MOTION)
     samples: int = _setting(401, "1", "samples of the screw motion", (2, 100_000))
     dynamics_samples: int = _setting(201, "1", "samples of the screw motion's dynamics (at "
                                      "most samples)", (2, 100_000))
     feed: float = _setting(0.1, "m/s", "speed of O3 along the helix for the dynamics",
-                           (0.0, MAX_FEED))
+                           (0.0, MAX_FEED), commands=_MOTION)
     resolution: float = _setting(0.001, "m", "resolution of the desired fit's depth band",
                                  (1e-4, 0.05), closed=True)
     scan_step: float = _setting(0.01, "m", "step of the desired fit's first scan of depths",

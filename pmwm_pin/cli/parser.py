@@ -4,7 +4,19 @@ from __future__ import annotations
 
 import argparse
 
-from pmwm_pin.cli import dynamics, export, fk, ik, nc, optimize, study, urdf, view, workspace
+from pmwm_pin.cli import (
+    dynamics,
+    export,
+    fk,
+    ik,
+    nc,
+    optimize,
+    simulate,
+    study,
+    urdf,
+    view,
+    workspace,
+)
 from pmwm_pin.cli.flags import Parser, design_parent, json_parent, task_parent
 from pmwm_pin.design.parameters import CASES
 from pmwm_pin.task import DEFAULT_TASK
@@ -171,6 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
                    ".csv) instead of the screw motion; default: the screw motion")
     p.set_defaults(func=view.view)
 
+    _simulate_parser(sub, design)
+
     p = sub.add_parser("study", help="the design study of the paper (main job): report, "
                        "figures, URDFs, summary.json", parents=[task_parent("study")])
     p.add_argument("--cases", nargs="+", metavar="CASE", help=f"cases of Table I "
@@ -181,3 +195,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
     p.set_defaults(func=study.study)
     return parser
+
+
+def _simulate_parser(sub, design: argparse.ArgumentParser) -> None:
+    """``pmwm simulate``'s flags."""
+    from pmwm_pin.analysis.control import CONTROLLERS, Gains
+    from pmwm_pin.tasks.simulate.engines import ENGINES
+    from pmwm_pin.tasks.simulate.run import MAX_DURATION
+
+    gains = Gains()
+    p = sub.add_parser("simulate", help="the robot under control (PD or computed torque) in "
+                       "Pinocchio or MuJoCo: a hold, the screw motion or a trajectory",
+                       parents=[design, task_parent("simulate")])
+    p.add_argument("--reference", default="hold", metavar="{hold,screw,TABLE.csv}",
+                   help="hold (the working placement), screw (the screw motion at --feed, "
+                   "pushing --force) or a CSV of t,l1,l2,l3,theta4,theta5,theta6 (pmwm nc's "
+                   "trajectory.csv); default hold")
+    p.add_argument("--engine", choices=ENGINES, default="pinocchio",
+                   help="pinocchio (rigid loops, RK4) or mujoco (the exported MJCF); default "
+                   "pinocchio")
+    p.add_argument("--controller", choices=CONTROLLERS, default="pd",
+                   help="pd (with gravity compensation) or computed-torque; default pd")
+    p.add_argument("--duration", type=float, default=1.0, help="simulated time [s]; default "
+                   f"1, at most {MAX_DURATION:g}")
+    p.add_argument("--bandwidth", type=float, default=gains.bandwidth, help="closed-loop "
+                   f"bandwidth [Hz]; default {gains.bandwidth:g}")
+    p.add_argument("--damping", type=float, default=gains.damping, help="damping ratio [1]; "
+                   f"default {gains.damping:g}")
+    p.add_argument("--sample-rate", type=float, default=gains.sample_rate,
+                   help=f"controller sample rate [Hz]; default {gains.sample_rate:g}")
+    p.add_argument("--output", default="simulate", help="results folder; default simulate/")
+    p.add_argument("--no-figures", action="store_true", help="skip figures/ (default: drawn)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
+    p.set_defaults(func=simulate.simulate)

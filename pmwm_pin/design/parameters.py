@@ -110,6 +110,10 @@ class Design:
         wrist_efficiency: of the wrist gears (0.85).
         leg_accel_limit: largest leg acceleration [m/s²] (5, a ball-screw axis of this size).
         wrist_accel_limit: largest wrist-joint acceleration [rad/s²] (20).
+        leg_rotor_inertia, wrist_rotor_inertia: of each motor's rotor [kg·m²] (1.5e-4, a
+            2 kW servo; 2e-5, a 400 W one); reflected to the joint by the reduction squared.
+        leg_motor_torque, wrist_motor_torque: the peak torque of each motor [N·m] (20, 6):
+            with the reduction and efficiency, the largest effort a controller can command.
     """
 
     r_B: float = _parameter(0.5, "m", "radius of the base joint circle |O0 B_i|",
@@ -164,6 +168,14 @@ class Design:
     leg_accel_limit: float = _parameter(5.0, "m/s²", "largest leg acceleration", (0.0, 1000.0))
     wrist_accel_limit: float = _parameter(20.0, "rad/s²", "largest wrist-joint acceleration",
                                             (0.0, 10_000.0))
+    leg_rotor_inertia: float = _parameter(1.5e-4, "kg·m²", "rotor inertia of each leg motor",
+                                            (0.0, 1.0), closed=True)
+    wrist_rotor_inertia: float = _parameter(2e-5, "kg·m²", "rotor inertia of each wrist motor",
+                                              (0.0, 1.0), closed=True)
+    leg_motor_torque: float = _parameter(20.0, "N·m", "peak torque of each leg motor",
+                                           (0.0, 10_000.0))
+    wrist_motor_torque: float = _parameter(6.0, "N·m", "peak torque of each wrist motor",
+                                             (0.0, 10_000.0))
     name: str = field(default="custom", compare=False)
 
     # ----------------------------------------------------------------- construction

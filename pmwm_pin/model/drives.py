@@ -41,6 +41,26 @@ def motor_torques(design: Design, efforts: np.ndarray) -> np.ndarray:
     return np.asarray(efforts, float) / (reductions(design) * efficiencies(design))
 
 
+def reflected_inertias(design: Design) -> np.ndarray:
+    """(6,) each rotor's inertia seen at its joint, J r² [kg for a leg, kg·m² for a wrist].
+
+    The motor turns r times as fast as its joint, so its kinetic energy ½ J (r q̇)² is that
+    of an inertia J r² on the joint (the gears' own inertia is neglected).
+    """
+    rotor = np.array([design.leg_rotor_inertia] * 3 + [design.wrist_rotor_inertia] * 3)
+    return rotor * reductions(design) ** 2
+
+
+def effort_limits(design: Design) -> np.ndarray:
+    """(6,) the largest effort each drive gives its joint [N × 3, N·m × 3].
+
+    The motor's peak torque through its reduction, the losses taken off (a driving motor,
+    the inverse of :func:`motor_torques`).
+    """
+    peak = np.array([design.leg_motor_torque] * 3 + [design.wrist_motor_torque] * 3)
+    return peak * reductions(design) * efficiencies(design)
+
+
 def motor_speeds(design: Design, rates: np.ndarray) -> np.ndarray:
     """Motor speeds [rad/s] (..., 6) for actuated-joint rates (..., 6) [m/s, rad/s]."""
     return np.asarray(rates, float) * reductions(design)

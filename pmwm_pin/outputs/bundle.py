@@ -68,7 +68,7 @@ default of Pinocchio and MuJoCo, is the robot's with its mount tilt.
 | file | what it is |
 |---|---|
 | `{URDF_NAME}` | the robot; mesh paths relative to this folder; loops as `<loop_closure>` |
-| `{SRDF_NAME}` | disabled collision pairs, reference states `q0` and `home` (every joint, loops closed) |
+| `{SRDF_NAME}` | disabled collision pairs; states `q0`, `home` (every joint, loops closed) |
 | `meshes/` | visual meshes (STL) |
 | `{CLOSURES_NAME}` | the three loops (Extended-URDF form) and the actuated joints |
 | `{MJCF_NAME}` | MuJoCo model: loops as weld equalities, actuators, keyframe `q0` |

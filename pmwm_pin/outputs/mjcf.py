@@ -15,8 +15,20 @@ module adds what URDF cannot say:
 - the collision shapes Pinocchio has: the links the URDF marks with
   ``<collision_checking><capsule>`` (actuator tubes, rods, central axis) collide as capsules
   of the cylinder's radius and half-length, as in Pinocchio, the rest as cylinders;
-- a motor on each actuated joint (``<joint>_motor``, unit gear: ctrl is the leg force [N] or
-  the wrist torque [N·m]);
+- the drive trains: each actuated joint's ``armature`` is its rotor's reflected inertia
+  (:func:`pmwm_pin.model.drives.reflected_inertias`); a motor on each (``<joint>_motor``,
+  unit gear: ctrl is the leg force [N] or the wrist torque [N·m], force range the drive's
+  effort limit, actuator group 0) and a position servo on each (``<joint>_servo``, group
+  1: ctrl is the joint's target [m, rad], ``kp``/``kv`` the PD gains of
+  :class:`pmwm_pin.analysis.control.Controller` for the default
+  :class:`~pmwm_pin.analysis.control.Gains` at ``q0``, the same force range). The keyframe
+  ``q0`` sets the motors to 0 and the servos' targets to its joint values plus gravity over
+  kp (:func:`servo_targets`: a servo has no gravity compensation), so that
+  ``mj_resetDataKeyframe`` and ``mj_step`` hold the robot at ``q0`` with no Python. pmwm's
+  own simulation disables the servo group (:data:`SERVO_GROUP`) and drives the motors;
+- the time step :data:`TIMESTEP` (the welds' time constant over eight) and MuJoCo's RK4
+  integrator: under the 10 kN push switched on at once, its TCP follows the rigid Pinocchio
+  engine to 1.4 µm where the default Euler integrator parts by 25 µm;
 - contacts of the SRDF's disabled pairs excluded;
 - a keyframe ``q0`` at the closed working placement (or the SRDF's reference ``q0`` for a
   design that does not meet the desired workspace); the TCP is the body ``tool``.
@@ -31,11 +43,13 @@ from pathlib import Path
 import numpy as np
 
 from pmwm_pin.design.parameters import Design
-from pmwm_pin.model.joints import ACTUATED_NAMES, JOINT_NAMES
+from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES, JOINT_NAMES
 
 SOLREF = (0.004, 1.0)  #: weld time constant [s] and damping ratio
 SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)  #: weld impedance: near-hard constraints
 GRAVITY = (0.0, 0.0, -9.81)  #: MuJoCo's gravity in its world, the ``ground`` frame (z up) [m/s²]
+TIMESTEP = 5e-4  #: MuJoCo's time step [s]
+SERVO_GROUP = 1  #: the actuator group of the position servos (the motors are group 0)
 LOOPS = tuple((f"leg{i}_end", f"platform_p{i}") for i in (1, 2, 3))
 
 
@@ -85,14 +99,57 @@ def build_spec(design: Design, urdf_path: str | os.PathLike, srdf_xml: str):
         spec.add_equality(name=f"{a[:4]}_loop", type=mujoco.mjtEq.mjEQ_WELD,
                           objtype=mujoco.mjtObj.mjOBJ_SITE, name1=f"{a}_site",
                           name2=f"{b}_site", solref=list(SOLREF), solimp=list(SOLIMP))
-    for joint in ACTUATED_NAMES:
-        spec.add_actuator(name=f"{joint}_motor", target=joint,
-                          trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    spec.option.timestep = TIMESTEP
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    _add_drives(spec, robot)
     for a, b in _disabled_pairs(srdf_xml):
         spec.add_exclude(bodyname1=a, bodyname2=b)
     model = spec.compile()
-    spec.add_key(name="q0", qpos=qpos_from_q(model, robot, robot.q0).tolist())
+    spec.add_key(name="q0", qpos=qpos_from_q(model, robot, robot.q0).tolist(),
+                 ctrl=[0.0] * 6 + servo_targets(robot, robot.q0).tolist())
     return spec
+
+
+def servo_targets(robot, q: np.ndarray) -> np.ndarray:
+    """(6,) the servos' targets that hold the closed configuration ``q`` against gravity.
+
+    A position servo pushes ``kp (target - a)``: to hold at ``a`` it needs the target
+    ``a + g_a(q) / kp``, g_a the efforts that hold ``q`` (the servo's gains, :func:`_servo`).
+    """
+    from pmwm_pin.analysis.control import actuated_gravity
+
+    return robot.joints_from_q(q)[ACTUATED_COLUMNS] + actuated_gravity(robot, q) / _servo(robot).kp
+
+
+def _servo(robot):
+    """The PD controller whose gains the servos take: default gains, at ``q0``."""
+    from pmwm_pin.analysis.control import Controller, Gains
+    from pmwm_pin.analysis.references import Hold
+
+    return Controller(robot, "pd", Gains(), Hold(robot, robot.q0))
+
+
+def _add_drives(spec, robot) -> None:
+    """Armature, motors (group 0) and position servos (group 1) of the actuated joints."""
+    import mujoco
+
+    from pmwm_pin.model import drives
+
+    servo = _servo(robot)
+    limits = drives.effort_limits(robot.design)
+    for k, joint in enumerate(ACTUATED_NAMES):
+        spec.joint(joint).armature = float(drives.reflected_inertias(robot.design)[k])
+    for k, joint in enumerate(ACTUATED_NAMES):
+        spec.add_actuator(name=f"{joint}_motor", target=joint, group=0,
+                          trntype=mujoco.mjtTrn.mjTRN_JOINT, forcelimited=True,
+                          forcerange=[-limits[k], limits[k]])
+    lower, upper = robot.lower[ACTUATED_COLUMNS], robot.upper[ACTUATED_COLUMNS]
+    for k, joint in enumerate(ACTUATED_NAMES):
+        act = spec.add_actuator(name=f"{joint}_servo", target=joint, group=SERVO_GROUP,
+                                trntype=mujoco.mjtTrn.mjTRN_JOINT, forcelimited=True,
+                                forcerange=[-limits[k], limits[k]], ctrllimited=True,
+                                ctrlrange=[lower[k], upper[k]])
+        act.set_to_position(kp=float(servo.kp[k]), kv=float(servo.kd[k]))
 
 
 def qpos_from_q(model, robot, q: np.ndarray) -> np.ndarray:
@@ -102,6 +159,22 @@ def qpos_from_q(model, robot, q: np.ndarray) -> np.ndarray:
     for k, name in enumerate(JOINT_NAMES):
         qpos[model.jnt_qposadr[model.joint(name).id]] = joints[k]
     return qpos
+
+
+def qvel_from_v(model, robot, v: np.ndarray) -> np.ndarray:
+    """MuJoCo's qvel of a Pinocchio velocity ``v``, by joint name."""
+    qvel = np.zeros(model.nv)
+    for k, name in enumerate(JOINT_NAMES):
+        qvel[model.jnt_dofadr[model.joint(name).id]] = v[robot.v_index[k]]
+    return qvel
+
+
+def v_from_qvel(model, robot, qvel: np.ndarray) -> np.ndarray:
+    """The Pinocchio velocity of MuJoCo's ``qvel``, by joint name."""
+    v = np.zeros(robot.model.nv)
+    for k, name in enumerate(JOINT_NAMES):
+        v[robot.v_index[k]] = qvel[model.jnt_dofadr[model.joint(name).id]]
+    return v
 
 
 def q_from_qpos(model, robot, qpos: np.ndarray) -> np.ndarray:
@@ -142,6 +215,8 @@ def _full_precision(xml: str, model) -> str:
         joint.set("axis", _fmt(model.jnt_axis[k]))
         if joint.get("range") is not None:
             joint.set("range", _fmt(model.jnt_range[k]))
+        if joint.get("armature") is not None:
+            joint.set("armature", _fmt(model.dof_armature[model.jnt_dofadr[k]]))
     for geom in root.iter("geom"):
         k = model.geom(geom.get("name")).id
         geom.set("pos", _fmt(model.geom_pos[k]))
@@ -151,5 +226,6 @@ def _full_precision(xml: str, model) -> str:
             geom.set("size", _fmt(model.geom_size[k][:n]))
     for key in root.iter("key"):
         key.set("qpos", _fmt(model.key_qpos[model.key(key.get("name")).id]))
+        key.set("ctrl", _fmt(model.key_ctrl[model.key(key.get("name")).id]))
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="unicode") + "\n"

@@ -1,0 +1,230 @@
+"""What a controller tracks: a hold, the screw motion, or a table of timed actuated positions.
+
+A reference gives, at a time t [s], the actuated positions, rates and accelerations
+(:meth:`actuated`: m, rad; m/s, rad/s; m/s², rad/s²), the process wrench the tool applies to
+the work (:meth:`wrench`: [F; N] at the TCP O6 in base axes, N and N·m, zero on no feed), its
+start state, how long it lasts, and the TCP path it stands for (positions in {0}, m).
+
+- :class:`Hold`: a closed configuration held still, no process load.
+- :class:`Screw`: the screw motion (:class:`pmwm_pin.analysis.screw.HelixTrajectory`) at a
+  feed, the tool pushing ``force`` along its axis all along (it is one feed move).
+- :class:`Table`: rows ``t,l1,l2,l3,theta4,theta5,theta6`` (``pmwm nc``'s trajectory.csv;
+  its columns ``x,y,z,line`` are allowed and not used, an optional ``feed`` column of 0/1
+  says where the push acts), interpolated by cubic splines in time.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+
+import numpy as np
+
+from pmwm_pin.analysis.screw import HelixTrajectory
+from pmwm_pin.exceptions import InvalidInput
+from pmwm_pin.model.joints import ACTUATED_COLUMNS
+from pmwm_pin.task import DEFAULT_TASK, helix_length, working_rotation, working_wrench
+
+NO_WRENCH = np.zeros(6)
+
+
+class _Reference:
+    """What the three references share: the start state, the TCP path, cached samples."""
+
+    kind = ""
+    end = math.inf  #: the time [s] the reference lasts
+
+    def __init__(self, robot):
+        self.robot = robot
+        self._cache: dict[float, tuple] = {}
+
+    def actuated(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(a, ȧ, ä) at time ``t`` [s], each (6,)."""
+        if t not in self._cache:
+            a, v, acc = self.sampled(np.array([t]))
+            self._cache[t] = (a[0], v[0], acc[0])
+        return self._cache[t]
+
+    def prepare(self, times: np.ndarray) -> None:
+        """Evaluate the reference at ``times`` [s] at once (the samples a run asks for)."""
+        a, v, acc = self.sampled(np.asarray(times, float))
+        self._cache.update({float(t): (a[k], v[k], acc[k]) for k, t in enumerate(times)})
+
+    def start(self) -> tuple[np.ndarray, np.ndarray]:
+        """The closed (q, q̇) the run starts from: on the reference, at its rate."""
+        from pmwm_pin.analysis.control import state_of
+
+        a, v, _ = self.actuated(0.0)
+        return state_of(self.robot, a, v)
+
+    def wrench(self, t: float) -> np.ndarray:
+        """(6,) the process wrench on the work at ``t`` (zero: none)."""
+        return NO_WRENCH
+
+    def tcp(self, times: np.ndarray) -> np.ndarray:
+        """(N, 3) the reference's TCP positions in {0} [m] at ``times``."""
+        from pmwm_pin.model import kinematics as kin
+
+        a = self.sampled(np.asarray(times, float))[0]
+        return kin.forward_batch(self.robot.geometry, a).positions
+
+    def sampled(self, times: np.ndarray):  # pragma: no cover - each reference has its own
+        raise NotImplementedError
+
+
+class Hold(_Reference):
+    """The closed configuration ``q`` held still."""
+
+    kind = "hold"
+
+    def __init__(self, robot, q: np.ndarray):
+        super().__init__(robot)
+        self.a = robot.joints_from_q(robot.check_q(q))[ACTUATED_COLUMNS]
+
+    def sampled(self, times):
+        """(a, ȧ, ä) at ``times``, each (N, 6): the held positions, at rest."""
+        n = len(times)
+        return np.tile(self.a, (n, 1)), np.zeros((n, 6)), np.zeros((n, 6))
+
+
+class Screw(_Reference):
+    """The screw motion at centre depth ``depth`` [m], ``feed`` [m/s], pushing ``force`` [N]."""
+
+    kind = "screw"
+
+    def __init__(self, robot, depth: float, *, feed: float = DEFAULT_TASK.feed,
+                 force: float = DEFAULT_TASK.force, radius: float = DEFAULT_TASK.radius,
+                 height: float = DEFAULT_TASK.height, turns: float = DEFAULT_TASK.turns):
+        super().__init__(robot)
+        self.trajectory = HelixTrajectory(robot, depth, feed, radius=radius, height=height,
+                                          turns=turns)
+        self.end = helix_length(radius=radius, height=height, turns=turns) / feed
+        self._wrench = working_wrench(working_rotation(), force)
+
+    def sampled(self, times):
+        """(a, ȧ, ä) at ``times``, each (N, 6), of the timed helix."""
+        return self.trajectory.actuated(times)
+
+    def wrench(self, t):
+        """The push along the tool axis, on the whole helix."""
+        return self._wrench if t <= self.end else NO_WRENCH
+
+
+#: the columns of a table reference: those it needs, and those it allows
+TABLE_COLUMNS = ("t", "l1", "l2", "l3", "theta4", "theta5", "theta6")
+TABLE_OPTIONAL = ("x", "y", "z", "line", "feed")
+
+
+class Table(_Reference):
+    """Timed actuated positions from a CSV table (see the module doc), spline-interpolated.
+
+    Raises:
+        InvalidInput: a missing or unknown column, a value that is not a finite number, times
+            that do not start at 0 or do not increase, a position outside its joint's range
+            (naming row, column, value and range), fewer than 4 rows.
+    """
+
+    kind = "table"
+
+    def __init__(self, robot, text: str, *, source: str = "reference", force: float = 0.0):
+        super().__init__(robot)
+        from scipy.interpolate import CubicSpline
+
+        self.source = source
+        header, rows = _read_table(text, source)
+        times = rows[:, 0]
+        a = rows[:, 1:7]
+        _check_times(times, source)
+        _check_limits(robot, a, source)
+        self.end = float(times[-1])
+        self._splines = CubicSpline(times, np.unwrap(a, axis=0), axis=0)
+        self._feed = rows[:, header.index("feed")] if "feed" in header else None
+        self._times = times
+        self._wrench = working_wrench(working_rotation(), force)
+
+    def sampled(self, times):
+        """(a, ȧ, ä) at ``times``, each (N, 6), of the splines (held at the ends)."""
+        t = np.clip(times, 0.0, self.end)
+        return self._splines(t), self._splines(t, 1), self._splines(t, 2)
+
+    @property
+    def has_feed(self) -> bool:
+        """Whether the table says where the feed moves are (a ``feed`` column)."""
+        return self._feed is not None
+
+    def wrench(self, t):
+        """The push on the rows the ``feed`` column marks (the row the interval leads to)."""
+        if self._feed is None or t > self.end:
+            return NO_WRENCH
+        k = max(int(np.searchsorted(self._times, t, side="right")) - 1, 0)
+        return self._wrench if self._feed[min(k + 1, len(self._feed) - 1)] else NO_WRENCH
+
+
+def _read_table(text: str, source: str) -> tuple[list[str], np.ndarray]:
+    reader = csv.reader(io.StringIO(text))
+    header = [h.strip() for h in next(reader, [])]
+    missing = [c for c in TABLE_COLUMNS if c not in header]
+    unknown = [c for c in header if c not in TABLE_COLUMNS + TABLE_OPTIONAL]
+    if missing or unknown or len(set(header)) != len(header):
+        what = (f"lacks the columns {', '.join(missing)}" if missing else
+                f"has unknown columns {', '.join(unknown)}" if unknown else
+                "repeats a column")
+        raise InvalidInput(source, f"{what}; a reference table has the columns "
+                           f"{','.join(TABLE_COLUMNS)} (and may have "
+                           f"{','.join(TABLE_OPTIONAL)})")
+    order = [header.index(c) for c in TABLE_COLUMNS] + \
+        [header.index(c) for c in TABLE_OPTIONAL if c in header]
+    rows = []
+    for number, row in enumerate(reader, start=2):
+        if len(row) != len(header):
+            raise InvalidInput(source, f"line {number}: {len(row)} values, the header has "
+                               f"{len(header)}")
+        rows.append([_number(row[i], source, number, header[i]) for i in order])
+    if len(rows) < 4:
+        raise InvalidInput(source, f"{len(rows)} rows; a reference table needs at least 4")
+    kept = list(TABLE_COLUMNS) + [c for c in TABLE_OPTIONAL if c in header]
+    return kept, np.array(rows)
+
+
+def _number(text: str, source: str, line: int, column: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise InvalidInput(source, f"line {line}, column {column}: {text!r} is not a "
+                           "number") from None
+    if not math.isfinite(value):
+        raise InvalidInput(source, f"line {line}, column {column}: {text!r} is not finite")
+    return value
+
+
+def _check_times(times: np.ndarray, source: str) -> None:
+    if times[0] != 0.0:
+        raise InvalidInput(source, f"line 2, column t: starts at {times[0]:g} s, not 0")
+    steps = np.diff(times)
+    if (steps <= 0).any():
+        k = int(np.argmax(steps <= 0))
+        raise InvalidInput(source, f"line {k + 3}, column t: {times[k + 1]:g} s does not "
+                           f"follow {times[k]:g} s")
+
+
+def _check_limits(robot, a: np.ndarray, source: str) -> None:
+    lo, hi = robot.lower[ACTUATED_COLUMNS], robot.upper[ACTUATED_COLUMNS]
+    out = (a < lo - 1e-9) | (a > hi + 1e-9)
+    if out.any():
+        row, col = map(int, np.argwhere(out)[0])
+        name = TABLE_COLUMNS[col + 1]
+        raise InvalidInput(source, f"line {row + 2}, column {name}: {a[row, col]:.9g} is "
+                           f"outside the joint's range [{lo[col]:.9g}, {hi[col]:.9g}]")
+
+
+def read_table(robot, path: str | os.PathLike, *, force: float = 0.0) -> Table:
+    """A :class:`Table` reference from the CSV file ``path`` (read with the input bounds)."""
+    from pmwm_pin.support.files import read_input
+
+    try:
+        text = read_input(path, "reference table").decode("utf-8")
+    except UnicodeDecodeError:
+        raise InvalidInput("reference table", f"{path} is not UTF-8 text") from None
+    return Table(robot, text, source=str(path), force=force)

@@ -21,12 +21,12 @@ def simulate(args: argparse.Namespace) -> int:
     robot = load(config.design)
     res = sim.simulate(robot, config, progress=not args.quiet)  # bad input: one line
     folder = sim.write_results(res, args.output, figures=not args.no_figures)
-    summary = sim.results.summary(res)
-    print(f"{config.reference if res.reference.kind != 'table' else 'table'} with "
-          f"{config.controller} in {config.engine}: largest closed-loop real part "
-          f"{summary['max_closed_loop_real_part']:+.4g} 1/s; TCP error at most "
-          f"{summary['max_tcp_error_m'] * 1e6:.4g} µm, contour "
-          f"{summary['max_contour_error_m'] * 1e6:.4g} µm, drift {summary['max_tcp_drift_m'] * 1e6:.4g} µm; results in {folder}")
+    s = sim.results.summary(res)
+    um = {k: s[f"max_{k}_m"] * 1e6 for k in ("tcp_error", "contour_error", "tcp_drift")}
+    print(f"{s['reference']} with {config.controller} in {config.engine}: largest closed-loop "
+          f"real part {s['max_closed_loop_real_part']:+.4g} 1/s; TCP error at most "
+          f"{um['tcp_error']:.4g} µm, contour {um['contour_error']:.4g} µm, drift "
+          f"{um['tcp_drift']:.4g} µm; results in {folder}")
     if res.diverged_at is not None:
         print(f"unstable: the TCP left its reference at t = {res.diverged_at:g} s")
         return 1

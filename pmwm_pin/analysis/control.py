@@ -53,7 +53,7 @@ class Gains:
         object.__setattr__(self, "bandwidth", real("bandwidth", self.bandwidth, 0.0, 1e4,
                                                    lo_open=True))
         object.__setattr__(self, "damping", real("damping", self.damping, 0.0, 100.0))
-        object.__setattr__(self, "sample_rate", real("sample rate", self.sample_rate, 0.0,
+        object.__setattr__(self, "sample_rate", real("sample_rate", self.sample_rate, 0.0,
                                                      1e5, lo_open=True))
 
     @property

@@ -14,7 +14,7 @@ from pmwm_pin.analysis import dynamics
 from pmwm_pin.cli import main
 from pmwm_pin.design import description
 from pmwm_pin.exceptions import DescriptionError, OutputError
-from pmwm_pin.model import closure, collision, kinematics
+from pmwm_pin.model import closure, collision, drives, kinematics
 from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES, JOINT_NAMES
 from pmwm_pin.outputs import mjcf
 
@@ -184,7 +184,7 @@ def test_mujoco_has_the_same_bodies_masses_and_mass_matrix(mj):
     import mujoco
 
     model, data, robot = mj
-    assert model.njnt == 24 and model.nu == 6 and model.neq == 3
+    assert model.njnt == 24 and model.nu == 12 and model.neq == 3
     assert model.body_mass.sum() == pytest.approx(sum(i.mass for i in robot.model.inertias),
                                                   abs=1e-9)
     q = mjcf.q_from_qpos(model, robot, data.qpos)
@@ -193,6 +193,7 @@ def test_mujoco_has_the_same_bodies_masses_and_mass_matrix(mj):
     mujoco.mj_fullM(model, data, full)
     crba = pin.crba(robot.model, robot.data, robot.q0)
     crba = np.triu(crba) + np.triu(crba, 1).T
+    crba[robot.actuated_v, robot.actuated_v] += drives.reflected_inertias(robot.design)  # rotors
     dofs = [model.jnt_dofadr[model.joint(n).id] for n in JOINT_NAMES]
     assert np.abs(full[np.ix_(dofs, dofs)] - crba[np.ix_(robot.v_index, robot.v_index)]).max() \
         < 1e-9
@@ -235,19 +236,31 @@ def test_mujoco_collides_the_shapes_pinocchio_does(mj):
     assert np.array_equal(np.array(theirs), ours[pick])
 
 
-def test_mujoco_holds_still_under_the_projects_gravity_compensation(mj):
+def test_mujoco_holds_q0_with_its_own_servos_and_no_python(bundle):
+    """The keyframe and the servos alone (what a MuJoCo user runs): 10 s, the TCP still to
+    1 µm; the servos' gains are the PD law's at q0; the motors are off in the keyframe."""
     import mujoco
 
-    model, data, robot = mj
+    from pmwm_pin.analysis.control import Controller, Gains
+    from pmwm_pin.analysis.references import Hold
+
+    model = mujoco.MjModel.from_xml_path(str(bundle / "pmwm.xml"))
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("q0").id)
     mujoco.mj_forward(model, data)
-    rest = dynamics.Motion(robot.q0, np.zeros(robot.model.nv), np.zeros(robot.model.nv))
-    data.ctrl[:] = dynamics.inverse_dynamics(robot, rest).efforts
-    start = data.body("tool").xpos.copy()
-    for _ in range(int(round(1.0 / model.opt.timestep))):
+    robot = pmwm_pin.load_bundle(bundle)
+    law = Controller(robot, "pd", Gains(), Hold(robot, robot.q0))
+    servos = [model.actuator(f"{n}_servo").id for n in ACTUATED_NAMES]
+    assert np.allclose(model.actuator_gainprm[servos, 0], law.kp, rtol=1e-6)
+    assert np.allclose(-model.actuator_biasprm[servos, 2], law.kd, rtol=1e-6)
+    assert not data.ctrl[:6].any() and model.actuator_group[servos].tolist() == [1] * 6
+    start = mjcf.in_base(model, data, "tool")[0].copy()
+    worst = 0.0
+    for _ in range(int(round(10.0 / model.opt.timestep))):
         mujoco.mj_step(model, data)
-    assert np.linalg.norm(data.body("tool").xpos - start) < 1e-4  # 0.1 mm in 1 s
+        mujoco.mj_kinematics(model, data)
+        worst = max(worst, float(np.linalg.norm(mjcf.in_base(model, data, "tool")[0] - start)))
+    assert worst <= 1e-6, worst
 
 
 def test_mujoco_follows_the_screw_motion_under_the_projects_efforts(mj):
@@ -271,9 +284,11 @@ def test_mujoco_follows_the_screw_motion_under_the_projects_efforts(mj):
         data.qvel[model.jnt_dofadr[model.joint(name).id]] = start.v[robot.v_index[k]]
     mujoco.mj_forward(model, data)
     worst = 0.0
+    rotors = drives.reflected_inertias(robot.design)
+    model.opt.disableactuator = 1 << mjcf.SERVO_GROUP
     for k in range(len(t) - 1):
         motion = dynamics.complete_motion(robot, q[k], rates[k], accel[k])
-        data.ctrl[:] = dynamics.inverse_dynamics(robot, motion).efforts
+        data.ctrl[:6] = dynamics.inverse_dynamics(robot, motion).efforts + rotors * accel[k]
         mujoco.mj_step(model, data)
         got = robot.joints_from_q(mjcf.q_from_qpos(model, robot, data.qpos))
         worst = max(worst, float(np.abs(got[[JOINT_NAMES.index(n) for n in ACTUATED_NAMES[:3]]]

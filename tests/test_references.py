@@ -80,7 +80,7 @@ def _good_rows(robot):
     (lambda h, rows: ("t,l1,l2,l3,theta4,theta5", [r[:6] for r in rows]),
      "lacks the columns theta6"),
     (lambda h, rows: (h + ",speed", [r + [1.0] for r in rows]), "unknown columns speed"),
-    (lambda h, rows: (h + ",l1", [r + [1.0] for r in rows]), "repeats a column"),
+    (lambda h, rows: (h + ",l1", [r + [1.0] for r in rows]), "repeats the columns l1"),
     (lambda h, rows: (h, rows[:3]), "3 rows"),
     (lambda h, rows: (h, [[1.0] + r[1:] if i == 0 else r for i, r in enumerate(rows)]),
      "starts at 1 s"),

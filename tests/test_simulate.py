@@ -18,8 +18,6 @@ from pmwm_pin.tasks.simulate.engines import MujocoEngine, PinocchioEngine
 from pmwm_pin.tasks.simulate.results import simulation_csv, summary
 from pmwm_pin.tasks.simulate.run import path_distance
 
-pytest.importorskip("mujoco")
-
 
 @pytest.fixture(scope="module")
 def runs(robots):
@@ -33,14 +31,12 @@ def runs(robots):
                 reference="screw", engine=engine, controller=law, duration=1.0))
     return out
 
-
 @pytest.mark.parametrize("engine", ["pinocchio", "mujoco"])
 def test_a_ten_second_hold_drifts_at_most_a_micrometre(runs, engine):
     res = runs["hold", engine]
     assert res.stable and res.t[-1] == pytest.approx(10.0) and len(res.t) == 10_001
     assert res.drift.max() <= 1e-6, res.drift.max()
     assert res.spectrum.max_real_part < 0
-
 
 @pytest.mark.parametrize("law", ["pd", "computed-torque"])
 def test_the_engines_agree_on_the_screw_motion_within_ten_micrometres(runs, law):
@@ -51,7 +47,6 @@ def test_the_engines_agree_on_the_screw_motion_within_ten_micrometres(runs, law)
     assert gap.max() <= 10e-6, gap.max()
     assert 0 < ours.contour_error.max() <= ours.tcp_error.max() < 5e-3  # tracked, reported
     assert ours.efforts[:, :3].max() > 5e3  # the push reached the legs
-
 
 def test_the_tcp_in_mujoco_is_pinocchios_at_the_start(robots, tmp_path):
     """Both engines from one state: the same TCP, then the same first sample."""
@@ -67,7 +62,6 @@ def test_the_tcp_in_mujoco_is_pinocchios_at_the_start(robots, tmp_path):
     for engine in (ours, theirs):
         engine.advance(control.actuated_gravity(robot, q), refs.NO_WRENCH, 1e-3)
     assert np.abs(ours.tcp() - theirs.tcp()).max() < 1e-7
-
 
 def test_summary_and_table_hold_what_the_issue_names(runs, tmp_path):
     res = runs["screw", "pinocchio", "pd"]
@@ -88,7 +82,6 @@ def test_summary_and_table_hold_what_the_issue_names(runs, tmp_path):
     assert {p.name for p in (folder / "figures").iterdir()} == {"tracking.png", "efforts.png"}
     assert simulation_csv(res) == (folder / "simulation.csv").read_text()
 
-
 @settings(max_examples=40, deadline=None)
 @given(st.floats(-1.0, 1.0), st.floats(1e-4, 1e-2), st.floats(0.0, 2 * np.pi))
 def test_the_contour_error_is_the_distance_to_the_path(s, offset, angle):
@@ -101,10 +94,8 @@ def test_the_contour_error_is_the_distance_to_the_path(s, offset, angle):
     assert np.abs(got - offset).max() < 1e-12
     assert (np.linalg.norm(points - path[100:300], axis=1) >= got - 1e-15).all()
 
-
 def test_a_hold_is_a_point_path():
     assert path_distance(np.array([[0.0, 0, 1]]), np.array([[0.0, 0, 0]])).tolist() == [1.0]
-
 
 # ---------------------------------------------------------------------------- the command
 def test_the_command_writes_its_folder_and_says_it_held(tmp_path, capsys, monkeypatch):
@@ -118,7 +109,6 @@ def test_the_command_writes_its_folder_and_says_it_held(tmp_path, capsys, monkey
                  "--no-figures"]) == 0  # its own folder: replaced
     assert not Path("s/figures").exists()
 
-
 def _nc_like_table(robot, path: Path, *, shift: float = 0.0) -> Path:
     ref = refs.Screw(robot, working_depth(robot), feed=0.1)
     times = np.arange(0.0, 0.3 + 1e-9, 0.01)
@@ -130,7 +120,6 @@ def _nc_like_table(robot, path: Path, *, shift: float = 0.0) -> Path:
         ",".join(f"{v:.12g}" for v in r) for r in rows) + "\n")
     return path
 
-
 def test_a_trajectory_table_is_tracked(robots, tmp_path, capsys, monkeypatch):
     """pmwm nc's columns, the TCP path of the screw: followed without a push."""
     monkeypatch.chdir(tmp_path)
@@ -141,7 +130,6 @@ def test_a_trajectory_table_is_tracked(robots, tmp_path, capsys, monkeypatch):
     assert data["reference"] == "traj.csv" and data["stable"]
     assert data["process_wrench"] == "none (the table has no feed column)"
     assert data["max_tcp_error_m"] < 1e-3
-
 
 @pytest.mark.parametrize(("argv", "needle"), [
     (["--duration", "0"], "--duration: must be positive"),
@@ -172,7 +160,6 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(robots, tmp_path, caps
     assert re.search(needle, err[-1]), err
     assert sorted(p.name for p in tmp_path.iterdir()) == before
 
-
 def test_settings_are_checked_on_creation():
     with pytest.raises(InvalidInput, match="engine"):
         SimulationConfig(engine="ode")
@@ -182,7 +169,6 @@ def test_settings_are_checked_on_creation():
         SimulationConfig(duration=float("inf"))
     with pytest.raises(InvalidInput, match="reference"):
         SimulationConfig(reference="")
-
 
 def test_a_run_that_leaves_its_reference_is_written_unstable_and_exits_1(
         robots, tmp_path, capsys, monkeypatch):
@@ -198,7 +184,6 @@ def test_a_run_that_leaves_its_reference_is_written_unstable_and_exits_1(
     assert data["stable"] is False and data["diverged_at_s"] > 0
     assert data["max_closed_loop_real_part"] > 0
     assert "unstable: the TCP left its reference" in capsys.readouterr().out
-
 
 def test_a_run_starts_on_its_reference_and_records_it(runs):
     res = runs["screw", "mujoco", "pd"]

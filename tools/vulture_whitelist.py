@@ -33,5 +33,7 @@ _.fusestatic  # noqa  (MuJoCo's compiler options, set on its spec in mjcf.py)
 _.discardvisual  # noqa
 _.inertiafromgeom  # noqa
 _.balanceinertia  # noqa
+_.integrator  # noqa  (MuJoCo's option, set on its spec in mjcf.py)
+_.disableactuator  # noqa  (MuJoCo's option: the simulation's engine turns the servos off)
 _.constraint_datas  # noqa  (PmwmModel: Pinocchio's constraint datas, for users)
 _.df_path  # noqa  (example-robot-data's loader reads it, registry.py)

@@ -165,17 +165,9 @@ class Table(_Reference):
 def _read_table(text: str, source: str) -> tuple[list[str], np.ndarray]:
     reader = csv.reader(io.StringIO(text))
     header = [h.strip() for h in next(reader, [])]
-    missing = [c for c in TABLE_COLUMNS if c not in header]
-    unknown = [c for c in header if c not in TABLE_COLUMNS + TABLE_OPTIONAL]
-    if missing or unknown or len(set(header)) != len(header):
-        what = (f"lacks the columns {', '.join(missing)}" if missing else
-                f"has unknown columns {', '.join(unknown)}" if unknown else
-                "repeats a column")
-        raise InvalidInput(source, f"{what}; a reference table has the columns "
-                           f"{','.join(TABLE_COLUMNS)} (and may have "
-                           f"{','.join(TABLE_OPTIONAL)})")
-    order = [header.index(c) for c in TABLE_COLUMNS] + \
-        [header.index(c) for c in TABLE_OPTIONAL if c in header]
+    _check_header(header, source)
+    kept = list(TABLE_COLUMNS) + [c for c in TABLE_OPTIONAL if c in header]
+    order = [header.index(c) for c in kept]
     rows = []
     for number, row in enumerate(reader, start=2):
         if len(row) != len(header):
@@ -184,8 +176,19 @@ def _read_table(text: str, source: str) -> tuple[list[str], np.ndarray]:
         rows.append([_number(row[i], source, number, header[i]) for i in order])
     if len(rows) < 4:
         raise InvalidInput(source, f"{len(rows)} rows; a reference table needs at least 4")
-    kept = list(TABLE_COLUMNS) + [c for c in TABLE_OPTIONAL if c in header]
     return kept, np.array(rows)
+
+
+def _check_header(header: list[str], source: str) -> None:
+    missing = [c for c in TABLE_COLUMNS if c not in header]
+    unknown = [c for c in header if c not in TABLE_COLUMNS + TABLE_OPTIONAL]
+    repeated = sorted({c for c in header if header.count(c) > 1})
+    for what, names in (("lacks the columns", missing), ("has unknown columns", unknown),
+                        ("repeats the columns", repeated)):
+        if names:
+            raise InvalidInput(source, f"{what} {', '.join(names)}; a reference table has "
+                               f"the columns {','.join(TABLE_COLUMNS)} (and may have "
+                               f"{','.join(TABLE_OPTIONAL)})")
 
 
 def _number(text: str, source: str, line: int, column: str) -> float:

@@ -201,31 +201,36 @@ def _full_precision(xml: str, model) -> str:
     root = ET.fromstring(xml)
     for body in root.iter("body"):
         i = model.body(body.get("name")).id
-        body.set("pos", _fmt(model.body_pos[i]))
-        body.set("quat", _fmt(model.body_quat[i]))
+        _set(body, {"pos": model.body_pos[i], "quat": model.body_quat[i]})
         inertial = body.find("inertial")
         if inertial is not None:
-            inertial.set("pos", _fmt(model.body_ipos[i]))
-            inertial.set("quat", _fmt(model.body_iquat[i]))
-            inertial.set("mass", _fmt(model.body_mass[i]))
-            inertial.set("diaginertia", _fmt(model.body_inertia[i]))
+            _set(inertial, {"pos": model.body_ipos[i], "quat": model.body_iquat[i],
+                            "mass": model.body_mass[i], "diaginertia": model.body_inertia[i]})
     for joint in root.iter("joint"):
         k = model.joint(joint.get("name")).id
-        joint.set("pos", _fmt(model.jnt_pos[k]))
-        joint.set("axis", _fmt(model.jnt_axis[k]))
-        if joint.get("range") is not None:
-            joint.set("range", _fmt(model.jnt_range[k]))
-        if joint.get("armature") is not None:
-            joint.set("armature", _fmt(model.dof_armature[model.jnt_dofadr[k]]))
+        _set(joint, {"pos": model.jnt_pos[k], "axis": model.jnt_axis[k],
+                     "range": model.jnt_range[k],
+                     "armature": model.dof_armature[model.jnt_dofadr[k]]}, present=True)
     for geom in root.iter("geom"):
         k = model.geom(geom.get("name")).id
-        geom.set("pos", _fmt(model.geom_pos[k]))
-        geom.set("quat", _fmt(model.geom_quat[k]))
-        n = len(geom.get("size", "").split())
-        if n:
-            geom.set("size", _fmt(model.geom_size[k][:n]))
+        _set(geom, {"pos": model.geom_pos[k], "quat": model.geom_quat[k],
+                    "size": model.geom_size[k]}, present=True)
+    for act in root.iter("general"):
+        k = model.actuator(act.get("name")).id
+        _set(act, {"gainprm": model.actuator_gainprm[k], "biasprm": model.actuator_biasprm[k],
+                   "forcerange": model.actuator_forcerange[k],
+                   "ctrlrange": model.actuator_ctrlrange[k]}, present=True)
     for key in root.iter("key"):
-        key.set("qpos", _fmt(model.key_qpos[model.key(key.get("name")).id]))
-        key.set("ctrl", _fmt(model.key_ctrl[model.key(key.get("name")).id]))
+        k = model.key(key.get("name")).id
+        _set(key, {"qpos": model.key_qpos[k], "ctrl": model.key_ctrl[k]})
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _set(element, values: dict, *, present: bool = False) -> None:
+    """Each attribute of ``values`` at full precision; with ``present``, only the attributes
+    MuJoCo wrote, with as many numbers as it wrote (the rest are its defaults)."""
+    for attr, value in values.items():
+        n = len(element.get(attr, "").split()) if present else np.size(value)
+        if n:
+            element.set(attr, _fmt(np.ravel(value)[:n]))

@@ -33,7 +33,6 @@ from pmwm_pin.validation import real
 
 DIVERGED = 0.01  #: a TCP this far from the reference [m] ends a run as unstable
 MAX_DURATION = 3600.0  #: the longest run [s]
-REFERENCES = ("hold", "screw")  #: the built-in references (else: a table's path)
 LINEARISED = 5  #: the times along a moving reference the loop is linearised at
 
 

@@ -41,6 +41,7 @@ M = _tool("malformed")
 
 def test_each_surface_has_at_least_30_malformed_cases():
     for cases in (M.BUNDLE_DAMAGES, M.NC_PROGRAMS, M.CSV_FILES, M.TOOL_TABLES, M.STUDY_CONFIGS,
+                  M.REFERENCE_TABLES,
                   M.results_damages('{"search": "s"}', OK_RECORD, FAILED_RECORD), SIGNAL_CASES):
         assert len(cases) >= 30
         assert len({c[:3] if c in SIGNAL_CASES else c[0] for c in cases}) == len(cases)
@@ -124,6 +125,16 @@ def test_a_tool_table_is_used_or_refused_in_one_line(rs274, in_tmp, name, conten
     assert M.check_command(["nc", str(program), "--tool-table", str(table), "--output",
                             str(out), "--quiet", "--no-collision"], in_tmp, out,
                            owner="nc") is None
+
+
+@pytest.mark.parametrize(("name", "content"), M.REFERENCE_TABLES,
+                         ids=[n for n, _ in M.REFERENCE_TABLES])
+def test_a_reference_table_is_tracked_or_refused_in_one_line(in_tmp, name, content):
+    table = M.write_input(in_tmp / "reference.csv", content)
+    out = in_tmp / "sim"
+    assert M.check_command(["simulate", "--reference", str(table), "--duration", "0.02",
+                            "--output", str(out), "--quiet", "--no-figures"], in_tmp, out,
+                           owner="simulate") is None
 
 
 def _trajectory(folder: Path) -> np.ndarray:
@@ -381,10 +392,12 @@ def _commands(tmp: Path) -> dict[str, list[str]]:
             "study": ["study", "--cases", "II", "--output", "s", "--quiet"],
             "nc": ["nc", "endless.ngc", "--output", "n", "--quiet"],
             "optimize": ["optimize", "--evaluations", "40", "--no-study", "--output", "o",
-                         "--quiet"]}
+                         "--quiet"],
+            "simulate": ["simulate", "--reference", "screw", "--engine", "mujoco",
+                         "--duration", "5", "--output", "m", "--quiet"]}
 
 
-SIGNAL_CASES = [(cmd, sig, at) for cmd in ("urdf", "study", "nc", "optimize")
+SIGNAL_CASES = [(cmd, sig, at) for cmd in ("urdf", "study", "nc", "optimize", "simulate")
                 for sig in ("INT", "TERM") for at in (0.25, 0.6, 1.5, 3.0)]
 
 
@@ -443,7 +456,8 @@ def test_a_killed_parent_leaves_no_worker(rs274, tmp_path, command):
     assert _session_processes(proc.pid, tmp_path) == []
 
 
-@pytest.mark.parametrize("surface", ["bundle", "nc", "csv", "tools", "results", "config"])
+@pytest.mark.parametrize("surface", ["bundle", "nc", "csv", "tools", "results", "config",
+                                     "reference"])
 def test_a_short_fuzz_of_each_surface_finds_nothing(rs274, surface, capsys):
     fuzz = _tool("fuzz")
     seed = 3 if os.environ.get("CI") else int(time.time()) % 1000

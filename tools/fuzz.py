@@ -13,7 +13,8 @@ The other surfaces mutate the malformed cases of ``tools/malformed.py`` at rando
 other cases spliced in, bytes changed, lines dropped or repeated) and hold each result to
 the rule written there: ``bundle`` (a bundle damaged, then loaded), ``nc`` (programs),
 ``csv`` (CAM points), ``tools`` (tool tables), ``results`` (a search resumed from a
-damaged results file), ``config`` (study configurations), ``signals`` (Ctrl-C or SIGTERM
+damaged results file), ``config`` (study configurations), ``reference`` (the tables of
+``pmwm simulate --reference``), ``signals`` (Ctrl-C or SIGTERM
 at a random moment of a long command: exit 130/143, one line, no process or temporary
 folder left); ``all`` takes them in turn.
 
@@ -47,7 +48,7 @@ NUMBERS = ["0", "-0", "1", "-1", "0.5", "1.3", "2.5", "1e-9", "1e308", "-1e308",
 ALWAYS_BAD = ["nan", "inf", "-inf", "abc", "1+2j"]
 PATHS = ["out.file", "mine", "mine.txt", "pipe", "/nonexistent/x", ".", "..", "/dev/null",
          "/dev/full", "link", "x.png", "x.pdf", "x.jpg", "cfg.toml", "cfg.yaml"]
-SLOW = {"workspace", "dynamics", "optimize", "study", "view", "export", "nc"}
+SLOW = {"workspace", "dynamics", "optimize", "study", "view", "export", "nc", "simulate"}
 
 
 def _commands():
@@ -165,6 +166,24 @@ class _Files:
         return f"{name} mutated: {data[:120]!r}", reason
 
 
+class _References:
+    """A reference table mutated from the known cases, through ``pmwm simulate``."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+
+    def case(self, rng: random.Random) -> tuple[str, str | None]:
+        name, content = rng.choice(mf.REFERENCE_TABLES)
+        data = mf.mutate_text(content, rng, mf.REFERENCE_TABLES)
+        path = mf.write_input(self.folder / "reference.csv", data)
+        out = self.folder / "sim"
+        mf.remove_quietly(out)
+        reason = mf.check_command(["simulate", "--reference", str(path), "--duration", "0.02",
+                                   "--output", str(out), "--quiet", "--no-figures"],
+                                  self.folder, out, owner="simulate")
+        return f"reference {name} mutated: {data[:120]!r}", reason
+
+
 class _Tools:
     """A tool table mutated from the known cases, for a program that asks for T1 and G43."""
 
@@ -247,7 +266,9 @@ class _Signals:
         self.commands = [["study", "--cases", "II", "--output", "s", "--quiet"],
                          ["nc", "endless.ngc", "--output", "n", "--quiet"],
                          ["optimize", "--evaluations", "40", "--no-study", "--output", "o",
-                          "--quiet"], ["export", "--output", "b"]]
+                          "--quiet"], ["export", "--output", "b"],
+                         ["simulate", "--reference", "screw", "--engine", "mujoco",
+                          "--duration", "5", "--output", "m", "--quiet"]]
 
     def case(self, rng: random.Random) -> tuple[str, str | None]:
         import signal
@@ -284,7 +305,7 @@ class _Signals:
 
 SURFACES = {"cli": _Cli, "bundle": _Bundle, "nc": lambda f: _Files(f, mf.NC_PROGRAMS, ".ngc"),
             "csv": lambda f: _Files(f, mf.CSV_FILES, ".csv"), "tools": _Tools, "results": _Results,
-            "config": _Config, "signals": _Signals}
+            "config": _Config, "reference": _References, "signals": _Signals}
 
 
 def run(seconds: float, seed: int, surface: str = "cli") -> int:

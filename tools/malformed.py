@@ -1,14 +1,14 @@
 """Malformed inputs for the surfaces a user brings files to, and the rule each must keep.
 
-Six surfaces, at least 30 cases each: damaged bundles (:func:`load_bundle`), NC programs,
+Seven surfaces, at least 30 cases each: damaged bundles (:func:`load_bundle`), NC programs,
 CAM CSVs and tool tables (``pmwm nc``), results files (``pmwm optimize`` resuming), study
-configurations (``pmwm study --config``). ``tests/test_edges.py`` runs every case;
+configurations (``pmwm study --config``), reference tables (``pmwm simulate --reference``). ``tests/test_edges.py`` runs every case;
 ``tools/fuzz.py --surface NAME`` mutates them at random for as long as it is given.
 
 The rule: the library raises :class:`pmwm_pin.PmwmError` subclasses only (a bundle:
-``DescriptionError``); the command line exits 0, 1 (nc: the robot cannot run it) or 2 with
-one line ``pmwm: error: ...`` on stderr, writes nothing on 2 (its output folder is not
-created and the working folder is unchanged), and leaves nothing in the temporary folder.
+``DescriptionError``); the command line exits 0, 1 (nc: the robot cannot run it; simulate:
+the loop diverged) or 2 with one line ``pmwm: error: ...`` on stderr, writes nothing on 2
+(its output folder is not created and the working folder is unchanged), and leaves nothing in the temporary folder.
 """
 
 from __future__ import annotations
@@ -338,6 +338,63 @@ TOOL_TABLES: list[tuple[str, str | bytes]] = [
     ("only spaces", "   \n\t\n"),
 ]
 TOOL_PROGRAM = "G21 F600\nT1 M6 G43\nG1 X1\nM2\n"
+
+
+def _reference(rows, header="t,l1,l2,l3,theta4,theta5,theta6") -> str:
+    return header + "\n" + "".join(",".join(map(str, r)) + "\n" for r in rows)
+
+
+_STILL = [(0.01 * k, 1.3, 1.3, 1.3, 0, 0.5, 0) for k in range(5)]  # case II, mid-stroke
+
+#: Reference tables for ``pmwm simulate --reference FILE`` (case II, 0.02 s).
+REFERENCE_TABLES: list[tuple[str, str | bytes]] = [
+    ("empty", ""),
+    ("header only", "t,l1,l2,l3,theta4,theta5,theta6\n"),
+    ("a good table", _reference(_STILL)),
+    ("pmwm nc's columns", _reference([(*r, 0, 0, 0, 1) for r in _STILL],
+                                     "t,l1,l2,l3,theta4,theta5,theta6,x,y,z,line")),
+    ("a feed column", _reference([(*r, 1) for r in _STILL], "t,l1,l2,l3,theta4,theta5,theta6,"
+                                 "feed")),
+    ("a column missing", _reference([r[:6] for r in _STILL], "t,l1,l2,l3,theta4,theta5")),
+    ("an unknown column", _reference([(*r, 3) for r in _STILL],
+                                     "t,l1,l2,l3,theta4,theta5,theta6,speed")),
+    ("a column twice", _reference([(*r, 1.3) for r in _STILL],
+                                  "t,l1,l2,l3,theta4,theta5,theta6,l1")),
+    ("columns in another order", _reference([(r[0], *r[1:][::-1]) for r in _STILL],
+                                            "t,theta6,theta5,theta4,l3,l2,l1")),
+    ("three rows", _reference(_STILL[:3])),
+    ("too short for the run", _reference([(0.001 * k, *r[1:]) for k, r in enumerate(_STILL)])),
+    ("not starting at 0", _reference([(r[0] + 1, *r[1:]) for r in _STILL])),
+    ("time going back", _reference([_STILL[0], _STILL[2], _STILL[1], *_STILL[3:]])),
+    ("a repeated time", _reference([_STILL[0], _STILL[1], _STILL[1], *_STILL[2:]])),
+    ("a negative time", _reference([(-0.01, *_STILL[0][1:]), *_STILL])),
+    ("a leg beyond its stroke", _reference([*_STILL[:2], (0.02, 5.0, 1.3, 1.3, 0, 0.5, 0),
+                                            *_STILL[3:]])),
+    ("a leg below its stroke", _reference([*_STILL[:2], (0.02, 0.1, 1.3, 1.3, 0, 0.5, 0),
+                                           *_STILL[3:]])),
+    ("a wrist beyond its range", _reference([*_STILL[:2], (0.02, 1.3, 1.3, 1.3, 0, 2.0, 0),
+                                             *_STILL[3:]])),
+    ("legs that do not assemble", _reference([(0.01 * k, 0.9, 1.7, 1.7, 0, 0.5, 0)
+                                              for k in range(5)])),
+    ("nan", _reference([*_STILL[:2], (0.02, "nan", 1.3, 1.3, 0, 0.5, 0), *_STILL[3:]])),
+    ("inf", _reference([*_STILL[:2], (0.02, 1.3, "inf", 1.3, 0, 0.5, 0), *_STILL[3:]])),
+    ("not a number", _reference([*_STILL[:2], (0.02, 1.3, 1.3, "abc", 0, 0.5, 0),
+                                 *_STILL[3:]])),
+    ("a cell missing", _reference([*_STILL[:2], (0.02, 1.3, 1.3, "", 0, 0.5, 0), *_STILL[3:]])),
+    ("a row short", _reference(_STILL) + "0.05,1.3,1.3\n"),
+    ("a row long", _reference(_STILL) + "0.05,1.3,1.3,1.3,0,0.5,0,9\n"),
+    ("a huge time", _reference([*_STILL[:4], (1e308, *_STILL[4][1:])])),
+    ("semicolons", _reference(_STILL).replace(",", ";")),
+    ("upper-case header", _reference(_STILL).replace("theta", "THETA")),
+    ("a byte-order mark", "\ufeff" + _reference(_STILL)),
+    ("spaces in the header", _reference(_STILL).replace(",", ", ", 3)),
+    ("Latin-1 bytes", _reference(_STILL).encode() + b"0.05,1.3,1.3,1.3,0,0.5,\xe4\n"),
+    ("binary", b"\x00\x01\x02\xff"),
+    ("a jump in one row", _reference([*_STILL[:2], (0.02, 1.35, 1.3, 1.3, 0, 0.5, 0),
+                                      *_STILL[3:]])),
+    ("a wrist turn past pi", _reference([(0.01 * k, 1.3, 1.3, 1.3, 3.1 + 0.02 * k, 0.5, 0)
+                                         for k in range(5)])),
+]
 
 
 def run_cli(argv: list[str]) -> tuple[int | None, str, str]:

@@ -10,7 +10,8 @@ start state, how long it lasts, and the TCP path it stands for (positions in {0}
   feed, the tool pushing ``force`` along its axis all along (it is one feed move).
 - :class:`Table`: rows ``t,l1,l2,l3,theta4,theta5,theta6`` (``pmwm nc``'s trajectory.csv;
   its columns ``x,y,z,line`` are allowed and not used, an optional ``feed`` column of 0/1
-  says where the push acts), interpolated by cubic splines in time.
+  says where the push acts, along the tool axis z6 of the table's own configuration),
+  interpolated by cubic splines in time.
 """
 
 from __future__ import annotations
@@ -139,10 +140,13 @@ class Table(_Reference):
         _check_times(times, source)
         _check_limits(robot, a, source)
         self.end = float(times[-1])
-        self._splines = CubicSpline(times, np.unwrap(a, axis=0), axis=0)
+        try:
+            with np.errstate(all="raise"):
+                self._splines = CubicSpline(times, np.unwrap(a, axis=0), axis=0)
+        except (FloatingPointError, ValueError) as exc:
+            raise InvalidInput(source, f"its rows cannot be interpolated ({exc})") from None
         self._feed = rows[:, header.index("feed")] if "feed" in header else None
-        self._times = times
-        self._wrench = working_wrench(working_rotation(), force)
+        self._times, self._force = times, force
 
     def sampled(self, times):
         """(a, ȧ, ä) at ``times``, each (N, 6), of the splines (held at the ends)."""
@@ -155,11 +159,17 @@ class Table(_Reference):
         return self._feed is not None
 
     def wrench(self, t):
-        """The push on the rows the ``feed`` column marks (the row the interval leads to)."""
+        """The push along the tool's axis at ``t``, where the ``feed`` column marks a feed
+        move (the row the interval leads to)."""
         if self._feed is None or t > self.end:
             return NO_WRENCH
         k = max(int(np.searchsorted(self._times, t, side="right")) - 1, 0)
-        return self._wrench if self._feed[min(k + 1, len(self._feed) - 1)] else NO_WRENCH
+        if not self._feed[min(k + 1, len(self._feed) - 1)]:
+            return NO_WRENCH
+        from pmwm_pin.model import kinematics as kin
+
+        rotation = kin.forward_batch(self.robot.geometry, self.actuated(t)[0][None]).rotations[0]
+        return working_wrench(rotation, self._force)
 
 
 def _read_table(text: str, source: str) -> tuple[list[str], np.ndarray]:
@@ -202,14 +212,21 @@ def _number(text: str, source: str, line: int, column: str) -> float:
     return value
 
 
+#: the longest table [s] and the shortest step between its rows [s]
+MAX_TABLE_TIME, MIN_TABLE_STEP = 1e5, 1e-9
+
+
 def _check_times(times: np.ndarray, source: str) -> None:
+    if times[-1] > MAX_TABLE_TIME:
+        raise InvalidInput(source, f"line {len(times) + 1}, column t: {times[-1]:g} s is "
+                           f"beyond {MAX_TABLE_TIME:g} s")
     if times[0] != 0.0:
         raise InvalidInput(source, f"line 2, column t: starts at {times[0]:g} s, not 0")
     steps = np.diff(times)
-    if (steps <= 0).any():
-        k = int(np.argmax(steps <= 0))
-        raise InvalidInput(source, f"line {k + 3}, column t: {times[k + 1]:g} s does not "
-                           f"follow {times[k]:g} s")
+    if (steps < MIN_TABLE_STEP).any():
+        k = int(np.argmax(steps < MIN_TABLE_STEP))
+        raise InvalidInput(source, f"line {k + 3}, column t: {times[k + 1]:.12g} s does not "
+                           f"follow {times[k]:.12g} s by {MIN_TABLE_STEP:g} s at least")
 
 
 def _check_limits(robot, a: np.ndarray, source: str) -> None:

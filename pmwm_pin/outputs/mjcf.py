@@ -228,8 +228,11 @@ def _full_precision(xml: str, model) -> str:
 
 
 def _set(element, values: dict, *, present: bool = False) -> None:
-    """Each attribute of ``values`` at full precision; with ``present``, only the attributes
-    MuJoCo wrote, with as many numbers as it wrote (the rest are its defaults)."""
+    """Each attribute of ``values`` at full precision.
+
+    With ``present``, only the attributes MuJoCo wrote, with as many numbers as it wrote
+    (the rest are its defaults).
+    """
     for attr, value in values.items():
         n = len(element.get(attr, "").split()) if present else np.size(value)
         if n:

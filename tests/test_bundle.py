@@ -331,3 +331,24 @@ def test_two_checkouts_in_other_folders_export_the_same_bytes(tmp_path):
     assert files[0] == files[1] and "design.json" in files[0]
     for name in files[0]:
         assert (bundles[0] / name).read_bytes() == (bundles[1] / name).read_bytes(), name
+
+
+def test_the_readmes_mujoco_lines_hold_the_robot(bundle, monkeypatch, capsys):
+    """The README's Python block, run as it stands in the bundle: the TCP where q0 has it."""
+    import re
+
+    import mujoco
+
+    text = (bundle / "README.md").read_text()
+    code = re.search(r"```python\n(.*?)```", text, re.DOTALL).group(1)
+    monkeypatch.chdir(bundle)
+    scope: dict = {}
+    exec(compile(code, "README.md", "exec"), scope)  # noqa: S102 - the bundle's own lines
+    model = scope["model"]
+    start = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, start, model.key("q0").id)
+    mujoco.mj_kinematics(model, start)
+    mujoco.mj_kinematics(model, scope["data"])
+    assert np.linalg.norm(scope["data"].body("tool").xpos - start.body("tool").xpos) <= 1e-6
+    assert scope["data"].time == pytest.approx(10.0)
+    assert "[" in capsys.readouterr().out

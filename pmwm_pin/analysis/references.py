@@ -159,8 +159,10 @@ class Table(_Reference):
         return self._feed is not None
 
     def wrench(self, t):
-        """The push along the tool's axis at ``t``, where the ``feed`` column marks a feed
-        move (the row the interval leads to)."""
+        """The push along the tool's axis at ``t``, where the ``feed`` column marks a feed.
+
+        A row marked 1 is reached by a feed move: the interval before it is cut.
+        """
         if self._feed is None or t > self.end:
             return NO_WRENCH
         k = max(int(np.searchsorted(self._times, t, side="right")) - 1, 0)

@@ -55,6 +55,19 @@ def closures_yaml(urdf_xml: str) -> str:
             f"name_mot: [{', '.join(ACTUATED_NAMES)}]\n")
 
 
+#: What the bundle's README shows a MuJoCo user (``tests/test_bundle.py`` runs it): hold the
+#: robot at ``q0`` for 10 s with the servos alone.
+MUJOCO_LINES = f"""import mujoco
+
+model = mujoco.MjModel.from_xml_path("{MJCF_NAME}")
+data = mujoco.MjData(model)
+mujoco.mj_resetDataKeyframe(model, data, model.key("q0").id)
+for _ in range(int(10 / model.opt.timestep)):  # 10 s: the servos hold q0
+    mujoco.mj_step(model, data)
+print(data.body("tool").xpos)  # the TCP, in MuJoCo's world (the root ``ground``, z up)
+"""
+
+
 def _readme(design: Design) -> str:
     return f"""# PMWM description bundle, design {design.name}
 
@@ -71,7 +84,7 @@ default of Pinocchio and MuJoCo, is the robot's with its mount tilt.
 | `{SRDF_NAME}` | disabled collision pairs; states `q0`, `home` (every joint, loops closed) |
 | `meshes/` | visual meshes (STL) |
 | `{CLOSURES_NAME}` | the three loops (Extended-URDF form) and the actuated joints |
-| `{MJCF_NAME}` | MuJoCo model: loops as weld equalities, actuators, keyframe `q0` |
+| `{MJCF_NAME}` | MuJoCo model: loops as welds, rotor armature, motors and servos, keyframe `q0` |
 | `{DESIGN_NAME}` | the design's parameters, the hash of every file above, its own hash |
 
 Loading it:
@@ -80,8 +93,16 @@ Loading it:
   `package_dirs=["<this folder>"]`.
 - yourdfpy: `yourdfpy.URDF.load("{URDF_NAME}")`.
 - urdfdom: `check_urdf {URDF_NAME}`.
-- MuJoCo: `mujoco.MjModel.from_xml_path("{MJCF_NAME}")`.
 - pmwm_pin: `pmwm_pin.load_bundle("<this folder>")`.
+- MuJoCo: the keyframe `q0` and the position servos (actuators `<joint>_servo`, group 1,
+  `ctrl[6:12]` = joint targets [m, rad]) hold the robot still with no other code; the
+  motors (`<joint>_motor`, group 0, `ctrl[0:6]` = leg forces [N] and wrist torques [N·m])
+  are off in the keyframe. To drive the motors alone, turn group 1 off:
+  `model.opt.disableactuator = 2`. A servo has no gravity compensation: the keyframe's
+  targets are the joint values plus the holding effort over the servo's kp.
+
+```python
+{MUJOCO_LINES}```
 """
 
 

@@ -7,7 +7,7 @@ module adds what URDF cannot say:
   the geometry), visual meshes dropped;
 - the three loops as 6D ``weld`` equalities between sites at ``leg{i}_end`` and
   ``platform_p{i}``, stiff enough to hold the chain: ``solref`` = :data:`SOLREF`, ``solimp`` =
-  :data:`SOLIMP` (a 1 s hold under gravity compensation drifts by about 0.1 µm);
+  :data:`SOLIMP` (docs/simulation.md gives what they hold);
 - MuJoCo's world is the description's root ``ground`` (z up, the mount tilt in the fixed
   placement of ``base_link`` under it), so that MuJoCo's own gravity, -9.81 m/s² along z,
   is the PMWM's (+9.81 along z_W); positions in the base frame {0} are those relative to the

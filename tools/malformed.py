@@ -2,13 +2,15 @@
 
 Seven surfaces, at least 30 cases each: damaged bundles (:func:`load_bundle`), NC programs,
 CAM CSVs and tool tables (``pmwm nc``), results files (``pmwm optimize`` resuming), study
-configurations (``pmwm study --config``), reference tables (``pmwm simulate --reference``). ``tests/test_edges.py`` runs every case;
-``tools/fuzz.py --surface NAME`` mutates them at random for as long as it is given.
+configurations (``pmwm study --config``), reference tables (``pmwm simulate
+--reference``). ``tests/test_edges.py`` runs every case; ``tools/fuzz.py --surface NAME``
+mutates them at random for as long as it is given.
 
 The rule: the library raises :class:`pmwm_pin.PmwmError` subclasses only (a bundle:
 ``DescriptionError``); the command line exits 0, 1 (nc: the robot cannot run it; simulate:
 the loop diverged) or 2 with one line ``pmwm: error: ...`` on stderr, writes nothing on 2
-(its output folder is not created and the working folder is unchanged), and leaves nothing in the temporary folder.
+(its output folder is not created and the working folder is unchanged), and leaves nothing
+in the temporary folder.
 """
 
 from __future__ import annotations

@@ -118,7 +118,11 @@ def test_cli_runs_a_program_and_writes_its_results(tmp_path, rs274, capsys, monk
                 "programmed_time_s", "min_sigma", "collisions"):
         assert key in s
     header = (tmp_path / "out" / "trajectory.csv").read_text().splitlines()[0]
-    assert header.startswith("t,l1,l2,l3,theta4,theta5,theta6,x,y,z")
+    assert header == "t,l1,l2,l3,theta4,theta5,theta6,x,y,z,line,feed"
+    rows = np.loadtxt(tmp_path / "out" / "trajectory.csv", delimiter=",", skiprows=1)
+    lines, feed = rows[:, 10].astype(int), rows[:, 11]
+    assert set(feed[lines == 2][1:]) == {0.0}  # the G0 of line 2 (its first row: t 0)
+    assert set(feed[lines >= 3]) == {1.0}  # the G1 and the G2: cuts
     html = (tmp_path / "out" / "report.html").read_text()
     assert "data:image/png" not in html and "--figures" in html  # drawn on request only
     assert not (tmp_path / "out" / "figures").exists()

@@ -72,9 +72,12 @@ def test_the_machining_records_keep_their_fields(tmp_path, rs274, monkeypatch):
     assert kept(json.loads((BEFORE / "nc_summary.json").read_text()), new) == []
     old_rows = (BEFORE / "nc_trajectory.csv").read_text().splitlines()
     new_rows = Path("nc/trajectory.csv").read_text().splitlines()
-    assert new_rows[0] == old_rows[0] and len(new_rows) == len(old_rows)
+    width = len(old_rows[0].split(","))  # columns may be added after the old ones (feed)
+    assert new_rows[0].split(",")[:width] == old_rows[0].split(",")
+    assert len(new_rows) == len(old_rows)
     table = [[float(v) for v in row.split(",")] for row in old_rows[1:]]
-    assert kept(table, [[float(v) for v in row.split(",")] for row in new_rows[1:]]) == []
+    assert kept(table, [[float(v) for v in row.split(",")[:width]]
+                        for row in new_rows[1:]]) == []
 
 
 def test_the_search_records_keep_their_fields(tmp_path):

@@ -191,3 +191,23 @@ def test_a_run_starts_on_its_reference_and_records_it(runs):
     assert np.array_equal(res.a_ref, res.reference.sampled(res.t)[0])
     assert np.abs(res.a[0] - res.a_ref[0]).max() < 1e-9 and res.tcp_error[0] < 1e-9
     assert np.abs(res.a[-1] - res.a[0]).max() > 0.01  # it moved along the helix
+
+
+def test_pmwm_ncs_trajectory_is_simulated_with_the_push_on_its_feed_moves(
+        rs274, tmp_path, capsys, monkeypatch):
+    """An NC program through ``pmwm nc``, its trajectory.csv through ``pmwm simulate``: the
+    rapid carries no push, the cuts do (the leg forces say it)."""
+    monkeypatch.chdir(tmp_path)
+    Path("p.ngc").write_text("G21 G90\nG0 X0 Y0 Z2\nG1 Z-1 F600\nG1 X5\nM2\n")
+    assert main(["nc", "p.ngc", "--output", "nc", "--quiet"]) == 0
+    rows = np.loadtxt("nc/trajectory.csv", delimiter=",", skiprows=1)
+    end = rows[-1, 0]
+    assert main(["simulate", "--reference", "nc/trajectory.csv", "--duration", f"{end:.6f}",
+                 "--output", "s", "--quiet", "--no-figures"]) == 0
+    data = json.loads(Path("s/summary.json").read_text())
+    assert data["stable"] and "on the feed rows" in data["process_wrench"]
+    sim = np.loadtxt("s/simulation.csv", delimiter=",", skiprows=1)
+    rapid_end = rows[rows[:, 10] == 2, 0].max()  # the G0 of line 2 ends here
+    during_rapid = sim[sim[:, 0] < rapid_end - 0.01]
+    during_cut = sim[sim[:, 0] > rapid_end + 0.05]
+    assert np.abs(during_cut[:, -6:-3]).max() > np.abs(during_rapid[:, -6:-3]).max() + 3e3

@@ -47,6 +47,8 @@ class TimeLaw:
         knot: (N,) the knot of each point of the path.
         accel_limit: (6,) the actuators' acceleration limits [m/s², rad/s²].
         cap: (K-1,) the TCP speed each interval may not exceed (F, or the rapid speed) [m/s].
+        feed: (K-1,) whether each interval is a feed move (the process wrench acts), not a
+            rapid.
     """
 
     s: np.ndarray
@@ -61,6 +63,7 @@ class TimeLaw:
     knot: np.ndarray
     accel_limit: np.ndarray
     cap: np.ndarray
+    feed: np.ndarray
 
     @property
     def duration(self) -> float:
@@ -113,7 +116,10 @@ class TimeLaw:
         return m * sd[:, None], m * u[:, None] + d2 * self.x[:, None]
 
     def rows(self) -> np.ndarray:
-        """trajectory.csv's samples of the law: (R, 11) t, a (6), TCP (3), line.
+        """trajectory.csv's samples of the law: (R, 12) t, a (6), TCP (3), line, feed.
+
+        ``feed`` is 1 on a row reached by a feed move (the interval before it cuts), 0 on
+        one reached by a rapid or leaving a dwell; the first row takes its interval's.
 
         Every knot (twice at a dwell: arriving and leaving), and between knots rows at most
         ``ROW_GAP · sqrt(2·ROW_ERROR / r)`` apart (1 ms at least), r·A_j the largest
@@ -137,12 +143,14 @@ class TimeLaw:
         t_extra = leave[owner] + frac * dt[owner]
         times = np.concatenate([self.arrive, leave[self.hold > 0], t_extra])
         lines = np.concatenate([self.line, self.line[self.hold > 0], self.line[owner + 1]])
+        feeds = np.concatenate([self.feed[:1], self.feed, np.zeros(int((self.hold > 0).sum())),
+                                self.feed[owner]]).astype(float)
         order = np.argsort(times, kind="stable")
-        times, lines = times[order], lines[order]
+        times, lines, feeds = times[order], lines[order], feeds[order]
         _, _, _, a, _, _, xyz = self.state(times)
         at_knot = order < len(self.s)  # the knots themselves: their exact values
         a[at_knot], xyz[at_knot] = self.a[order[at_knot]], self.xyz[order[at_knot]]
-        return np.column_stack([times, a, xyz, lines])
+        return np.column_stack([times, a, xyz, lines, feeds])
 
 
 def point_rates(law: TimeLaw | None, points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -46,14 +46,17 @@ def write_results(res: NcResult, folder: str | os.PathLike, *, figures: bool = F
 
 
 def _trajectory_csv(res: NcResult) -> str:
-    """trajectory.csv: the time law's rows (:meth:`TimeLaw.rows`), or the one point at t 0."""
+    """trajectory.csv: the time law's rows (:meth:`TimeLaw.rows`), or the one point at t 0.
+
+    ``feed`` is 1 where a feed move reaches the row: ``pmwm simulate --reference`` pushes there.
+    """
     if res.law is not None:
         rows = res.law.rows()
     else:
         rows = np.column_stack([res.times, res.joints[:, ACTUATED_COLUMNS], res.positions,
-                                res.path.line])
-    header = "t,l1,l2,l3,theta4,theta5,theta6,x,y,z,line\n"
-    fmt = ",".join(["%.12g"] * 10) + ",%d"
+                                res.path.line, ~res.path.rapid])
+    header = "t,l1,l2,l3,theta4,theta5,theta6,x,y,z,line,feed\n"
+    fmt = ",".join(["%.12g"] * 10) + ",%d,%d"
     return header + "\n".join([fmt % tuple(r) for r in rows.tolist()]) + "\n"
 
 

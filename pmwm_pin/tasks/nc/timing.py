@@ -163,7 +163,7 @@ class _Knots:
 
     Per knot (K,): s, a (K, 6), xyz (K, 3), line, rest (a stop), hold. Per interval (K-1,):
     m0, m1 (Hermite slopes), c (the effort headroom's |c| bound, (K-1, 6)), mass (the
-    inertia used, (K-1, 6, 6)), cap (the F or rapid speed).
+    inertia used, (K-1, 6, 6)), cap (the F or rapid speed), feed (a feed move, not a rapid).
     """
 
     s: np.ndarray
@@ -177,6 +177,7 @@ class _Knots:
     c: np.ndarray
     mass: np.ndarray
     cap: np.ndarray
+    feed: np.ndarray
 
     def split(self, where: np.ndarray, at: np.ndarray) -> np.ndarray:
         """Split intervals ``where`` at arc lengths ``at`` on the Hermite curve itself.
@@ -201,7 +202,7 @@ class _Knots:
         m1[where] = slope  # the left part ends at the split, with the curve's slope
         self.m1 = np.insert(m1, pos, self.m1[where], axis=0)
         self.m0 = np.insert(self.m0, pos, slope, axis=0)
-        for name in ("c", "mass", "cap"):  # the parent's bounds hold on both parts
+        for name in ("c", "mass", "cap", "feed"):  # the parent's bounds hold on both parts
             v = getattr(self, name)
             setattr(self, name, np.insert(v, pos, v[where], axis=0))
         return old
@@ -304,7 +305,7 @@ def time_path(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray)
                                 res.rotations[keep])
     cap = np.where(path.rapid, rapid_speed, path.speed)[keep][1:]
     k = _Knots(s, a, res.positions[keep], path.line[keep], rest, hold, m0, m1,
-               np.maximum(c_abs[:-1], c_abs[1:]), mass[1:], cap)
+               np.maximum(c_abs[:-1], c_abs[1:]), mass[1:], cap, ~path.rapid[keep][1:])
     if not (k.c < effort).all():
         return False
     # a section of one interval between two stops gets a midpoint: it needs room to ramp
@@ -326,7 +327,7 @@ def time_path(robot, res: NcResult, rapid_speed: float, wrench_tool: np.ndarray)
     dt = 2 * h / (sd[:-1] + sd[1:])
     arrive = np.concatenate([[0.0], np.cumsum(dt + k.hold[:-1])])
     res.law = TimeLaw(k.s, k.a, k.xyz, k.line, k.m0, k.m1, x, k.hold, arrive, knot_of_point,
-                      acc / LIMIT_SHARE, k.cap)
+                      acc / LIMIT_SHARE, k.cap, k.feed)
     res.cycle_time = res.law.duration
     res.times = arrive[knot_of_point]
     at_cap = np.minimum(sd[:-1], sd[1:]) >= 0.99 * k.cap

@@ -145,6 +145,18 @@ class _Bundle:
         return f"bundle: {'; '.join(what)}", mf.check_bundle(copy)
 
 
+def _mutated(folder: Path, rng: random.Random, pool: list, file_name: str, owner: str,
+             argv) -> tuple[str, bytes, str | None]:
+    """A case of ``pool`` mutated into ``folder/file_name`` and run as ``argv(path, out)``
+    (``out`` the command's output folder, removed first): (case name, bytes, reason)."""
+    name, content = rng.choice(pool)
+    data = mf.mutate_text(content, rng, pool)
+    path = mf.write_input(folder / file_name, data)
+    out = folder / owner
+    mf.remove_quietly(out)
+    return name, data, mf.check_command(argv(str(path), str(out)), folder, out, owner=owner)
+
+
 class _Files:
     """A program or CAM file, mutated from the known cases, through ``pmwm nc``."""
 
@@ -156,13 +168,9 @@ class _Files:
             find_rs274()  # InterpreterMissing says how to install it
 
     def case(self, rng: random.Random) -> tuple[str, str | None]:
-        name, content = rng.choice(self.pool)
-        data = mf.mutate_text(content, rng, self.pool)
-        path = mf.write_input(self.folder / f"part{self.suffix}", data)
-        out = self.folder / "nc"
-        mf.remove_quietly(out)
-        reason = mf.check_command(["nc", str(path), "--output", str(out), "--quiet",
-                                   "--no-collision"], self.folder, out, owner="nc")
+        name, data, reason = _mutated(
+            self.folder, rng, self.pool, f"part{self.suffix}", "nc",
+            lambda path, out: ["nc", path, "--output", out, "--quiet", "--no-collision"])
         return f"{name} mutated: {data[:120]!r}", reason
 
 
@@ -173,14 +181,10 @@ class _References:
         self.folder = folder
 
     def case(self, rng: random.Random) -> tuple[str, str | None]:
-        name, content = rng.choice(mf.REFERENCE_TABLES)
-        data = mf.mutate_text(content, rng, mf.REFERENCE_TABLES)
-        path = mf.write_input(self.folder / "reference.csv", data)
-        out = self.folder / "sim"
-        mf.remove_quietly(out)
-        reason = mf.check_command(["simulate", "--reference", str(path), "--duration", "0.02",
-                                   "--output", str(out), "--quiet", "--no-figures"],
-                                  self.folder, out, owner="simulate")
+        name, data, reason = _mutated(
+            self.folder, rng, mf.REFERENCE_TABLES, "reference.csv", "simulate",
+            lambda path, out: ["simulate", "--reference", path, "--duration", "0.02",
+                               "--output", out, "--quiet", "--no-figures"])
         return f"reference {name} mutated: {data[:120]!r}", reason
 
 
@@ -195,14 +199,10 @@ class _Tools:
         self.program = mf.write_input(folder / "tools.ngc", mf.TOOL_PROGRAM)
 
     def case(self, rng: random.Random) -> tuple[str, str | None]:
-        name, content = rng.choice(mf.TOOL_TABLES)
-        data = mf.mutate_text(content, rng, mf.TOOL_TABLES)
-        table = mf.write_input(self.folder / "tools.tbl", data)
-        out = self.folder / "nc"
-        mf.remove_quietly(out)
-        reason = mf.check_command(["nc", str(self.program), "--tool-table", str(table),
-                                   "--output", str(out), "--quiet", "--no-collision"],
-                                  self.folder, out, owner="nc")
+        name, data, reason = _mutated(
+            self.folder, rng, mf.TOOL_TABLES, "tools.tbl", "nc",
+            lambda path, out: ["nc", str(self.program), "--tool-table", path, "--output",
+                               out, "--quiet", "--no-collision"])
         return f"tool table {name} mutated: {data[:120]!r}", reason
 
 

@@ -29,7 +29,7 @@ def test_gravity_compensation_is_the_gradient_of_the_potential(robots, case):
     h = 1e-6
     grad = [(_potential(robot, a + h * e) - _potential(robot, a - h * e)) / (2 * h)
             for e in np.eye(6)]
-    g = control.actuated_gravity(robot, q)
+    g = dyn.actuated_gravity(robot, q)
     assert np.abs(g - grad).max() < 1e-6 * np.abs(g).max()
     assert np.abs(g - dyn.actuated_inertia(robot, q)[1]).max() < 1e-9 * np.abs(g).max()
 
@@ -62,7 +62,7 @@ def test_pd_gains_are_the_joint_inertias_at_the_bandwidth(robots):
     assert np.allclose(ctrl.kp, m * w * w, rtol=1e-12)
     assert np.allclose(ctrl.kd, 2 * 0.8 * m * w, rtol=1e-12)
     at_rest = ctrl.commanded(0.0, robot.q0, np.zeros(robot.model.nv))
-    assert np.abs(at_rest - control.actuated_gravity(robot, robot.q0)).max() < 1e-9
+    assert np.abs(at_rest - dyn.actuated_gravity(robot, robot.q0)).max() < 1e-9
 
 
 def _analytic_one_sample_map(robot, q, ctrl):
@@ -71,8 +71,8 @@ def _analytic_one_sample_map(robot, q, ctrl):
     a = robot.joints_from_q(q)[ACTUATED_COLUMNS]
     h = 1e-6
     grav = np.column_stack([
-        (control.actuated_gravity(robot, control.state_of(robot, a + h * e, np.zeros(6))[0])
-         - control.actuated_gravity(robot, control.state_of(robot, a - h * e,
+        (dyn.actuated_gravity(robot, control.state_of(robot, a + h * e, np.zeros(6))[0])
+         - dyn.actuated_gravity(robot, control.state_of(robot, a - h * e,
                                                              np.zeros(6))[0])) / (2 * h)
         for e in np.eye(6)])
     minv = np.linalg.inv(m)

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pmwm_pin.analysis import control
+from pmwm_pin.analysis import dynamics
 from pmwm_pin.analysis import references as refs
 from pmwm_pin.analysis.workspace import working_depth
 from pmwm_pin.cli import main
@@ -60,7 +60,7 @@ def test_the_tcp_in_mujoco_is_pinocchios_at_the_start(robots, tmp_path):
                                                                path=bundle / "pmwm.xml")
     assert np.abs(ours.tcp() - theirs.tcp()).max() < 1e-12
     for engine in (ours, theirs):
-        engine.advance(control.actuated_gravity(robot, q), refs.NO_WRENCH, 1e-3)
+        engine.advance(dynamics.actuated_gravity(robot, q), refs.NO_WRENCH, 1e-3)
     assert np.abs(ours.tcp() - theirs.tcp()).max() < 1e-7
 
 def test_summary_and_table_hold_what_the_issue_names(runs, tmp_path):

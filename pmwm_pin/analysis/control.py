@@ -29,7 +29,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from pmwm_pin.analysis import dynamics as dyn
 from pmwm_pin.exceptions import InvalidInput
@@ -67,18 +66,6 @@ def joint_inertias(robot, q: np.ndarray) -> np.ndarray:
     return np.diag(dyn.actuated_inertia(robot, q)[0]) + drives.reflected_inertias(robot.design)
 
 
-def actuated_gravity(robot, q: np.ndarray) -> np.ndarray:
-    """(6,) the efforts that hold the closed chain at rest at ``q`` against gravity [N, N·m]."""
-    from pmwm_pin.model import closure
-
-    model, data = robot.model, robot.data
-    jc = closure.constraint_jacobian(model, data, robot.closures, q)
-    s = np.zeros((model.nv, 6))
-    s[robot.actuated_v] = np.eye(6)
-    s[robot.passive_v] = -np.linalg.solve(jc[:, robot.passive_v], jc[:, robot.actuated_v])
-    return s.T @ pin.computeGeneralizedGravity(model, data, q)
-
-
 class Controller:
     """A controller ``kind`` of :data:`CONTROLLERS` tracking ``reference``.
 
@@ -106,7 +93,7 @@ class Controller:
         v_a = v[self.robot.actuated_v]
         error, rate_error = wrap(a_d - a), v_d - v_a
         if self.kind == "pd":
-            return actuated_gravity(self.robot, q) + self.kp * error + self.kd * rate_error
+            return dyn.actuated_gravity(self.robot, q) + self.kp * error + self.kd * rate_error
         u = acc_d + self.kd * rate_error + self.kp * error
         motion = dyn.complete_motion(self.robot, q, v_a, u)
         return dyn.inverse_dynamics(self.robot, motion).efforts + self.reflected * u

@@ -111,21 +111,36 @@ def complete_motion(robot, q: np.ndarray, v_a: np.ndarray, a_a: np.ndarray) -> M
     return Motion(np.asarray(q, float).copy(), v, a)
 
 
-def actuated_inertia(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The closed chain's inertia and gravity seen by the actuators at ``q``.
+def actuated_map(robot, q: np.ndarray) -> np.ndarray:
+    """S (nv, 6): the whole tree's rates from the actuated ones at ``q``, ``q̇ = S q̇_a``.
 
-    With ``q̇ = S q̇_a`` (``S = [I; -J_p⁻¹ J_a]``): ``M_a = Sᵀ M S`` (6, 6) [kg, kg·m, kg·m²]
-    and ``g_a = Sᵀ g`` (6,) [N, N·m], so at rest the efforts that accelerate the actuators by
-    ``q̈_a`` are ``M_a q̈_a + g_a``: :func:`inverse_dynamics` without the velocity terms.
+    ``S = [I; -J_p⁻¹ J_a]`` (the loops' constraint Jacobian split into its actuated and
+    passive columns), in Pinocchio's v order.
     """
     model, data = robot.model, robot.data
     jc = closure.constraint_jacobian(model, data, robot.closures, q)
     s = np.zeros((model.nv, 6))
     s[robot.actuated_v] = np.eye(6)
     s[robot.passive_v] = -np.linalg.solve(jc[:, robot.passive_v], jc[:, robot.actuated_v])
-    mass = pin.crba(model, data, q)
+    return s
+
+
+def actuated_gravity(robot, q: np.ndarray) -> np.ndarray:
+    """g_a = Sᵀ g (6,): the efforts that hold the closed chain at rest at ``q`` [N, N·m]."""
+    return actuated_map(robot, q).T @ pin.computeGeneralizedGravity(robot.model, robot.data, q)
+
+
+def actuated_inertia(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The closed chain's inertia and gravity seen by the actuators at ``q``.
+
+    ``M_a = Sᵀ M S`` (6, 6) [kg, kg·m, kg·m²] and ``g_a = Sᵀ g`` (6,) [N, N·m]
+    (:func:`actuated_map`), so at rest the efforts that accelerate the actuators by ``q̈_a``
+    are ``M_a q̈_a + g_a``: :func:`inverse_dynamics` without the velocity terms.
+    """
+    s = actuated_map(robot, q)
+    mass = pin.crba(robot.model, robot.data, q)
     mass = np.triu(mass) + np.triu(mass, 1).T  # crba fills the upper triangle
-    return s.T @ mass @ s, s.T @ pin.computeGeneralizedGravity(model, data, q)
+    return s.T @ mass @ s, s.T @ pin.computeGeneralizedGravity(robot.model, robot.data, q)
 
 
 # ---------------------------------------------------------------------------- inverse

@@ -116,7 +116,7 @@ def servo_targets(robot, q: np.ndarray) -> np.ndarray:
     A position servo pushes ``kp (target - a)``: to hold at ``a`` it needs the target
     ``a + g_a(q) / kp``, g_a the efforts that hold ``q`` (the servo's gains, :func:`_servo`).
     """
-    from pmwm_pin.analysis.control import actuated_gravity
+    from pmwm_pin.analysis.dynamics import actuated_gravity
 
     return robot.joints_from_q(q)[ACTUATED_COLUMNS] + actuated_gravity(robot, q) / _servo(robot).kp
 

@@ -14,12 +14,14 @@ tool applies to the work ([F; N] at the TCP in base axes; the tool feels its opp
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
 import pinocchio as pin
 
 from pmwm_pin.analysis import dynamics as dyn
+from pmwm_pin.exceptions import NoConvergence
 from pmwm_pin.model import closure, drives
 from pmwm_pin.model.joints import ACTUATED_NAMES
 
@@ -77,10 +79,10 @@ class PinocchioEngine:
             k4a = self._accel(pin.integrate(model, q, h * k3v), k4v, efforts, wrench)
             q = pin.integrate(model, q, h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
             v = v + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
-        if not (np.isfinite(q).all() and np.isfinite(v).all()):
-            self.q, self.v = q, v
-            return
-        self.q, self.v, _ = dyn.project(self.robot, q, v)
+        self.q, self.v = q, np.full_like(v, np.nan)  # a state the run reports diverged ...
+        if np.isfinite(q).all() and np.isfinite(v).all():
+            with contextlib.suppress(NoConvergence):  # ... unless the loops shut again
+                self.q, self.v, _ = dyn.project(self.robot, q, v)
 
 
 class MujocoEngine:

@@ -164,7 +164,6 @@ def simulate(robot, config: SimulationConfig, *, progress: bool = False) -> Simu
     at = (0.0,) if ref.kind == "hold" else tuple(np.linspace(0.0, times[-1], LINEARISED))
     spectrum = control.closed_loop_spectrum(robot, ctrl, PinocchioEngine, at=at)
     check_stability(spectrum, config.gains)
-    ctrl.saturated[:] = 0
     ref.prepare(times)
     with tempfile.TemporaryDirectory(prefix="pmwm-simulate-") as tmp:
         make = _engine_factory(robot, config, Path(tmp))

@@ -109,6 +109,15 @@ def test_the_command_writes_its_folder_and_says_it_held(tmp_path, capsys, monkey
                  "--no-figures"]) == 0  # its own folder: replaced
     assert not Path("s/figures").exists()
 
+def test_the_command_shows_its_progress_unless_quiet(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["simulate", "--duration", "0.05", "--output", "s", "--no-figures"]) == 0
+    assert "simulate (pinocchio)" in capsys.readouterr().err  # tqdm's bar, on stderr
+    assert main(["simulate", "--duration", "0.05", "--output", "s", "--no-figures",
+                 "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+
+
 def _nc_like_table(robot, path: Path, *, shift: float = 0.0) -> Path:
     ref = refs.Screw(robot, working_depth(robot), feed=0.1)
     times = np.arange(0.0, 0.3 + 1e-9, 0.01)

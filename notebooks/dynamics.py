@@ -21,8 +21,10 @@ import numpy as np
 from IPython.display import Image, display
 
 import pmwm_pin
+from pmwm_pin.analysis import control, screw
 from pmwm_pin.analysis import dynamics as dyn
-from pmwm_pin.analysis import screw
+from pmwm_pin.analysis.references import Screw
+from pmwm_pin.model import drives
 from pmwm_pin.model.joints import ACTUATED_COLUMNS
 from pmwm_pin.outputs import figures
 
@@ -51,15 +53,17 @@ assert np.abs(sim.energy - sim.energy[0]).max() < 1e-6
 
 # %% [markdown]
 # ## Computed-torque tracking of the screw motion
+# The law of `pmwm simulate` evaluated continuously (at every RK4 stage), on the mechanism
+# with its rotors; the sampled loop in Pinocchio and MuJoCo is `pmwm simulate`'s
+# (docs/simulation.md).
 
 # %%
-traj = screw.HelixTrajectory(robot, depth, 0.1)
-q0 = traj.configurations(np.array([0.0]))[0]
-_, v0, acc0 = traj.actuated(np.array([0.0]))
-start = dyn.complete_motion(robot, q0, v0[0], acc0[0])
-run = dyn.simulate(robot, q0, start.v, duration=0.2, dt=2e-3,
-                   efforts=dyn.computed_torque(robot, traj))
-desired, _, _ = traj.actuated(run.t)
+ref = Screw(robot, depth, feed=0.1, force=0.0)
+law = control.Controller(robot, "computed-torque", control.Gains(bandwidth=3.0), ref)
+q0, v0 = ref.start()
+run = dyn.simulate(robot, q0, v0, duration=0.2, dt=2e-3, efforts=law,
+                   armature=drives.reflected_inertias(robot.design))
+desired = ref.sampled(run.t)[0]
 error = np.abs(robot.joints_from_q(run.q)[:, ACTUATED_COLUMNS] - desired).max()
 print(f"largest tracking error over {run.t[-1]:.1f} s: {error:.1e}")
 assert error < 1e-8

@@ -125,14 +125,19 @@ def test_free_fall_keeps_the_loops_closed_and_the_energy(robots):
 
 
 def test_computed_torque_tracks_the_screw_motion(robots):
+    """The computed-torque law, continuous (at every RK4 stage), on the mechanism with its
+    rotors: the screw motion followed to 1e-8 from its start (the law's model is exact)."""
+    from pmwm_pin.analysis import control
+    from pmwm_pin.analysis.references import Screw
+    from pmwm_pin.model import drives
+
     robot = robots["III"]
-    traj = screw.HelixTrajectory(robot, 1.57, 0.1)
-    q0 = traj.configurations(np.array([0.0]))[0]
-    _, v0, acc0 = traj.actuated(np.array([0.0]))
-    start = dyn.complete_motion(robot, q0, v0[0], acc0[0])
-    sim = dyn.simulate(robot, q0, start.v, duration=0.1, dt=2e-3,
-                       efforts=dyn.computed_torque(robot, traj))
-    desired, _, _ = traj.actuated(sim.t)
+    ref = Screw(robot, 1.57, feed=0.1, force=0.0)
+    law = control.Controller(robot, "computed-torque", control.Gains(bandwidth=3.0), ref)
+    q0, v0 = ref.start()
+    sim = dyn.simulate(robot, q0, v0, duration=0.1, dt=2e-3, efforts=law,
+                       armature=drives.reflected_inertias(robot.design))
+    desired = ref.sampled(sim.t)[0]
     err = np.abs(robot.joints_from_q(sim.q)[:, ACTUATED_COLUMNS] - desired).max()
     assert err < 1e-8
 

@@ -13,10 +13,11 @@ no payload, τ_a is the statics of eq. (12) exactly.
 Forward dynamics (:func:`forward_dynamics`): ``pin.constraintDynamics`` (legacy constraint
 models); :func:`kkt_forward_dynamics` solves the same system densely, as a check.
 
-Simulation (:func:`simulate`): classical RK4 on (q, q̇) with the accelerations of
-constraintDynamics, and after every step a projection back onto the constraints (Gauss-Newton
-on the positions, then the velocities onto the null space of Jc). The drift removed by each
-projection and the energy are reported.
+Simulation (:func:`simulate`): classical RK4 (:func:`rk4_step`) on (q, q̇) with the
+accelerations of constraintDynamics, and after every step a projection back onto the
+constraints (Gauss-Newton on the positions, then the velocities onto the null space of Jc).
+The drift removed by each projection and the energy are reported. Controllers are in
+:mod:`pmwm_pin.analysis.control`; the sampled closed loop in :mod:`pmwm_pin.tasks.simulate`.
 """
 
 from __future__ import annotations
@@ -310,43 +311,66 @@ def energy(robot, q: np.ndarray, v: np.ndarray) -> float:
                  + pin.computePotentialEnergy(model, data, q))
 
 
+def rk4_step(model: pin.Model, q: np.ndarray, v: np.ndarray, h: float,
+             accel) -> tuple[np.ndarray, np.ndarray]:
+    """One classical RK4 step of (q, q̇) over ``h`` [s]; ``accel(t_offset, q, v)`` gives q̈."""
+    k1v, k1a = v, accel(0.0, q, v)
+    k2v = v + 0.5 * h * k1a
+    k2a = accel(0.5 * h, pin.integrate(model, q, 0.5 * h * k1v), k2v)
+    k3v = v + 0.5 * h * k2a
+    k3a = accel(0.5 * h, pin.integrate(model, q, 0.5 * h * k2v), k3v)
+    k4v = v + h * k3a
+    k4a = accel(h, pin.integrate(model, q, h * k3v), k4v)
+    return (pin.integrate(model, q, h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)),
+            v + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a))
+
+
+def with_armature(robot, armature: np.ndarray | None) -> pin.Model:
+    """The robot's model, or a copy whose actuated joints carry ``armature`` (6,).
+
+    The rotors' inertias reflected to the joints [kg, kg·m²]: crba and constraintDynamics
+    add them to the mass matrix's diagonal.
+    """
+    if armature is None:
+        return robot.model
+    model = robot.model.copy()
+    model.armature[robot.actuated_v] = armature
+    return model
+
+
 def simulate(robot, q0: np.ndarray, v0: np.ndarray, *, duration: float, dt: float = 1e-3,
-             efforts=None) -> Simulation:
+             efforts=None, armature: np.ndarray | None = None) -> Simulation:
     """Integrate the closed chain from (q0, q̇0) for ``duration`` [s] with RK4 and projection.
 
     ``efforts``: None (motors off), a (6,) constant effort vector, or a callable
-    ``f(t, q, v) -> (6,)`` (e.g. a computed-torque controller).
+    ``f(t, q, v) -> (6,)`` evaluated at every RK4 stage (a continuous controller, e.g.
+    :class:`pmwm_pin.analysis.control.Controller`). ``armature``: the rotors' reflected
+    inertias (6,) on the actuated joints (:func:`pmwm_pin.model.drives.reflected_inertias`),
+    None for the bare mechanism. The energy reported is the mechanism's.
     """
-    model = robot.model
+    model = with_armature(robot, armature)
     data = model.createData()
     datas = closure.new_datas(robot.closures)
     pin.initConstraintDynamics(model, data, robot.closures.rigid_models, datas)
+    prox = pin.ProximalSettings(1e-12, 1e-12, 50)
 
     def effort(t, q, v):
         if efforts is None:
             return np.zeros(6)
         return np.asarray(efforts(t, q, v) if callable(efforts) else efforts, float)
 
-    def accel(t, q, v):
-        return forward_dynamics(robot, q, v, effort(t, q, v), data=data, datas=datas)[0]
-
     steps = int(round(duration / dt))
     q, v, _ = project(robot, q0, v0)
     ts, qs, vs, es, ds = [0.0], [q], [v], [energy(robot, q, v)], [0.0]
     for k in range(steps):
         t = k * dt
-        k1v, k1a = v, accel(t, q, v)
-        q2 = pin.integrate(model, q, 0.5 * dt * k1v)
-        k2v, k2a = v + 0.5 * dt * k1a, None
-        k2a = accel(t + dt / 2, q2, k2v)
-        q3 = pin.integrate(model, q, 0.5 * dt * k2v)
-        k3v = v + 0.5 * dt * k2a
-        k3a = accel(t + dt / 2, q3, k3v)
-        q4 = pin.integrate(model, q, dt * k3v)
-        k4v = v + dt * k3a
-        k4a = accel(t + dt, q4, k4v)
-        q = pin.integrate(model, q, dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
-        v = v + dt / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+
+        def accel(offset, qq, vv, t=t):
+            return pin.constraintDynamics(model, data, qq, vv,
+                                          full_effort(robot, effort(t + offset, qq, vv)),
+                                          robot.closures.rigid_models, datas, prox).copy()
+
+        q, v = rk4_step(model, q, v, dt, accel)
         q, v, drift = project(robot, q, v)
         ts.append(t + dt)
         qs.append(q)
@@ -354,25 +378,3 @@ def simulate(robot, q0: np.ndarray, v0: np.ndarray, *, duration: float, dt: floa
         es.append(energy(robot, q, v))
         ds.append(drift)
     return Simulation(np.array(ts), np.array(qs), np.array(vs), np.array(es), np.array(ds), dt)
-
-
-def computed_torque(robot, trajectory, *, kp: float = 400.0, kd: float = 40.0,
-                    payload: Payload | None = None):
-    """A computed-torque controller ``f(t, q, q̇) -> efforts`` tracking ``trajectory``.
-
-    ``trajectory.actuated(t)`` gives the desired actuated positions, rates and accelerations;
-    the commanded actuated acceleration ``ä_d + kd (ȧ_d - ȧ) + kp (a_d - a)`` [1/s², 1/s] is
-    turned into efforts by :func:`inverse_dynamics` at the current state (with gravity).
-    """
-    from pmwm_pin.model.backends import wrap
-    from pmwm_pin.model.joints import ACTUATED_COLUMNS
-
-    def control(t, q, v):
-        a_d, v_d, acc_d = (x[0] for x in trajectory.actuated(np.array([t])))
-        a = robot.joints_from_q(q)[ACTUATED_COLUMNS]
-        v_a = v[robot.actuated_v]
-        cmd = acc_d + kd * (v_d - v_a) + kp * wrap(a_d - a)
-        return inverse_dynamics(robot, complete_motion(robot, q, v_a, cmd),
-                                payload=payload).efforts
-
-    return control

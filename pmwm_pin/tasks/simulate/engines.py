@@ -36,8 +36,7 @@ class PinocchioEngine:
 
     def __init__(self, robot, q: np.ndarray, v: np.ndarray):
         self.robot = robot
-        self.model = robot.model.copy()
-        self.model.armature[robot.actuated_v] = drives.reflected_inertias(robot.design)
+        self.model = dyn.with_armature(robot, drives.reflected_inertias(robot.design))
         self.data = self.model.createData()
         self.datas = closure.new_datas(robot.closures)
         pin.initConstraintDynamics(self.model, self.data, robot.closures.rigid_models,
@@ -67,18 +66,13 @@ class PinocchioEngine:
     def advance(self, efforts: np.ndarray, wrench: np.ndarray, duration: float) -> None:
         """Integrate ``duration`` [s] under constant ``efforts`` and ``wrench``."""
         n = max(1, math.ceil(duration / SUBSTEP - 1e-9))
-        h = duration / n
-        q, v, model = self.q, self.v, self.model
+        q, v = self.q, self.v
+
+        def accel(offset, qq, vv):
+            return self._accel(qq, vv, efforts, wrench)
+
         for _ in range(n):
-            k1v, k1a = v, self._accel(q, v, efforts, wrench)
-            k2v = v + 0.5 * h * k1a
-            k2a = self._accel(pin.integrate(model, q, 0.5 * h * k1v), k2v, efforts, wrench)
-            k3v = v + 0.5 * h * k2a
-            k3a = self._accel(pin.integrate(model, q, 0.5 * h * k2v), k3v, efforts, wrench)
-            k4v = v + h * k3a
-            k4a = self._accel(pin.integrate(model, q, h * k3v), k4v, efforts, wrench)
-            q = pin.integrate(model, q, h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
-            v = v + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+            q, v = dyn.rk4_step(self.model, q, v, duration / n, accel)
         self.q, self.v = q, np.full_like(v, np.nan)  # a state the run reports diverged ...
         if np.isfinite(q).all() and np.isfinite(v).all():
             with contextlib.suppress(NoConvergence):  # ... unless the loops shut again

@@ -112,6 +112,11 @@ def regressor(robot, motion: dyn.Motion) -> np.ndarray:
     return np.hstack([projected, payload, friction, np.diag(accel)])
 
 
+def stacked(robot, motions) -> np.ndarray:
+    """The regressors of ``motions`` stacked (6 N, P)."""
+    return np.vstack([regressor(robot, m) for m in motions])
+
+
 @dataclass(frozen=True)
 class BaseParameters:
     """The identifiable combinations of the parameters.

@@ -8,6 +8,7 @@ from pmwm_pin.cli import (
     dynamics,
     export,
     fk,
+    identify,
     ik,
     nc,
     optimize,
@@ -184,6 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=view.view)
 
     _simulate_parser(sub, design)
+    _identify_parser(sub, design)
 
     p = sub.add_parser("study", help="the design study of the paper (main job): report, "
                        "figures, URDFs, summary.json", parents=[task_parent("study")])
@@ -228,3 +230,23 @@ def _simulate_parser(sub, design: argparse.ArgumentParser) -> None:
     p.add_argument("--no-figures", action="store_true", help="skip figures/ (default: drawn)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
     p.set_defaults(func=simulate.simulate)
+
+
+def _identify_parser(sub, design: argparse.ArgumentParser) -> None:
+    """``pmwm identify``'s flags."""
+    p = sub.add_parser("identify", help="dynamic identification: plan an excitation "
+                       "trajectory (fit: to come)", parents=[design])
+    p.add_argument("action", choices=("plan",), help="plan: an excitation trajectory "
+                   "optimised for the base regressor's condition number")
+    p.add_argument("--duration", type=float, default=10.0, help="the trajectory's period "
+                   "[s]; default 10")
+    p.add_argument("--harmonics", type=int, default=5, help="Fourier harmonics; default 5")
+    p.add_argument("--candidates", type=int, default=60, help="random coefficient sets "
+                   "tried; default 60")
+    p.add_argument("--refinements", type=int, default=60, help="random steps from the best "
+                   "(each kept when it lowers the condition number); default 60")
+    p.add_argument("--seed", type=int, default=0, help="random seed (≥ 0); default 0")
+    p.add_argument("--output", default="identify", help="results folder; default identify/")
+    p.add_argument("--no-figures", action="store_true", help="skip figures/ (default: drawn)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
+    p.set_defaults(func=identify.identify)

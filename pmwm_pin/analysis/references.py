@@ -16,8 +16,6 @@ start state, how long it lasts, and the TCP path it stands for (positions in {0}
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import os
 
@@ -26,6 +24,7 @@ import numpy as np
 from pmwm_pin.analysis.screw import HelixTrajectory
 from pmwm_pin.exceptions import InvalidInput
 from pmwm_pin.model.joints import ACTUATED_COLUMNS
+from pmwm_pin.support.tables import read_columns, read_text
 from pmwm_pin.task import DEFAULT_TASK, helix_length, working_rotation, working_wrench
 
 NO_WRENCH = np.zeros(6)
@@ -134,7 +133,8 @@ class Table(_Reference):
         from scipy.interpolate import CubicSpline
 
         self.source = source
-        header, rows = _read_table(text, source)
+        header, rows = read_columns(text, source, TABLE_COLUMNS, TABLE_OPTIONAL,
+                                    what="reference table", min_rows=4)
         times = rows[:, 0]
         a = rows[:, 1:7]
         _check_times(times, source)
@@ -174,46 +174,6 @@ class Table(_Reference):
         return working_wrench(rotation, self._force)
 
 
-def _read_table(text: str, source: str) -> tuple[list[str], np.ndarray]:
-    reader = csv.reader(io.StringIO(text))
-    header = [h.strip() for h in next(reader, [])]
-    _check_header(header, source)
-    kept = list(TABLE_COLUMNS) + [c for c in TABLE_OPTIONAL if c in header]
-    order = [header.index(c) for c in kept]
-    rows = []
-    for number, row in enumerate(reader, start=2):
-        if len(row) != len(header):
-            raise InvalidInput(source, f"line {number}: {len(row)} values, the header has "
-                               f"{len(header)}")
-        rows.append([_number(row[i], source, number, header[i]) for i in order])
-    if len(rows) < 4:
-        raise InvalidInput(source, f"{len(rows)} rows; a reference table needs at least 4")
-    return kept, np.array(rows)
-
-
-def _check_header(header: list[str], source: str) -> None:
-    missing = [c for c in TABLE_COLUMNS if c not in header]
-    unknown = [c for c in header if c not in TABLE_COLUMNS + TABLE_OPTIONAL]
-    repeated = sorted({c for c in header if header.count(c) > 1})
-    for what, names in (("lacks the columns", missing), ("has unknown columns", unknown),
-                        ("repeats the columns", repeated)):
-        if names:
-            raise InvalidInput(source, f"{what} {', '.join(names)}; a reference table has "
-                               f"the columns {','.join(TABLE_COLUMNS)} (and may have "
-                               f"{','.join(TABLE_OPTIONAL)})")
-
-
-def _number(text: str, source: str, line: int, column: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise InvalidInput(source, f"line {line}, column {column}: {text!r} is not a "
-                           "number") from None
-    if not math.isfinite(value):
-        raise InvalidInput(source, f"line {line}, column {column}: {text!r} is not finite")
-    return value
-
-
 #: the longest table [s] and the shortest step between its rows [s]
 MAX_TABLE_TIME, MIN_TABLE_STEP = 1e5, 1e-9
 
@@ -243,10 +203,4 @@ def _check_limits(robot, a: np.ndarray, source: str) -> None:
 
 def read_table(robot, path: str | os.PathLike, *, force: float = 0.0) -> Table:
     """A :class:`Table` reference from the CSV file ``path`` (read with the input bounds)."""
-    from pmwm_pin.support.files import read_input
-
-    try:
-        text = read_input(path, "reference table").decode("utf-8")
-    except UnicodeDecodeError:
-        raise InvalidInput("reference table", f"{path} is not UTF-8 text") from None
-    return Table(robot, text, source=str(path), force=force)
+    return Table(robot, read_text(path, "reference table"), source=str(path), force=force)

@@ -1,4 +1,4 @@
-"""``pmwm identify``: the dynamic identification of the closed chain (``plan`` for now)."""
+"""``pmwm identify``: the dynamic identification of the closed chain (plan, fit)."""
 
 from __future__ import annotations
 
@@ -6,16 +6,24 @@ import argparse
 
 
 def identify(args: argparse.Namespace) -> int:
-    """``pmwm identify plan``: an excitation trajectory (0 written, 2 bad input)."""
-    from pmwm_pin.analysis import excitation as ex
+    """``pmwm identify plan`` or ``fit`` (0 written, 2 bad input)."""
     from pmwm_pin.cli.flags import design_from
+    from pmwm_pin.exceptions import UsageError
     from pmwm_pin.robot import load
     from pmwm_pin.support.folders import check_output_folder
-    from pmwm_pin.tasks.identify import write_plan
 
+    if (args.action == "fit") != (args.data is not None):
+        raise UsageError("identify fit takes the log DATA.csv, identify plan none")
     design = design_from(args)
     check_output_folder(args.output, "identify", replace=True)
     robot = load(design)
+    return (_fit if args.action == "fit" else _plan)(robot, args)
+
+
+def _plan(robot, args: argparse.Namespace) -> int:
+    from pmwm_pin.analysis import excitation as ex
+    from pmwm_pin.tasks.identify import write_plan
+
     plan = ex.plan(robot, args.duration, harmonics=args.harmonics,
                    candidates=args.candidates, refinements=args.refinements,
                    seed=args.seed, progress=not args.quiet)
@@ -23,4 +31,23 @@ def identify(args: argparse.Namespace) -> int:
     print(f"excitation of {plan.excitation.period:g} s, {plan.base.count} base parameters: "
           f"condition number {plan.condition_number:.4g} (columns scaled; raw "
           f"{plan.condition_number_raw:.4g}); results in {folder}")
+    return 0
+
+
+def _fit(robot, args: argparse.Namespace) -> int:
+    import warnings
+
+    from pmwm_pin.analysis import identification as idn
+    from pmwm_pin.tasks.identify import read_log, write_fit
+
+    data = read_log(robot, args.data)
+    held = None if args.validate is None else read_log(robot, args.validate)
+    with warnings.catch_warnings():  # Levenberg-Marquardt's trial steps may overflow
+        warnings.simplefilter("ignore", RuntimeWarning)
+        found = idn.identify(robot, data)
+    folder = write_fit(robot, found, data, held, args.output, figures=not args.no_figures)
+    print(f"{found.base.count} base parameters (condition number "
+          f"{found.condition_number:.4g}); effort error over each actuator's spread: drawing "
+          f"{found.relative_rms(data, nominal=True):.4g}, identified "
+          f"{found.relative_rms(data):.4g}; results in {folder}")
     return 0

@@ -235,9 +235,16 @@ def _simulate_parser(sub, design: argparse.ArgumentParser) -> None:
 def _identify_parser(sub, design: argparse.ArgumentParser) -> None:
     """``pmwm identify``'s flags."""
     p = sub.add_parser("identify", help="dynamic identification: plan an excitation "
-                       "trajectory (fit: to come)", parents=[design])
-    p.add_argument("action", choices=("plan",), help="plan: an excitation trajectory "
-                   "optimised for the base regressor's condition number")
+                       "trajectory, or fit the model to logged positions and efforts",
+                       parents=[design])
+    p.add_argument("action", choices=("plan", "fit"), help="plan: an excitation trajectory "
+                   "optimised for the base regressor's condition number; fit: identify from "
+                   "DATA")
+    p.add_argument("data", nargs="?", metavar="DATA.csv", help="fit: the log, columns "
+                   "t,l1,l2,l3,theta4,theta5,theta6,f1,f2,f3,tau4,tau5,tau6 (s, m, rad, N, "
+                   "N·m)")
+    p.add_argument("--validate", metavar="HELDOUT.csv", help="fit: a held-out log of the "
+                   "same form; default none")
     p.add_argument("--duration", type=float, default=10.0, help="the trajectory's period "
                    "[s]; default 10")
     p.add_argument("--harmonics", type=int, default=5, help="Fourier harmonics; default 5")

@@ -41,7 +41,7 @@ M = _tool("malformed")
 
 def test_each_surface_has_at_least_30_malformed_cases():
     for cases in (M.BUNDLE_DAMAGES, M.NC_PROGRAMS, M.CSV_FILES, M.TOOL_TABLES, M.STUDY_CONFIGS,
-                  M.REFERENCE_TABLES,
+                  M.REFERENCE_TABLES, M.LOGS,
                   M.results_damages('{"search": "s"}', OK_RECORD, FAILED_RECORD), SIGNAL_CASES):
         assert len(cases) >= 30
         assert len({c[:3] if c in SIGNAL_CASES else c[0] for c in cases}) == len(cases)
@@ -135,6 +135,14 @@ def test_a_reference_table_is_tracked_or_refused_in_one_line(in_tmp, name, conte
     assert M.check_command(["simulate", "--reference", str(table), "--duration", "0.02",
                             "--output", str(out), "--quiet", "--no-figures"], in_tmp, out,
                            owner="simulate") is None
+
+
+@pytest.mark.parametrize(("name", "content"), M.LOGS, ids=[n for n, _ in M.LOGS])
+def test_a_log_is_fitted_or_refused_in_one_line(in_tmp, name, content):
+    log = M.write_input(in_tmp / "log.csv", content)
+    out = in_tmp / "fit"
+    assert M.check_command(["identify", "fit", str(log), "--output", str(out), "--quiet",
+                            "--no-figures"], in_tmp, out, owner="identify") is None
 
 
 def _trajectory(folder: Path) -> np.ndarray:
@@ -394,10 +402,12 @@ def _commands(tmp: Path) -> dict[str, list[str]]:
             "optimize": ["optimize", "--evaluations", "40", "--no-study", "--output", "o",
                          "--quiet"],
             "simulate": ["simulate", "--reference", "screw", "--engine", "mujoco",
-                         "--duration", "5", "--output", "m", "--quiet"]}
+                         "--duration", "5", "--output", "m", "--quiet"],
+            "identify": ["identify", "plan", "--output", "i", "--quiet"]}
 
 
-SIGNAL_CASES = [(cmd, sig, at) for cmd in ("urdf", "study", "nc", "optimize", "simulate")
+SIGNAL_CASES = [(cmd, sig, at) for cmd in ("urdf", "study", "nc", "optimize", "simulate",
+                                           "identify")
                 for sig in ("INT", "TERM") for at in (0.25, 0.6, 1.5, 3.0)]
 
 
@@ -457,7 +467,7 @@ def test_a_killed_parent_leaves_no_worker(rs274, tmp_path, command):
 
 
 @pytest.mark.parametrize("surface", ["bundle", "nc", "csv", "tools", "results", "config",
-                                     "reference"])
+                                     "reference", "log"])
 def test_a_short_fuzz_of_each_surface_finds_nothing(rs274, surface, capsys):
     fuzz = _tool("fuzz")
     seed = 3 if os.environ.get("CI") else int(time.time()) % 1000

@@ -14,9 +14,9 @@ other cases spliced in, bytes changed, lines dropped or repeated) and hold each 
 the rule written there: ``bundle`` (a bundle damaged, then loaded), ``nc`` (programs),
 ``csv`` (CAM points), ``tools`` (tool tables), ``results`` (a search resumed from a
 damaged results file), ``config`` (study configurations), ``reference`` (the tables of
-``pmwm simulate --reference``), ``signals`` (Ctrl-C or SIGTERM
-at a random moment of a long command: exit 130/143, one line, no process or temporary
-folder left); ``all`` takes them in turn.
+``pmwm simulate --reference``), ``log`` (the logs of ``pmwm identify fit``), ``signals``
+(Ctrl-C or SIGTERM at a random moment of a long command: exit 130/143, one line, no
+process or temporary folder left); ``all`` takes them in turn.
 
     python tools/fuzz.py --seconds 600 --seed 1 --surface all
 
@@ -48,7 +48,8 @@ NUMBERS = ["0", "-0", "1", "-1", "0.5", "1.3", "2.5", "1e-9", "1e308", "-1e308",
 ALWAYS_BAD = ["nan", "inf", "-inf", "abc", "1+2j"]
 PATHS = ["out.file", "mine", "mine.txt", "pipe", "/nonexistent/x", ".", "..", "/dev/null",
          "/dev/full", "link", "x.png", "x.pdf", "x.jpg", "cfg.toml", "cfg.yaml"]
-SLOW = {"workspace", "dynamics", "optimize", "study", "view", "export", "nc", "simulate"}
+SLOW = {"workspace", "dynamics", "optimize", "study", "view", "export", "nc", "simulate",
+        "identify"}
 
 
 def _commands():
@@ -188,6 +189,20 @@ class _References:
         return f"reference {name} mutated: {data[:120]!r}", reason
 
 
+class _Logs:
+    """A log mutated from the known cases, through ``pmwm identify fit``."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+
+    def case(self, rng: random.Random) -> tuple[str, str | None]:
+        name, data, reason = _mutated(
+            self.folder, rng, mf.LOGS, "log.csv", "identify",
+            lambda path, out: ["identify", "fit", path, "--output", out, "--quiet",
+                               "--no-figures"])
+        return f"log {name} mutated: {data[:120]!r}", reason
+
+
 class _Tools:
     """A tool table mutated from the known cases, for a program that asks for T1 and G43."""
 
@@ -268,7 +283,8 @@ class _Signals:
                          ["optimize", "--evaluations", "40", "--no-study", "--output", "o",
                           "--quiet"], ["export", "--output", "b"],
                          ["simulate", "--reference", "screw", "--engine", "mujoco",
-                          "--duration", "5", "--output", "m", "--quiet"]]
+                          "--duration", "5", "--output", "m", "--quiet"],
+                         ["identify", "plan", "--output", "i", "--quiet"]]
 
     def case(self, rng: random.Random) -> tuple[str, str | None]:
         import signal
@@ -305,7 +321,7 @@ class _Signals:
 
 SURFACES = {"cli": _Cli, "bundle": _Bundle, "nc": lambda f: _Files(f, mf.NC_PROGRAMS, ".ngc"),
             "csv": lambda f: _Files(f, mf.CSV_FILES, ".csv"), "tools": _Tools, "results": _Results,
-            "config": _Config, "reference": _References, "signals": _Signals}
+            "config": _Config, "reference": _References, "log": _Logs, "signals": _Signals}
 
 
 def run(seconds: float, seed: int, surface: str = "cli") -> int:

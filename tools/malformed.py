@@ -1,10 +1,10 @@
 """Malformed inputs for the surfaces a user brings files to, and the rule each must keep.
 
-Seven surfaces, at least 30 cases each: damaged bundles (:func:`load_bundle`), NC programs,
+Eight surfaces, at least 30 cases each: damaged bundles (:func:`load_bundle`), NC programs,
 CAM CSVs and tool tables (``pmwm nc``), results files (``pmwm optimize`` resuming), study
 configurations (``pmwm study --config``), reference tables (``pmwm simulate
---reference``). ``tests/test_edges.py`` runs every case; ``tools/fuzz.py --surface NAME``
-mutates them at random for as long as it is given.
+--reference``), logs (``pmwm identify fit``). ``tests/test_edges.py`` runs every case;
+``tools/fuzz.py --surface NAME`` mutates them at random for as long as it is given.
 
 The rule: the library raises :class:`pmwm_pin.PmwmError` subclasses only (a bundle:
 ``DescriptionError``); the command line exits 0, 1 (nc: the robot cannot run it; simulate:
@@ -612,3 +612,64 @@ def remove_quietly(path: Path) -> None:
     else:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(path)
+
+
+_LOG_HEADER = "t,l1,l2,l3,theta4,theta5,theta6,f1,f2,f3,tau4,tau5,tau6"
+
+
+def _log(n=600, *, rate=500.0, header=_LOG_HEADER, edit=None) -> str:
+    """A log of case II held at mid-stroke (``n`` samples), a row changed by ``edit``."""
+    rows = [[k / rate, 1.3, 1.3, 1.3, 0.0, 0.5, 0.0, 997.0, -784.0, -784.0, 0.0, 0.1, 0.0]
+            for k in range(n)]
+    text = [",".join(f"{x:.9g}" for x in r) for r in rows]
+    if edit:
+        text = edit(text)
+    return header + "\n" + "\n".join(text) + "\n"
+
+
+def _row(k, cell, value):
+    def edit(rows):
+        cells = rows[k].split(",")
+        cells[cell] = value
+        return rows[:k] + [",".join(cells)] + rows[k + 1:]
+    return edit
+
+
+#: Logs for ``pmwm identify fit DATA.csv`` (case II).
+LOGS: list[tuple[str, str | bytes]] = [
+    ("empty", ""),
+    ("header only", _LOG_HEADER + "\n"),
+    ("a column missing", _log(header=_LOG_HEADER.replace(",tau6", ""),
+                              edit=lambda r: [x.rsplit(",", 1)[0] for x in r])),
+    ("an unknown column", _log(header=_LOG_HEADER + ",temp", edit=lambda r: [x + ",1" for x in r])),
+    ("a column twice", _log(header=_LOG_HEADER + ",f1", edit=lambda r: [x + ",1" for x in r])),
+    ("three rows", _log(3)),
+    ("too few samples", _log(60)),
+    ("a rate too low", _log(400, rate=20.0)),
+    ("uneven times", _log(edit=_row(100, 0, "0.2005"))),
+    ("time going back", _log(edit=_row(100, 0, "0.1"))),
+    ("a repeated time", _log(edit=_row(101, 0, "0.2"))),
+    ("nan", _log(edit=_row(5, 3, "nan"))),
+    ("inf", _log(edit=_row(5, 8, "inf"))),
+    ("not a number", _log(edit=_row(5, 2, "abc"))),
+    ("a cell missing", _log(edit=_row(5, 4, ""))),
+    ("a row short", _log() + "1.2,1.3\n"),
+    ("a row long", _log() + ",".join(["1.2"] * 14) + "\n"),
+    ("a leg beyond its stroke", _log(edit=_row(7, 1, "9.0"))),
+    ("a leg below its stroke", _log(edit=_row(7, 2, "0.1"))),
+    ("a wrist beyond its range", _log(edit=_row(7, 5, "2.0"))),
+    ("legs that do not assemble", _log(edit=lambda r: [x.replace("1.3,1.3,1.3",
+                                                                 "0.9,1.7,1.7", 1) for x in r])),
+    ("a huge effort", _log(edit=_row(9, 7, "1e308"))),
+    ("semicolons", _log().replace(",", ";")),
+    ("upper-case header", _log().replace("theta", "THETA")),
+    ("a byte-order mark", "\ufeff" + _log()),
+    ("spaces in the header", _log().replace(",", ", ", 4)),
+    ("Latin-1 bytes", _log().encode() + b"0.5,1.3,\xe4\n"),
+    ("binary", b"\x00\x01\x02\xff"),
+    ("CRLF", _log().replace("\n", "\r\n")),
+    ("a negative start", _log(edit=lambda r: [f"{float(x.split(',')[0]) - 5:.9g},"
+                                              + x.split(",", 1)[1] for x in r])),
+    ("huge times", _log(edit=lambda r: [f"{1e300 + k:.9g}," + x.split(",", 1)[1]
+                                        for k, x in enumerate(r)])),
+]

@@ -152,7 +152,7 @@ def plan(robot, duration: float, *, harmonics: int = 5, candidates: int = 60,
     rng = np.random.default_rng(integer("seed", seed, 0, 2**32 - 1))
     times = np.linspace(0.0, duration, samples, endpoint=False)
     centre = robot.joints_from_q(_centre(robot))[ACTUATED_COLUMNS]
-    base = reg.base_parameters(robot, reg.stacked(robot, reg.sample_motions(robot, 60, seed=1)))
+    base = reg.mechanism_base(robot)
     best, tried, ok = None, 0, 0
     bar = tqdm(total=candidates + refinements, desc="identify plan", unit="candidate",
                leave=False, disable=not progress)

@@ -178,7 +178,8 @@ class Identified:
         Over the samples and the six actuators, each error divided by that actuator's
         standard deviation of the measured effort.
         """
-        error = (self.predict(data, nominal=nominal) - data.efforts) / data.efforts.std(axis=0)
+        spread = np.maximum(data.efforts.std(axis=0), 1e-12)  # a drive held still: none
+        error = (self.predict(data, nominal=nominal) - data.efforts) / spread
         return float(np.sqrt((error ** 2).mean()))
 
 
@@ -196,6 +197,7 @@ def identify(robot, data: Data) -> Identified:
     if samples * 6 < 2 * base.count:
         raise InvalidInput("data", f"{samples} samples (after filtering) for {base.count} base "
                            f"parameters: at least {math.ceil(2 * base.count / 6)} are needed")
+    _check_excited(robot, w, base)
     wb = base.reduce(w)
     beta = np.linalg.lstsq(wb, y, rcond=None)[0]
     sigma = np.maximum((y - wb @ beta).reshape(-1, 6).std(axis=0), 1e-12)
@@ -205,6 +207,23 @@ def identify(robot, data: Data) -> Identified:
     pi = _consistent(robot, w * weight[:, None], y * weight, nominal)
     return Identified(base, beta, std, pi, nominal, sigma,
                       condition_number(wb * weight[:, None]))
+
+
+def _check_excited(robot, w: np.ndarray, base: reg.BaseParameters) -> None:
+    """Refuse data that leave some of the mechanism's base parameters unexcited, naming them."""
+    import scipy.linalg
+
+    full = reg.mechanism_base(robot)
+    if base.count >= full.count:
+        return
+    cols = w[:, full.independent]
+    _, r, piv = scipy.linalg.qr(cols, mode="economic", pivoting=True)
+    diag = np.abs(np.diag(r))
+    rank = int((diag > 1e-8 * max(diag[0], 1e-300)).sum())
+    missing = [full.names[k] for k in piv[rank:]]
+    raise InvalidInput("data", f"the log leaves {len(missing)} of the {full.count} base "
+                       f"parameters unexcited (for instance {'; '.join(missing[:3])}): log "
+                       "an excitation trajectory (pmwm identify plan)")
 
 
 def _weighted(wb: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

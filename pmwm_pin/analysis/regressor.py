@@ -199,3 +199,12 @@ def _written(row: np.ndarray, names: list[str]) -> str:
         out.append(f"{sign} {coef}{name}")
     text = " ".join(out)
     return text[2:] if text.startswith("+ ") else text
+
+
+def mechanism_base(robot) -> BaseParameters:
+    """The base parameters of the mechanism itself.
+
+    Those that 60 random closed motions (seed 1) excite; a plan or a log is measured
+    against them.
+    """
+    return base_parameters(robot, stacked(robot, sample_motions(robot, 60, seed=1)))

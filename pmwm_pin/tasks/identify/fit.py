@@ -34,6 +34,7 @@ from pmwm_pin.support.files import write_atomic
 from pmwm_pin.support.folders import built_folder
 from pmwm_pin.support.tables import read_columns, read_text
 
+MAX_EFFORT = 1e7  #: the largest effort a log may hold [N, N·m]
 DATA_COLUMNS = ("t", "l1", "l2", "l3", "theta4", "theta5", "theta6", "f1", "f2", "f3",
                 "tau4", "tau5", "tau6")
 
@@ -50,6 +51,11 @@ def read_log(robot, path) -> idn.Data:
     _, rows = read_columns(read_text(path, "log"), source, DATA_COLUMNS, what="log",
                            min_rows=4)
     t, a, efforts = rows[:, 0], rows[:, 1:7], rows[:, 7:13]
+    big = np.abs(efforts) > MAX_EFFORT
+    if big.any():
+        row, col = map(int, np.argwhere(big)[0])
+        raise InvalidInput(source, f"line {row + 2}, column {DATA_COLUMNS[col + 7]}: "
+                           f"{efforts[row, col]:.6g} is beyond {MAX_EFFORT:g} (N, N·m)")
     lo, hi = robot.lower[ACTUATED_COLUMNS], robot.upper[ACTUATED_COLUMNS]
     out = (a < lo) | (a > hi)
     if out.any():

@@ -1,0 +1,116 @@
+"""``pmwm identify plan`` and ``fit``: the files, the command lines, the bad logs."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pmwm_pin.analysis import excitation as ex
+from pmwm_pin.analysis import regressor as reg
+from pmwm_pin.cli import main
+from pmwm_pin.tasks.identify.fit import DATA_COLUMNS
+from pmwm_pin.tasks.identify.plan import HEADER
+
+FRICTION = {"fv": np.r_[200.0, 200.0, 200.0, 10.0, 10.0, 10.0],
+            "fc": np.r_[30.0, 30.0, 30.0, 1.5, 1.5, 1.5]}
+
+
+def write_log(robot, path: Path, seed: int, *, rate: float = 500.0, noise: float = 0.02):
+    """A log of a planned excitation on the drawing with friction, efforts with noise."""
+    rng = np.random.default_rng(seed)
+    plan = ex.plan(robot, 10.0, candidates=4, refinements=0, samples=60, seed=seed)
+    t = np.arange(0.0, 10.0, 1.0 / rate)
+    a, v, acc = plan.excitation.at(t)
+    truth = reg.nominal_parameters(robot, **FRICTION)
+    tau = (reg.stacked(robot, ex.motions_from(robot, a, v, acc)) @ truth).reshape(-1, 6)
+    tau = tau + rng.normal(size=tau.shape) * noise * tau.std(axis=0)
+    rows = np.column_stack([t, a, tau])
+    path.write_text(",".join(DATA_COLUMNS) + "\n" + "\n".join(
+        ",".join(f"{x:.12g}" for x in row) for row in rows) + "\n")
+    return path
+
+
+@pytest.fixture(scope="module")
+def logs(robots, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("logs")
+    return (write_log(robots["II"], folder / "fit.csv", 0),
+            write_log(robots["II"], folder / "held.csv", 1))
+
+
+def test_plan_writes_the_trajectory_the_issue_names(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["identify", "plan", "--duration", "4", "--candidates", "3",
+                 "--refinements", "0", "--output", "p", "--quiet"]) == 0
+    assert "condition number" in capsys.readouterr().out
+    rows = np.loadtxt("p/trajectory.csv", delimiter=",", skiprows=1)
+    header = Path("p/trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header == HEADER and header[7] == "v_l1" and header[-1] == "a_theta6"
+    assert rows.shape == (2000, 19) and np.allclose(np.diff(rows[:, 0]), 1 / 500)
+    summary = json.loads(Path("p/summary.json").read_text())
+    assert summary["condition_number"] >= 1 and summary["base_parameters"] > 50
+    for k, name in enumerate(("l1", "l2", "l3", "theta4", "theta5", "theta6")):
+        joint = list(summary["peak_rates"])[k]
+        assert summary["peak_rates"][joint] <= summary["rate_limits"][joint]
+        assert np.isclose(np.abs(rows[:, 7 + k]).max(), summary["peak_rates"][joint])
+        assert header[1 + k] == name
+    assert Path("p/figures/excitation.png").is_file()
+
+
+def test_fit_writes_the_model_and_its_verdicts(logs, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    fit, held = logs
+    assert main(["identify", "fit", str(fit), "--validate", str(held), "--output", "f",
+                 "--quiet"]) == 0
+    summary = json.loads(Path("f/summary.json").read_text())
+    for key in ("rms_before", "rms_after", "validation_rms_before", "validation_rms_after",
+                "condition_number", "unidentifiable"):
+        assert key in summary
+    assert summary["validation_rms_after"] < 0.02 < 0.5 < summary["validation_rms_before"]
+    table = json.loads(Path("f/identified.json").read_text())
+    for k, joint in enumerate(("leg1_slide", "tool_roll")):
+        got = table["drives"][joint]
+        assert got["viscous"] == pytest.approx(FRICTION["fv"][5 * k], rel=0.05)
+        assert got["coulomb"] == pytest.approx(FRICTION["fc"][5 * k], rel=0.05)
+    assert all({"name", "value", "std", "drawing"} <= set(p) for p in table["base_parameters"])
+    assert Path("f/figures/efforts.png").is_file() and Path("f/report.md").is_file()
+
+
+def _edited(path: Path, tmp: Path, edit) -> Path:
+    lines = path.read_text().splitlines()
+    out = tmp / "bad.csv"
+    out.write_text("\n".join(edit(lines)) + "\n")
+    return out
+
+
+@pytest.mark.parametrize(("edit", "needle"), [
+    (lambda ls: [ls[0].replace(",tau6", "")] + [r.rsplit(",", 1)[0] for r in ls[1:]],
+     "lacks the columns tau6"),
+    (lambda ls: ls[:5] + [ls[5].replace(ls[5].split(",")[3], "abc", 1)] + ls[6:],
+     "line 6, column l3: 'abc' is not a number"),
+    (lambda ls: ls[:10] + [ls[11], ls[10]] + ls[12:], "not evenly spaced"),
+    (lambda ls: ls[:1] + ls[1::10], "too low for the 20 Hz filter"),
+    (lambda ls: ls[:7] + [",".join(["0.012", "9.0"] + ls[7].split(",")[2:])] + ls[8:],
+     r"line 8, column l1: 9 is outside the joint's range"),
+    (lambda ls: ls[:20], "samples; at least"),
+])
+def test_a_bad_log_is_one_line_exit_2_and_nothing_written(logs, tmp_path, capsys,
+                                                           monkeypatch, edit, needle):
+    import re
+
+    monkeypatch.chdir(tmp_path)
+    bad = _edited(logs[0], tmp_path, edit)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert main(["identify", "fit", str(bad), "--output", "f", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re.search(needle, err[0]), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+@pytest.mark.parametrize("argv", [["identify", "fit"], ["identify", "plan", "x.csv"],
+                                  ["identify", "guess"]])
+def test_the_action_and_the_log_go_together(tmp_path, capsys, monkeypatch, argv):
+    monkeypatch.chdir(tmp_path)
+    assert main([*argv, "--output", "o"]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert not Path("o").exists()

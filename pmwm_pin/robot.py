@@ -139,6 +139,16 @@ class Robot(PmwmModel):
         return dynamics.equilibrium(self, q, wrench)
 
     # ------------------------------------------------------------------ collision
+    def identified_efforts(self, a: np.ndarray, v: np.ndarray, acc: np.ndarray) -> np.ndarray:
+        """(N, 6) the identified model's efforts [N, N·m].
+
+        At actuated positions, rates and accelerations
+        (:func:`pmwm_pin.analysis.identification.identified_efforts`).
+        """
+        from pmwm_pin.analysis import identification
+
+        return identification.identified_efforts(self, a, v, acc)
+
     def in_collision(self, q: np.ndarray) -> bool:
         """True when any active collision pair intersects at ``q``."""
         return collision.in_collision(self.model, self.data, self.collision_model,
@@ -150,17 +160,27 @@ class Robot(PmwmModel):
                                   self.collision_data, self.check_q(q))
 
 
-def load(case_or_design: str | Design = "II", *, q0: str = "working") -> Robot:
+def load(case_or_design: str | Design = "II", *, q0: str = "working",
+         identified: str | None = None) -> Robot:
     """Load a design case (``"I"``, ``"II"``, ``"III"``) or a :class:`Design` as a :class:`Robot`.
 
     Builds one Robot and runs no analysis: with ``q0="working"`` (default) the working
     placement is found when ``robot.q0`` is first read (the desired fit, about 0.3 s the
     first time for a design, then cached); ``"reference"`` keeps the SRDF's ``q0`` (legs at
     mid-stroke, wrist (0, 45°, 0)). Each call returns a new :class:`Robot` with its own
-    datas; the rendered XML is cached per design.
+    datas; the rendered XML is cached per design. ``identified``: an ``identified.json`` of
+    ``pmwm identify fit``; the robot's bodies are then the identified ones (its dynamics
+    use them) and :meth:`Robot.identified_efforts` adds friction and rotors.
     """
     design = case_or_design if isinstance(case_or_design, Design) else Design.case(case_or_design)
-    return Robot(design, q0=q0)
+    robot = Robot(design, q0=q0)
+    if identified is not None:
+        from pmwm_pin.analysis import identification
+
+        identification.apply_identified(robot, identification.read_identified(robot,
+                                                                             identified))
+        robot.data = robot.model.createData()
+    return robot
 
 
 def load_bundle(folder, *, q0: str = "working") -> Robot:

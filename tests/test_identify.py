@@ -114,3 +114,49 @@ def test_the_action_and_the_log_go_together(tmp_path, capsys, monkeypatch, argv)
     assert main([*argv, "--output", "o"]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
     assert not Path("o").exists()
+
+
+def test_a_loaded_identification_is_the_robots_dynamics(logs, tmp_path, monkeypatch):
+    """load(identified=...): the robot's bodies are the identified ones, so its inverse
+    dynamics plus the identified friction and rotors are identified_efforts, to 1e-9."""
+    import pmwm_pin
+    from pmwm_pin.analysis import dynamics as dyn
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["identify", "fit", str(logs[0]), "--output", "f", "--quiet",
+                 "--no-figures"]) == 0
+    robot = pmwm_pin.load("II", identified="f/identified.json")
+    drawing = pmwm_pin.load("II")
+    pi = robot.identified
+    for motion in reg.sample_motions(robot, 3, seed=5):
+        a = robot.joints_from_q(motion.q)[[3, 9, 15, 21, 22, 23]]
+        rates, accel = motion.v[robot.actuated_v], motion.a[robot.actuated_v]
+        got = robot.identified_efforts(a, rates, accel)[0]
+        expected = dyn.inverse_dynamics(robot, motion).efforts + pi[-18:-6:2] * rates + \
+            pi[-17:-6:2] * np.sign(rates) + pi[-6:] * accel
+        assert np.abs(got - expected).max() <= 1e-9 * np.abs(expected).max()
+        assert np.abs(dyn.inverse_dynamics(drawing, motion).efforts
+                      - dyn.inverse_dynamics(robot, motion).efforts).max() > 1.0
+
+
+@pytest.mark.parametrize(("edit", "needle"), [
+    (lambda t: {**t, "design": "III"}, "holds design 'III'"),
+    (lambda t: {k: v for k, v in t.items() if k != "parameters"}, "not an identified.json"),
+    (lambda t: {**t, "parameters": {**t["parameters"], "platform.m": -3.0}},
+     "body platform is not physical"),
+    (lambda t: {**t, "parameters": {**t["parameters"], "leg1_slide.fv": -1.0}}, "negative"),
+])
+def test_a_bad_identification_is_refused_naming_it(logs, tmp_path, monkeypatch, edit, needle):
+    import pmwm_pin
+    from pmwm_pin.exceptions import InvalidInput
+
+    monkeypatch.chdir(tmp_path)
+    robot = pmwm_pin.load("II")
+    table = {"design": "II", "parameters": dict(zip(reg.parameter_names(robot),
+                                                   reg.nominal_parameters(robot).tolist(),
+                                                   strict=True))}
+    Path("id.json").write_text(json.dumps(edit(table)))
+    with pytest.raises(InvalidInput, match=needle):
+        pmwm_pin.load("II", identified="id.json")
+    with pytest.raises(InvalidInput, match="without identified"):
+        robot.identified_efforts(np.zeros(6), np.zeros(6), np.zeros(6))

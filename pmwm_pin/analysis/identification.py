@@ -314,3 +314,70 @@ def _log_cholesky_fit(nominal, held, r, z, pull, bodies, tool) -> np.ndarray:
     out = nominal.copy()
     out[~held] = parameters(fit.x)
     return out
+
+
+# ---------------------------------------------------------------------------- the model used
+def read_identified(robot, path) -> np.ndarray:
+    """The parameters (:func:`regressor.parameter_names` order) of an ``identified.json``.
+
+    Raises:
+        InvalidInput: naming the file: not a table of every parameter as a finite number, a
+            design other than ``robot``'s, a body that is not physical.
+    """
+    import json
+
+    from pmwm_pin.support.tables import read_text
+
+    source = str(path)
+    try:
+        table = json.loads(read_text(path, "identified parameters"))
+        values = table["parameters"]
+        names = reg.parameter_names(robot)
+        pi = np.array([float(values[n]) for n in names])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise InvalidInput(source, f"is not an identified.json of pmwm identify fit "
+                           f"({type(exc).__name__}: {exc})") from None
+    if table.get("design") != robot.design.name or not np.isfinite(pi).all():
+        raise InvalidInput(source, f"holds design {table.get('design')!r}, not "
+                           f"{robot.design.name!r}, or numbers that are not finite")
+    bodies = len(reg.body_names(robot.model))
+    for k, name in enumerate([*reg.body_names(robot.model), "payload"]):
+        block = pi[10 * k:10 * k + 10]
+        if (k < bodies or block.any()) and not physical(block):
+            raise InvalidInput(source, f"body {name} is not physical (its pseudo-inertia is "
+                               "not positive definite)")
+    if (pi[10 * (bodies + 1):] < 0).any():
+        raise InvalidInput(source, "a friction or rotor value is negative")
+    return pi
+
+
+def apply_identified(robot, pi: np.ndarray) -> None:
+    """Give ``robot``'s model the identified bodies, the payload on the tool's body."""
+    import pinocchio as pin
+
+    model = robot.model
+    bodies = len(reg.body_names(model))
+    for j in range(1, model.njoints):
+        model.inertias[j] = pin.Inertia.FromDynamicParameters(pi[10 * (j - 1):10 * j])
+    payload = pi[10 * bodies:10 * bodies + 10]
+    if payload.any():
+        tool = model.frames[model.getFrameId("tool")]
+        model.inertias[tool.parentJoint] = model.inertias[tool.parentJoint] + \
+            tool.placement.act(pin.Inertia.FromDynamicParameters(payload))
+    robot.identified = pi
+
+
+def identified_efforts(robot, a: np.ndarray, v: np.ndarray, acc: np.ndarray) -> np.ndarray:
+    """(N, 6) the identified model's efforts [N, N·m].
+
+    At actuated positions, rates and accelerations (each (N, 6)), by the identified
+    parameters: bodies, payload, friction and rotors.
+    """
+    from pmwm_pin.analysis.excitation import motions_from
+
+    pi = getattr(robot, "identified", None)
+    if pi is None:
+        raise InvalidInput("identified", "this robot was loaded without identified "
+                           "parameters (load(..., identified=FILE))")
+    motions = motions_from(robot, *(np.atleast_2d(np.asarray(x, float)) for x in (a, v, acc)))
+    return (reg.stacked(robot, motions) @ pi).reshape(-1, 6)

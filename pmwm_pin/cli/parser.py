@@ -242,7 +242,7 @@ def _identify_parser(sub, design: argparse.ArgumentParser) -> None:
                    "DATA")
     p.add_argument("data", nargs="?", metavar="DATA.csv", help="fit: the log, columns "
                    "t,l1,l2,l3,theta4,theta5,theta6,f1,f2,f3,tau4,tau5,tau6 (s, m, rad, N, "
-                   "N·m)")
+                   "N·m); plan: none (default)")
     p.add_argument("--validate", metavar="HELDOUT.csv", help="fit: a held-out log of the "
                    "same form; default none")
     p.add_argument("--duration", type=float, default=10.0, help="the trajectory's period "

@@ -39,7 +39,11 @@ class Robot(PmwmModel):
     design; or the SRDF's reference ``q0`` (legs at mid-stroke) when loaded with
     ``q0="reference"`` or when the design does not meet the desired workspace.
     ``q0_source`` says which, ``q0_depth`` gives the depth of O3 there [m].
+    ``identified``: the parameters of ``pmwm identify fit`` the robot was loaded with
+    (:func:`load`), or None.
     """
+
+    identified: np.ndarray | None = None
 
     def __init__(self, design: Design, *, q0: str = "working", **xml):
         if q0 not in ("working", "reference"):
@@ -177,8 +181,8 @@ def load(case_or_design: str | Design = "II", *, q0: str = "working",
     if identified is not None:
         from pmwm_pin.analysis import identification
 
-        identification.apply_identified(robot, identification.read_identified(robot,
-                                                                             identified))
+        robot.identified = identification.read_identified(robot, identified)
+        identification.apply_identified(robot.model, robot.identified)
         robot.data = robot.model.createData()
     return robot
 

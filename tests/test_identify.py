@@ -160,3 +160,26 @@ def test_a_bad_identification_is_refused_naming_it(logs, tmp_path, monkeypatch, 
         pmwm_pin.load("II", identified="id.json")
     with pytest.raises(InvalidInput, match="without identified"):
         robot.identified_efforts(np.zeros(6), np.zeros(6), np.zeros(6))
+
+
+def test_the_identified_urdf_builds_the_identified_bodies(robots):
+    """Pinocchio reads the identified URDF (merging the central rod into the platform) into
+    the identified bodies, the payload on the spindle."""
+    import pinocchio as pin
+
+    from pmwm_pin.analysis import dynamics as dyn
+    from pmwm_pin.analysis import identification as idn
+    from pmwm_pin.design import description
+    from pmwm_pin.tasks.identify.fit import identified_urdf
+
+    robot = robots["II"]
+    rng = np.random.default_rng(8)
+    pi = reg.nominal_parameters(robot, fv=3.0, fc=1.0, payload=dyn.Payload(4.0, (0, 0, 0.03)))
+    for k in range(len(reg.body_names(robot.model))):
+        pi[10 * k:10 * k + 10] *= rng.uniform(0.8, 1.2)
+    model = pin.buildModelFromXML(description.rooted_at_base(identified_urdf(robot, pi)))
+    expected = robot.model.copy()
+    idn.apply_identified(expected, pi)
+    for j in range(1, model.njoints):
+        assert np.allclose(model.inertias[j].toDynamicParameters(),
+                           expected.inertias[j].toDynamicParameters(), rtol=1e-12, atol=1e-12)

@@ -351,11 +351,10 @@ def read_identified(robot, path) -> np.ndarray:
     return pi
 
 
-def apply_identified(robot, pi: np.ndarray) -> None:
-    """Give ``robot``'s model the identified bodies, the payload on the tool's body."""
+def apply_identified(model, pi: np.ndarray) -> None:
+    """Give the Pinocchio ``model`` the identified bodies, the payload on the tool's body."""
     import pinocchio as pin
 
-    model = robot.model
     bodies = len(reg.body_names(model))
     for j in range(1, model.njoints):
         model.inertias[j] = pin.Inertia.FromDynamicParameters(pi[10 * (j - 1):10 * j])
@@ -364,7 +363,6 @@ def apply_identified(robot, pi: np.ndarray) -> None:
         tool = model.frames[model.getFrameId("tool")]
         model.inertias[tool.parentJoint] = model.inertias[tool.parentJoint] + \
             tool.placement.act(pin.Inertia.FromDynamicParameters(payload))
-    robot.identified = pi
 
 
 def identified_efforts(robot, a: np.ndarray, v: np.ndarray, acc: np.ndarray) -> np.ndarray:

@@ -15,6 +15,8 @@ at a constant rate; and optionally a held-out log of the same form. Writes:
   actuator's standard deviation of the measured effort, by the drawing and by the
   identified model; ``condition_number`` (the weighted base regressor, columns scaled);
   the samples, the filter, the unidentifiable parameters;
+- ``pmwm_<design>_identified.urdf``: the design's URDF with the identified bodies
+  (:func:`identified_urdf`);
 - ``figures/efforts.png``: measured against predicted efforts (the held-out log if given);
 - ``report.md``.
 """
@@ -104,6 +106,49 @@ def _body(pi10: np.ndarray) -> dict:
                               "xy": about[0, 1], "xz": about[0, 2], "yz": about[1, 2]}}
 
 
+def identified_urdf(robot, pi: np.ndarray) -> str:
+    """The design's URDF with the identified bodies.
+
+    Each Pinocchio body is its joint's child link plus the links fixed to it (the central
+    rod on the platform): the identified body goes to the child link's ``<inertial>`` (its
+    frame is the joint's), the fixed links lose theirs, and the payload joins the spindle.
+    """
+    import xml.etree.ElementTree as ET
+
+    from pmwm_pin.design import description
+
+    root = ET.fromstring(description.urdf(robot.design).encode())
+    bodies = reg.body_names(robot.model)
+    model = robot.model.copy()
+    idn.apply_identified(model, pi)
+    fixed = {j.find("child").get("link") for j in root.findall("joint")
+             if j.get("type") == "fixed"}
+    for link in root.findall("link"):
+        name, inertial = link.get("name"), link.find("inertial")
+        if name in bodies:
+            if inertial is not None:
+                link.remove(inertial)
+            link.insert(0, _inertial(model.inertias[bodies.index(name) + 1]))
+        elif name in fixed and inertial is not None:
+            link.remove(inertial)
+    ET.indent(root, space="  ")
+    return '<?xml version="1.0" ?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _inertial(inertia):
+    import xml.etree.ElementTree as ET
+
+    el = ET.Element("inertial")
+    ET.SubElement(el, "origin", xyz=" ".join(repr(float(x)) for x in inertia.lever),
+                  rpy="0 0 0")
+    ET.SubElement(el, "mass", value=repr(float(inertia.mass)))
+    i = inertia.inertia
+    ET.SubElement(el, "inertia", ixx=repr(float(i[0, 0])), ixy=repr(float(i[0, 1])),
+                  ixz=repr(float(i[0, 2])), iyy=repr(float(i[1, 1])), iyz=repr(float(i[1, 2])),
+                  izz=repr(float(i[2, 2])))
+    return el
+
+
 def summary(found: idn.Identified, data: idn.Data, held: idn.Data | None) -> dict:
     """summary.json's table (see the module doc)."""
     return {
@@ -129,6 +174,8 @@ def write_fit(robot, found: idn.Identified, data: idn.Data, held: idn.Data | Non
                      + "\n")
         write_atomic(tmp / "summary.json", json.dumps(facts, indent=2, allow_nan=False) + "\n")
         write_atomic(tmp / "report.md", _report(robot, facts, table))
+        write_atomic(tmp / f"pmwm_{robot.design.name}_identified.urdf",
+                     identified_urdf(robot, found.parameters))
         if figures:
             (tmp / "figures").mkdir()
             _figure(found, held or data, tmp / "figures" / "efforts.png")

@@ -183,3 +183,32 @@ def test_the_identified_urdf_builds_the_identified_bodies(robots):
     for j in range(1, model.njoints):
         assert np.allclose(model.inertias[j].toDynamicParameters(),
                            expected.inertias[j].toDynamicParameters(), rtol=1e-12, atol=1e-12)
+
+
+def test_mujoco_under_the_controller_is_identified_as_drawn(tmp_path, capsys, monkeypatch):
+    """The planned excitation tracked by pmwm simulate's PD loop in MuJoCo (the exported MJCF:
+    the drawing with its rotors, soft welds, no friction), logged as drives log: the
+    drawing's model predicts MuJoCo's held-out efforts to 0.5 %, the identified one to 3 %,
+    with no friction and the rotors found."""
+    monkeypatch.chdir(tmp_path)
+    columns = list(DATA_COLUMNS)
+    for seed in (0, 1):
+        assert main(["identify", "plan", "--duration", "10", "--candidates", "6",
+                     "--refinements", "2", "--seed", str(seed), "--output", f"plan{seed}",
+                     "--quiet", "--no-figures"]) == 0
+        assert main(["simulate", "--reference", f"plan{seed}/trajectory.csv", "--engine",
+                     "mujoco", "--duration", "9.99", "--output", f"sim{seed}", "--quiet",
+                     "--no-figures"]) == 0
+        header = Path(f"sim{seed}/simulation.csv").read_text().splitlines()[0].split(",")
+        table = np.loadtxt(f"sim{seed}/simulation.csv", delimiter=",", skiprows=1)
+        rows = table[:, [header.index(c) for c in columns]]
+        Path(f"log{seed}.csv").write_text(",".join(columns) + "\n" + "\n".join(
+            ",".join(f"{x:.12g}" for x in row) for row in rows) + "\n")
+    assert main(["identify", "fit", "log0.csv", "--validate", "log1.csv", "--output", "f",
+                 "--quiet", "--no-figures"]) == 0
+    summary = json.loads(Path("f/summary.json").read_text())
+    assert summary["validation_rms_before"] < 0.005
+    assert summary["validation_rms_after"] < 0.03
+    drives = json.loads(Path("f/identified.json").read_text())["drives"]
+    assert all(d["viscous"] < 0.05 and d["coulomb"] < 0.05 for d in drives.values())
+    assert drives["leg1_slide"]["rotor"] == pytest.approx(236.87, rel=0.02)

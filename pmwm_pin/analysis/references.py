@@ -10,8 +10,8 @@ start state, how long it lasts, and the TCP path it stands for (positions in {0}
   feed, the tool pushing ``force`` along its axis all along (it is one feed move).
 - :class:`Table`: rows ``t,l1,l2,l3,theta4,theta5,theta6`` (``pmwm nc``'s trajectory.csv;
   its columns ``x,y,z,line`` are allowed and not used, as are the rates and accelerations
-  ``v_l1`` … ``a_theta6`` of ``pmwm identify plan``'s trajectory.csv; an optional ``feed`` column of 0/1
-  says where the push acts, along the tool axis z6 of the table's own configuration),
+  ``v_l1`` … ``a_theta6`` of ``pmwm identify plan``'s trajectory.csv; an optional ``feed``
+  column of 0/1 says where the push acts, along the tool axis z6 of the table's own configuration),
   interpolated by cubic splines in time.
 """
 

@@ -116,16 +116,21 @@ def test_the_action_and_the_log_go_together(tmp_path, capsys, monkeypatch, argv)
     assert not Path("o").exists()
 
 
-def test_a_loaded_identification_is_the_robots_dynamics(logs, tmp_path, monkeypatch):
+@pytest.fixture(scope="module")
+def fitted(logs, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("fitted") / "f"
+    assert main(["identify", "fit", str(logs[0]), "--output", str(folder), "--quiet",
+                 "--no-figures"]) == 0
+    return folder / "identified.json"
+
+
+def test_a_loaded_identification_is_the_robots_dynamics(fitted):
     """load(identified=...): the robot's bodies are the identified ones, so its inverse
     dynamics plus the identified friction and rotors are identified_efforts, to 1e-9."""
     import pmwm_pin
     from pmwm_pin.analysis import dynamics as dyn
 
-    monkeypatch.chdir(tmp_path)
-    assert main(["identify", "fit", str(logs[0]), "--output", "f", "--quiet",
-                 "--no-figures"]) == 0
-    robot = pmwm_pin.load("II", identified="f/identified.json")
+    robot = pmwm_pin.load("II", identified=str(fitted))
     drawing = pmwm_pin.load("II")
     pi = robot.identified
     for motion in reg.sample_motions(robot, 3, seed=5):
@@ -212,3 +217,23 @@ def test_mujoco_under_the_controller_is_identified_as_drawn(tmp_path, capsys, mo
     drives = json.loads(Path("f/identified.json").read_text())["drives"]
     assert all(d["viscous"] < 0.05 and d["coulomb"] < 0.05 for d in drives.values())
     assert drives["leg1_slide"]["rotor"] == pytest.approx(236.87, rel=0.02)
+
+
+def test_the_commands_that_run_dynamics_take_the_identified_bodies(fitted, tmp_path, capsys,
+                                                                    monkeypatch):
+    """pmwm dynamics and pmwm simulate --identified: other efforts than the drawing's;
+    MuJoCo (the drawing's MJCF) refused for an identified robot."""
+    monkeypatch.chdir(tmp_path)
+    out = {}
+    for name, extra in (("drawing", []), ("identified", ["--identified", str(fitted)])):
+        assert main(["dynamics", "--samples", "11", "--json", "--quiet", *extra]) == 0
+        out[name] = json.loads(capsys.readouterr().out)
+    assert out["drawing"] != out["identified"]
+    assert main(["simulate", "--duration", "0.05", "--output", "s", "--quiet", "--no-figures",
+                 "--identified", str(fitted)]) == 0
+    assert json.loads(Path("s/summary.json").read_text())["identified"] is True
+    capsys.readouterr()
+    assert main(["simulate", "--engine", "mujoco", "--duration", "0.05", "--output", "m",
+                 "--quiet", "--identified", str(fitted)]) == 2
+    assert "identified robot runs in the pinocchio engine" in capsys.readouterr().err
+    assert not Path("m").exists()

@@ -24,7 +24,7 @@ def dynamics(args: argparse.Namespace) -> int:
         from pmwm_pin.support.files import figure_target
 
         figure_target(args.plot)
-    robot = load(design_from(args), q0="reference")
+    robot = load(design_from(args), q0="reference", identified=args.identified)
     depth = working_depth(robot)
     if depth is None:
         raise InvalidInput("--case", f"design {robot.design.name} does not meet the desired "

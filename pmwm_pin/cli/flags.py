@@ -123,6 +123,15 @@ def task_from(args: argparse.Namespace) -> Task:
     return Task(**task_settings(args))
 
 
+def identified_parent() -> argparse.ArgumentParser:
+    """``--identified FILE``: the bodies of ``pmwm identify fit`` instead of the drawing's."""
+    p = Parser(add_help=False)
+    p.add_argument("--identified", metavar="FILE", help="identified.json of pmwm identify "
+                   "fit: the robot's bodies (and payload) are the identified ones; default: "
+                   "the drawing's")
+    return p
+
+
 def json_parent() -> argparse.ArgumentParser:
     """``--json``."""
     p = Parser(add_help=False)

@@ -18,7 +18,13 @@ from pmwm_pin.cli import (
     view,
     workspace,
 )
-from pmwm_pin.cli.flags import Parser, design_parent, json_parent, task_parent
+from pmwm_pin.cli.flags import (
+    Parser,
+    design_parent,
+    identified_parent,
+    json_parent,
+    task_parent,
+)
 from pmwm_pin.design.parameters import CASES
 from pmwm_pin.task import DEFAULT_TASK
 from pmwm_pin.tasks.optimize.space import (
@@ -77,7 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=workspace.workspace)
 
     p = sub.add_parser("dynamics", help="inverse dynamics of the screw motion at a feed rate",
-                       parents=[design, js])
+                       parents=[design, js, identified_parent()])
     p.add_argument("--feed", type=float, default=DEFAULT_TASK.feed, help="speed of O3 along "
                    f"the path [m/s]; default {DEFAULT_TASK.feed:g}, at most {MAX_FEED:g}")
     p.add_argument("--force", type=float, default=DEFAULT_TASK.force, help="process push [N]; "
@@ -140,7 +146,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=export.export)
 
     p = sub.add_parser("nc", help="run an RS274NGC program (LinuxCNC's rs274) or a CSV of CAM "
-                       "points through the robot", parents=[design, task_parent("nc")])
+                       "points through the robot", parents=[design, task_parent("nc"),
+                                                            identified_parent()])
     p.add_argument("program", help="the program (.ngc, .nc, …) or CAM points (.csv: x, y, z "
                    "[mm], optional i, j, k, feed [mm/min])")
     p.add_argument("--output", default="nc", help="results folder; default nc/")
@@ -208,7 +215,7 @@ def _simulate_parser(sub, design: argparse.ArgumentParser) -> None:
     gains = Gains()
     p = sub.add_parser("simulate", help="the robot under control (PD or computed torque) in "
                        "Pinocchio or MuJoCo: a hold, the screw motion or a trajectory",
-                       parents=[design, task_parent("simulate")])
+                       parents=[design, task_parent("simulate"), identified_parent()])
     p.add_argument("--reference", default="hold", metavar="{hold,screw,TABLE.csv}",
                    help="hold (the working placement), screw (the screw motion at --feed, "
                    "pushing --force) or a CSV of t,l1,l2,l3,theta4,theta5,theta6 (pmwm nc's "

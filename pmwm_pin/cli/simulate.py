@@ -18,7 +18,7 @@ def simulate(args: argparse.Namespace) -> int:
                                   engine=args.engine, controller=args.controller,
                                   duration=args.duration, gains=gains, task=task_from(args))
     check_output_folder(args.output, "simulate", replace=True)
-    robot = load(config.design)
+    robot = load(config.design, identified=args.identified)
     res = sim.simulate(robot, config, progress=not args.quiet)  # bad input: one line
     folder = sim.write_results(res, args.output, figures=not args.no_figures)
     s = sim.results.summary(res)

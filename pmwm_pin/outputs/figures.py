@@ -57,6 +57,16 @@ def save_figure(fig, path: str | Path) -> Path:
     return write_atomic(path, buf.getvalue())
 
 
+def finish(fig, axes, title: str, path: str | Path) -> Path:
+    """A time-series figure's finish: grids, legends outside on the right, the title, saved."""
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
 def _plane(ax, prob: Problem, pts: np.ndarray, u: np.ndarray, v: np.ndarray, shape,
            coords: tuple[int, int]) -> None:
     """Colour a planar grid: feasible points by binding family, others light grey.
@@ -317,13 +327,9 @@ def dynamics_figure(dyn, path: str | Path, *, name: str = "") -> Path:
     axes[1].set_ylabel("leg force parts [N]")
     axes[2].set_ylabel("leg power [W]")
     axes[2].set_xlabel("time [s]")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.suptitle(f"dynamics of the screw motion{f', case {name}' if name else ''} at "
-                 f"{dyn.feed * 1e3:.0f} mm/s: gravity (tilted mount), inertia, payload, process")
-    fig.tight_layout()
-    return save_figure(fig, path)
+    return finish(fig, axes, f"dynamics of the screw motion{f', case {name}' if name else ''} "
+                  f"at {dyn.feed * 1e3:.0f} mm/s: gravity (tilted mount), inertia, payload, "
+                  "process", path)
 
 
 def stiffness_figure(smap, path: str | Path, *, name: str = "") -> Path:

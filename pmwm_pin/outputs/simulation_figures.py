@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pmwm_pin.outputs.figures import save_figure
+from pmwm_pin.outputs.figures import finish
 
 LABELS = ("leg 1", "leg 2", "leg 3", "wrist roll", "wrist pitch", "tool roll")
 
@@ -45,12 +45,7 @@ def tracking_figure(res, path: str | Path) -> Path:
         axes[1].plot(res.t, err[:, k], label=LABELS[k])
     axes[1].set_ylabel("reference - actual [µm, µrad]")
     axes[1].set_xlabel("time [s]")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.suptitle(_title(res))
-    fig.tight_layout()
-    return save_figure(fig, path)
+    return finish(fig, axes, _title(res), path)
 
 
 def efforts_figure(res, path: str | Path) -> Path:
@@ -66,11 +61,7 @@ def efforts_figure(res, path: str | Path) -> Path:
     ax.set_xlabel("time [s]")
     ax.set_ylim(min(-1.05, float(np.nanmin(share)) - 0.05), max(1.05, float(np.nanmax(share)))
                 + 0.05)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.suptitle(_title(res))
-    fig.tight_layout()
-    return save_figure(fig, path)
+    return finish(fig, [ax], _title(res), path)
 
 
 def simulation_figures(res, folder: Path) -> list[Path]:

@@ -78,7 +78,7 @@ def _figure(rows: np.ndarray, path: Path, name: str) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from pmwm_pin.outputs.figures import save_figure
+    from pmwm_pin.outputs.figures import finish
 
     fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     for k in range(3):
@@ -87,9 +87,4 @@ def _figure(rows: np.ndarray, path: Path, name: str) -> Path:
     axes[0].set_ylabel("leg length [mm]")
     axes[1].set_ylabel("wrist angle [deg]")
     axes[1].set_xlabel("time [s]")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.suptitle(f"excitation trajectory, design {name}")
-    fig.tight_layout()
-    return save_figure(fig, path)
+    return finish(fig, axes, f"excitation trajectory, design {name}", path)

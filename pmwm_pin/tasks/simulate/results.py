@@ -41,6 +41,7 @@ def summary(res) -> dict:
         "reference": Path(str(cfg.reference)).name if res.reference.kind == "table"
         else cfg.reference,
         "engine": cfg.engine, "controller": cfg.controller, "duration_s": cfg.duration,
+        "identified": getattr(res.controller.robot, "identified", None) is not None,
         "gains": {"bandwidth_hz": cfg.gains.bandwidth, "damping": cfg.gains.damping,
                   "sample_rate_hz": cfg.gains.sample_rate, "kp": effort_table(ctrl.kp),
                   "kd": effort_table(ctrl.kd),

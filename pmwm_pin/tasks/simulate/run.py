@@ -156,6 +156,9 @@ def simulate(robot, config: SimulationConfig, *, progress: bool = False) -> Simu
     Raises:
         InvalidInput: a bad reference, a duration beyond it, gains that destabilise the loop.
     """
+    if config.engine == "mujoco" and getattr(robot, "identified", None) is not None:
+        raise InvalidInput("engine", "mujoco runs the exported MJCF of the drawing: an "
+                           "identified robot runs in the pinocchio engine")
     ref = reference_of(robot, config)
     ctrl = control.Controller(robot, config.controller, config.gains, ref)
     rate = config.gains.sample_rate

@@ -175,32 +175,30 @@ class _Files:
         return f"{name} mutated: {data[:120]!r}", reason
 
 
-class _References:
-    """A reference table mutated from the known cases, through ``pmwm simulate``."""
+class _Table:
+    """A table a command reads (``pool``'s cases mutated), through ``argv(path, out)``."""
 
-    def __init__(self, folder: Path):
-        self.folder = folder
-
-    def case(self, rng: random.Random) -> tuple[str, str | None]:
-        name, data, reason = _mutated(
-            self.folder, rng, mf.REFERENCE_TABLES, "reference.csv", "simulate",
-            lambda path, out: ["simulate", "--reference", path, "--duration", "0.02",
-                               "--output", out, "--quiet", "--no-figures"])
-        return f"reference {name} mutated: {data[:120]!r}", reason
-
-
-class _Logs:
-    """A log mutated from the known cases, through ``pmwm identify fit``."""
-
-    def __init__(self, folder: Path):
-        self.folder = folder
+    def __init__(self, folder: Path, pool: list, file_name: str, owner: str, argv,
+                 label: str):
+        self.folder, self.pool, self.file_name = folder, pool, file_name
+        self.owner, self.argv, self.label = owner, argv, label
 
     def case(self, rng: random.Random) -> tuple[str, str | None]:
-        name, data, reason = _mutated(
-            self.folder, rng, mf.LOGS, "log.csv", "identify",
-            lambda path, out: ["identify", "fit", path, "--output", out, "--quiet",
-                               "--no-figures"])
-        return f"log {name} mutated: {data[:120]!r}", reason
+        name, data, reason = _mutated(self.folder, rng, self.pool, self.file_name,
+                                      self.owner, self.argv)
+        return f"{self.label} {name} mutated: {data[:120]!r}", reason
+
+
+def _references(folder: Path) -> _Table:
+    return _Table(folder, mf.REFERENCE_TABLES, "reference.csv", "simulate",
+                  lambda path, out: ["simulate", "--reference", path, "--duration", "0.02",
+                                     "--output", out, "--quiet", "--no-figures"], "reference")
+
+
+def _logs(folder: Path) -> _Table:
+    return _Table(folder, mf.LOGS, "log.csv", "identify",
+                  lambda path, out: ["identify", "fit", path, "--output", out, "--quiet",
+                                     "--no-figures"], "log")
 
 
 class _Tools:
@@ -321,7 +319,7 @@ class _Signals:
 
 SURFACES = {"cli": _Cli, "bundle": _Bundle, "nc": lambda f: _Files(f, mf.NC_PROGRAMS, ".ngc"),
             "csv": lambda f: _Files(f, mf.CSV_FILES, ".csv"), "tools": _Tools, "results": _Results,
-            "config": _Config, "reference": _References, "log": _Logs, "signals": _Signals}
+            "config": _Config, "reference": _references, "log": _logs, "signals": _Signals}
 
 
 def run(seconds: float, seed: int, surface: str = "cli") -> int:

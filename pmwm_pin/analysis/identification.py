@@ -187,7 +187,8 @@ def identify(robot, data: Data) -> Identified:
     """Identify the parameters from prepared ``data`` (:func:`prepare`).
 
     Raises:
-        InvalidInput: fewer samples than twice the base parameters need (saying how many).
+        InvalidInput: fewer samples than twice the base parameters need (saying how many);
+            data that leave some of the mechanism's base parameters unexcited (naming some).
     """
     from pmwm_pin.analysis.excitation import condition_number
 

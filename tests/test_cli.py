@@ -443,3 +443,22 @@ def test_each_command_records_every_flag_it_takes():
         assert len(options) == len(set(options)), name
         shown = set(re.findall(r"(?<![\w-])(--[A-Za-z][\w-]*)", p.format_help()))
         assert shown <= set(options), (name, shown - set(options))
+
+
+def test_a_signal_silences_a_dask_cluster_closing_at_exit():
+    """A search stopped while its local cluster starts: the cluster closes at exit, after
+    pmwm's one line; Dask's notes of that closing are silenced (the fuzz found them)."""
+    import logging
+
+    import distributed  # noqa: F401 - the search's import
+
+    import pmwm_pin.cli as cli
+
+    logger = logging.getLogger("distributed")
+    before = logger.level
+    try:
+        logger.setLevel(logging.INFO)
+        assert cli._reported(cli._Terminated(), {}) == 143
+        assert logger.level == logging.CRITICAL
+    finally:
+        logger.setLevel(before)

@@ -128,6 +128,10 @@ def _reported(exc: BaseException, flags: dict[str, str]) -> int:
     kind, code, line = next(e for e in _ENDINGS if isinstance(exc, e[0]))
     if kind is BrokenPipeError:
         _silence_stdout()
+    if kind in (KeyboardInterrupt, _Terminated) and "distributed" in sys.modules:
+        import logging  # a cluster cut short while it started closes at exit: its notes
+
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)  # are noise now
     text = line(exc, flags)
     if text:
         print(text, file=sys.stderr)

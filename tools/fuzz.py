@@ -288,8 +288,10 @@ class _Signals:
         import signal
         import subprocess
 
+        # from 0.25 s: before pmwm's first line runs (Python's own start and imports, ~70 ms
+        # here, more on a loaded machine) a signal ends Python as it ends any program
         argv, sig, at = rng.choice(self.commands), rng.choice(["INT", "TERM"]), \
-            rng.uniform(0.05, 3.0)
+            rng.uniform(0.25, 3.0)
         tmp = self.folder / "tmp"
         mf.remove_quietly(tmp)
         tmp.mkdir()

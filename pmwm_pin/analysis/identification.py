@@ -108,8 +108,7 @@ def _rate(t: np.ndarray, source: str) -> float:
 # ---------------------------------------------------------------------------- log-Cholesky
 def pseudo_inertia(pi: np.ndarray) -> np.ndarray:
     """The 4×4 pseudo-inertia [[Σ, h], [hᵀ, m]] of ten parameters (Σ = ½ tr(I) 1 - I)."""
-    m, h, i6 = pi[0], pi[1:4], pi[4:]
-    inertia = np.array([[i6[0], i6[1], i6[3]], [i6[1], i6[2], i6[4]], [i6[3], i6[4], i6[5]]])
+    m, h, inertia = pi[0], pi[1:4], reg.inertia_matrix(pi[4:])
     out = np.empty((4, 4))
     out[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
     out[:3, 3] = out[3, :3] = h

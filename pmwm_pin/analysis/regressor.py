@@ -81,7 +81,7 @@ def moved_parameters(placement: pin.SE3) -> np.ndarray:
         e = np.zeros(10)
         e[k] = 1.0
         m, h = e[0], e[1:4]
-        inertia = _matrix(e[4:])
+        inertia = inertia_matrix(e[4:])
         rh = rot @ h
         px, rhx = pin.skew(p), pin.skew(rh)
         moved = rot @ inertia @ rot.T - m * px @ px - px @ rhx - rhx @ px
@@ -90,7 +90,11 @@ def moved_parameters(placement: pin.SE3) -> np.ndarray:
     return out
 
 
-def _matrix(i6: np.ndarray) -> np.ndarray:
+def inertia_matrix(i6: np.ndarray) -> np.ndarray:
+    """The 3×3 rotational inertia of its six entries in Pinocchio's order.
+
+    The order is (xx, xy, yy, xz, yz, zz).
+    """
     xx, xy, yy, xz, yz, zz = i6
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
 

@@ -27,6 +27,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from pmwm_pin.analysis import identification as idn
 from pmwm_pin.analysis import regressor as reg
@@ -95,15 +96,15 @@ def identified_table(robot, found: idn.Identified) -> dict:
 
 
 def _body(pi10: np.ndarray) -> dict:
-    m = float(pi10[0])
-    com = (pi10[1:4] / m).tolist() if m > 0 else [0.0, 0.0, 0.0]
-    i6 = pi10[4:]
-    about = np.array([[i6[0], i6[1], i6[3]], [i6[1], i6[2], i6[4]], [i6[3], i6[4], i6[5]]])
-    c = np.array(com)
-    about = about - m * (c @ c * np.eye(3) - np.outer(c, c))
-    return {"mass_kg": m, "com_m": com,
-            "inertia_kg_m2": {"xx": about[0, 0], "yy": about[1, 1], "zz": about[2, 2],
-                              "xy": about[0, 1], "xz": about[0, 2], "yz": about[1, 2]}}
+    """A body's mass, centre of mass and inertia about it (Pinocchio's own conversion)."""
+    if not pi10[0] > 0:  # no payload
+        return {"mass_kg": 0.0, "com_m": [0.0, 0.0, 0.0],
+                "inertia_kg_m2": dict.fromkeys(("xx", "yy", "zz", "xy", "xz", "yz"), 0.0)}
+    body = pin.Inertia.FromDynamicParameters(pi10)
+    i = body.inertia
+    return {"mass_kg": float(body.mass), "com_m": body.lever.tolist(),
+            "inertia_kg_m2": {"xx": i[0, 0], "yy": i[1, 1], "zz": i[2, 2], "xy": i[0, 1],
+                              "xz": i[0, 2], "yz": i[1, 2]}}
 
 
 def identified_urdf(robot, pi: np.ndarray) -> str:

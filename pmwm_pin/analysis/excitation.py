@@ -101,17 +101,22 @@ def _joints(robot, exc: Excitation, times: np.ndarray) -> np.ndarray | None:
 
 
 def _in_range(robot, exc: Excitation, times: np.ndarray) -> bool:
-    j = _joints(robot, exc, times)
-    return j is not None and not ((j < robot.lower) | (j > robot.upper)).any()
+    return _ranged(robot, _joints(robot, exc, times))
+
+
+def _ranged(robot, joints: np.ndarray | None) -> bool:
+    """The samples assembled (``joints`` not None) with every joint in its range."""
+    return joints is not None and not ((joints < robot.lower) | (joints > robot.upper)).any()
 
 
 def feasible(robot, exc: Excitation, times: np.ndarray) -> bool:
     """Every sample assembles, has every joint in its range and no self-collision."""
     from pmwm_pin.model import collision
 
-    if not _in_range(robot, exc, times):
+    joints = _joints(robot, exc, times)
+    if not _ranged(robot, joints):
         return False
-    q = np.array([robot.q_from_joints(row) for row in _joints(robot, exc, times)])
+    q = np.array([robot.q_from_joints(row) for row in joints])
     return not collision.in_collision_batch(robot, q, threads=1).any()
 
 

@@ -101,24 +101,26 @@ def build_spec(design: Design, urdf_path: str | os.PathLike, srdf_xml: str):
                           name2=f"{b}_site", solref=list(SOLREF), solimp=list(SOLIMP))
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    _add_drives(spec, robot)
+    servo = _servo(robot)
+    _add_drives(spec, robot, servo)
     for a, b in _disabled_pairs(srdf_xml):
         spec.add_exclude(bodyname1=a, bodyname2=b)
     model = spec.compile()
     spec.add_key(name="q0", qpos=qpos_from_q(model, robot, robot.q0).tolist(),
-                 ctrl=[0.0] * 6 + servo_targets(robot, robot.q0).tolist())
+                 ctrl=[0.0] * 6 + servo_targets(robot, robot.q0, servo).tolist())
     return spec
 
 
-def servo_targets(robot, q: np.ndarray) -> np.ndarray:
+def servo_targets(robot, q: np.ndarray, servo) -> np.ndarray:
     """(6,) the servos' targets that hold the closed configuration ``q`` against gravity.
 
     A position servo pushes ``kp (target - a)``: to hold at ``a`` it needs the target
-    ``a + g_a(q) / kp``, g_a the efforts that hold ``q`` (the servo's gains, :func:`_servo`).
+    ``a + g_a(q) / kp``, g_a the efforts that hold ``q``, kp the gains of ``servo`` (the
+    controller of :func:`_servo`).
     """
     from pmwm_pin.analysis.dynamics import actuated_gravity
 
-    return robot.joints_from_q(q)[ACTUATED_COLUMNS] + actuated_gravity(robot, q) / _servo(robot).kp
+    return robot.joints_from_q(q)[ACTUATED_COLUMNS] + actuated_gravity(robot, q) / servo.kp
 
 
 def _servo(robot):
@@ -129,16 +131,16 @@ def _servo(robot):
     return Controller(robot, "pd", Gains(), Hold(robot, robot.q0))
 
 
-def _add_drives(spec, robot) -> None:
-    """Armature, motors (group 0) and position servos (group 1) of the actuated joints."""
+def _add_drives(spec, robot, servo) -> None:
+    """Armature, motors (group 0) and position servos (group 1) of the actuated joints.
+
+    The servos take ``servo``'s gains; the rotors and the limits are the controller's own.
+    """
     import mujoco
 
-    from pmwm_pin.model import drives
-
-    servo = _servo(robot)
-    limits = drives.effort_limits(robot.design)
+    limits = servo.limits
     for k, joint in enumerate(ACTUATED_NAMES):
-        spec.joint(joint).armature = float(drives.reflected_inertias(robot.design)[k])
+        spec.joint(joint).armature = float(servo.reflected[k])
     for k, joint in enumerate(ACTUATED_NAMES):
         spec.add_actuator(name=f"{joint}_motor", target=joint, group=0,
                           trntype=mujoco.mjtTrn.mjTRN_JOINT, forcelimited=True,

@@ -15,6 +15,7 @@ the reference and the efforts. A run that leaves the reference by more than
 
 from __future__ import annotations
 
+import functools
 import os
 import tempfile
 from dataclasses import dataclass, field
@@ -94,9 +95,12 @@ class SimulationResult:
         """(N,) |TCP - its reference at the same time| [m]."""
         return np.linalg.norm(self.tcp - self.tcp_ref, axis=1)
 
-    @property
+    @functools.cached_property
     def contour_error(self) -> np.ndarray:
-        """(N,) the TCP's distance to the reference path [m] (:func:`path_distance`)."""
+        """(N,) the TCP's distance to the reference path [m] (:func:`path_distance`).
+
+        Computed once: the summary and the figure both read it.
+        """
         return path_distance(self.tcp, self.tcp_ref)
 
     @property

@@ -72,6 +72,23 @@
   <xacro:arg name="leg_motor_torque" default="20.0"/>
   <xacro:arg name="wrist_motor_torque" default="6.0"/>
   <!-- where the meshes are; by default the absolute path of meshes/ beside this file -->
+  <!-- A built machine's geometry (pmwm calibrate): per-leg joint centres "x y z" [m], B_i in
+       {0} and P_i in {3} ("nominal": r_B and r_P on the circle), leg length offsets (true
+       length = encoder + offset: the slide's q is then the encoder reading and the universal
+       joint sits the offset beyond it) and the wrist joints' zeros (true angle = encoder +
+       zero: the joint's origin turned by it). -->
+  <xacro:arg name="leg1_base" default="nominal"/>
+  <xacro:arg name="leg2_base" default="nominal"/>
+  <xacro:arg name="leg3_base" default="nominal"/>
+  <xacro:arg name="leg1_platform" default="nominal"/>
+  <xacro:arg name="leg2_platform" default="nominal"/>
+  <xacro:arg name="leg3_platform" default="nominal"/>
+  <xacro:arg name="leg1_length_offset" default="0"/>
+  <xacro:arg name="leg2_length_offset" default="0"/>
+  <xacro:arg name="leg3_length_offset" default="0"/>
+  <xacro:arg name="wrist_roll_zero" default="0"/>
+  <xacro:arg name="wrist_pitch_zero" default="0"/>
+  <xacro:arg name="tool_roll_zero" default="0"/>
   <xacro:arg name="mesh_dir" default="${xacro.abs_filename('meshes')}"/>
 
   <xacro:property name="r_B" value="${float($(arg r_B))}"/>
@@ -180,12 +197,15 @@
   </joint>
 
   <!-- ===== one S-P-U leg ===== -->
-  <xacro:macro name="leg" params="i phi">
+  <xacro:macro name="leg" params="i phi base platform offset">
     <!-- spherical joint at B_i as three revolutes, intrinsic X-Y-Z, mount frame Rz(phi) -->
     <joint name="leg${i}_sx" type="revolute">
       <parent link="base_link"/>
       <child link="leg${i}_sphere_x"/>
-      <origin xyz="${r_B * cos(phi)} ${r_B * sin(phi)} 0" rpy="0 0 ${phi}"/>
+      <xacro:if value="${base == 'nominal'}">
+        <origin xyz="${r_B * cos(phi)} ${r_B * sin(phi)} 0" rpy="0 0 ${phi}"/>
+      </xacro:if>
+      <xacro:unless value="${base == 'nominal'}"><origin xyz="${base}" rpy="0 0 ${phi}"/></xacro:unless>
       <axis xyz="1 0 0"/>
       <limit lower="$(arg spherical_lower)" upper="$(arg spherical_upper)" effort="0" velocity="2.0"/>
     </joint>
@@ -235,7 +255,7 @@
     <joint name="leg${i}_ux" type="revolute">
       <parent link="leg${i}_rod"/>
       <child link="leg${i}_cross"/>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <origin xyz="0 0 ${offset}" rpy="0 0 0"/>
       <axis xyz="1 0 0"/>
       <limit lower="$(arg universal_lower)" upper="$(arg universal_upper)" effort="0" velocity="2.0"/>
     </joint>
@@ -252,15 +272,21 @@
     <joint name="platform_p${i}_mount" type="fixed">
       <parent link="platform"/>
       <child link="platform_p${i}"/>
-      <origin xyz="${r_P * cos(phi)} ${r_P * sin(phi)} 0" rpy="0 0 ${phi}"/>
+      <xacro:if value="${platform == 'nominal'}">
+        <origin xyz="${r_P * cos(phi)} ${r_P * sin(phi)} 0" rpy="0 0 ${phi}"/>
+      </xacro:if>
+      <xacro:unless value="${platform == 'nominal'}"><origin xyz="${platform}" rpy="0 0 ${phi}"/></xacro:unless>
     </joint>
     <link name="platform_p${i}"/>
     <loop_closure name="leg${i}_loop" type="6D" frame1="leg${i}_end" frame2="platform_p${i}"/>
   </xacro:macro>
 
-  <xacro:leg i="1" phi="0"/>
-  <xacro:leg i="2" phi="${2 * pi / 3}"/>
-  <xacro:leg i="3" phi="${4 * pi / 3}"/>
+  <xacro:leg i="1" phi="0" base="$(arg leg1_base)" platform="$(arg leg1_platform)"
+             offset="$(arg leg1_length_offset)"/>
+  <xacro:leg i="2" phi="${2 * pi / 3}" base="$(arg leg2_base)" platform="$(arg leg2_platform)"
+             offset="$(arg leg2_length_offset)"/>
+  <xacro:leg i="3" phi="${4 * pi / 3}" base="$(arg leg3_base)" platform="$(arg leg3_platform)"
+             offset="$(arg leg3_length_offset)"/>
 
   <!-- ===== central axis: U (x then rotated y) at O0, then P along the rotated z ===== -->
   <joint name="central_ux" type="revolute">
@@ -326,7 +352,7 @@
   <joint name="wrist_roll" type="revolute">
     <parent link="platform"/>
     <child link="wrist_roll_link"/>
-    <origin xyz="0 0 ${d4}" rpy="0 0 0"/>
+    <origin xyz="0 0 ${d4}" rpy="0 0 $(arg wrist_roll_zero)"/>
     <axis xyz="0 0 1"/>
     <limit lower="$(arg wrist_roll_lower)" upper="$(arg wrist_roll_upper)" effort="500" velocity="3.0"/>
   </joint>
@@ -345,7 +371,7 @@
   <joint name="wrist_pitch" type="revolute">
     <parent link="wrist_roll_link"/>
     <child link="wrist_pitch_link"/>
-    <origin xyz="0 0 ${d5}" rpy="0 0 0"/>
+    <origin xyz="0 0 ${d5}" rpy="0 $(arg wrist_pitch_zero) 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="$(arg wrist_pitch_lower)" upper="$(arg wrist_pitch_upper)" effort="500" velocity="3.0"/>
   </joint>
@@ -359,7 +385,7 @@
   <joint name="tool_roll" type="revolute">
     <parent link="wrist_pitch_link"/>
     <child link="spindle"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <origin xyz="0 0 0" rpy="0 0 $(arg tool_roll_zero)"/>
     <axis xyz="0 0 1"/>
     <limit lower="$(arg tool_roll_lower)" upper="$(arg tool_roll_upper)" effort="200" velocity="6.0"/>
   </joint>

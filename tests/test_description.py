@@ -150,12 +150,20 @@ def test_srdf_names_existing_links_and_reference_states(case):
 
 
 def test_the_xacro_declares_the_designs_arguments_and_no_other():
-    """A design parameter is a xacro argument of the same name (ranges as _lower/_upper)."""
+    """A design parameter is a xacro argument of the same name (ranges as _lower/_upper);
+    the others are a built machine's geometry, which a calibration sets, and the meshes."""
     import re
+
+    from pmwm_pin.design.calibration import Calibration
 
     declared = set(re.findall(r'<xacro:arg\s+name="([^"]+)"', Path(URDF_XACRO).read_text()))
     declared -= {"mesh_dir"}  # where the meshes are: not a design parameter
-    assert declared == set(Design.case("II").xacro_args())
+    d = Design.case("II")
+    built = set(Calibration.from_vector([1e-4] * 27).xacro_args(d)) - set(d.xacro_args())
+    assert built == {f"leg{i}_{k}" for i in (1, 2, 3) for k in ("base", "platform",
+                                                                "length_offset")} | {
+        "wrist_roll_zero", "wrist_pitch_zero", "tool_roll_zero"}
+    assert declared == set(d.xacro_args()) | built
 
 
 def test_the_root_ground_carries_the_tilt_and_is_dropped_for_the_base_frame():

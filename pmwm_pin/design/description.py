@@ -14,6 +14,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+from pmwm_pin.design.calibration import Calibration
 from pmwm_pin.design.parameters import Design
 from pmwm_pin.exceptions import DescriptionError
 from pmwm_pin.support.files import write_atomic
@@ -45,12 +46,14 @@ class LoopClosure:
     frame2: str
 
 
-def _render(path: Path, design: Design, mesh_dir: str | None = None) -> str:
+def _render(path: Path, design: Design, mesh_dir: str | None = None,
+            calibration: Calibration | None = None) -> str:
     import xacro
 
     if not path.is_file():
         raise DescriptionError(f"description source not found: {path}")
-    mappings = dict(design.xacro_args())
+    mappings = dict(design.xacro_args() if calibration is None
+                    else calibration.xacro_args(design))
     if mesh_dir is not None:
         mappings["mesh_dir"] = mesh_dir
     from pmwm_pin.support.processes import signals_deferred
@@ -66,13 +69,16 @@ def _render(path: Path, design: Design, mesh_dir: str | None = None) -> str:
 
 
 @functools.lru_cache(maxsize=32)
-def urdf(design: Design | None = None, mesh_dir: str | None = None) -> str:
+def urdf(design: Design | None = None, mesh_dir: str | None = None,
+         calibration: Calibration | None = None) -> str:
     """URDF of ``design`` (default: case II) as a string.
 
     Mesh paths are absolute (the package's meshes) unless ``mesh_dir`` gives the prefix of
     every mesh file name (``"meshes"`` for paths relative to the URDF's folder).
+    ``calibration``: the design as built (:class:`~pmwm_pin.design.calibration.Calibration`:
+    per-leg joint centres, length offsets, wrist lengths and zeros); default the drawing.
     """
-    return _render(URDF_XACRO, design or Design.case("II"), mesh_dir)
+    return _render(URDF_XACRO, design or Design.case("II"), mesh_dir, calibration)
 
 
 @functools.lru_cache(maxsize=32)

@@ -22,6 +22,7 @@ import pinocchio as pin
 from pinocchio.robot_wrapper import RobotWrapper
 
 from pmwm_pin.design import description
+from pmwm_pin.design.calibration import Calibration
 from pmwm_pin.design.parameters import Design
 from pmwm_pin.exceptions import DescriptionError, InvalidInput, Violation
 from pmwm_pin.model import closure, collision
@@ -49,6 +50,8 @@ class PmwmModel(RobotWrapper):
         design: the :class:`Design`.
         urdf, srdf: the XML (rendered on first use when re-dimensioned from a template).
         geometry: closed-form kinematics constants (:class:`pmwm_pin.model.equations.Geometry`).
+        calibration: the :class:`~pmwm_pin.design.calibration.Calibration` it was built
+            with, or None (the drawing).
         closures: both constraint APIs (:class:`pmwm_pin.model.closure.Closures`).
         constraint_datas, anchor_constraint_models: as Pinocchio names them.
         q_index, v_index: index in q and v of each joint of ``JOINT_NAMES``.
@@ -59,8 +62,11 @@ class PmwmModel(RobotWrapper):
 
     def __init__(self, design: Design, *, urdf_xml: str | None = None,
                  srdf_xml: str | None = None, mesh_dir: str | None = None,
-                 template: PmwmModel | None = None):
+                 template: PmwmModel | None = None, calibration: Calibration | None = None):
         """Build ``design`` from its xacro, from given XML, or from a ``template``.
+
+        ``calibration``: the design as built (:mod:`pmwm_pin.design.calibration`); its URDF
+        is rendered with the built geometry, and the closed form uses it.
 
         Given XML is a bundle's of that design; a ``template`` model is re-dimensioned
         (:mod:`pmwm_pin.model.template`, no xacro). ``mesh_dir``: the folder relative mesh paths
@@ -73,11 +79,14 @@ class PmwmModel(RobotWrapper):
         self.mesh_dir = str(description.MESH_DIR if mesh_dir is None else mesh_dir)
         if template is not None:
             _check_template(template, urdf_xml, srdf_xml, mesh_dir)
+            if calibration is not None:
+                raise InvalidInput("calibration", "a template is re-dimensioned as drawn")
             model, collision_model = pin.Model(template.model), template.collision_model.copy()
             redimension(model, collision_model, design)
             loops = template.closures.loops
         else:
-            urdf_xml = description.urdf(design) if urdf_xml is None else urdf_xml
+            urdf_xml = (description.urdf(design, calibration=calibration) if urdf_xml is None
+                        else urdf_xml)
             srdf_xml = description.srdf(design) if srdf_xml is None else srdf_xml
             in_base = description.rooted_at_base(urdf_xml)
             model = pin.buildModelFromXML(in_base)
@@ -94,7 +103,8 @@ class PmwmModel(RobotWrapper):
         self.closures = closures
         self.constraint_datas = closures.rigid_datas
         self.anchor_constraint_models = closures.anchor_models
-        self.geometry = Geometry.from_design(design)
+        self.calibration = calibration
+        self.geometry = Geometry.from_design(design, calibration)
         self._index_joints(model)
         self._references: dict[str, np.ndarray] | None = None
         self._q0 = None  # RobotWrapper set the neutral configuration

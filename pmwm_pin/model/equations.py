@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pmwm_pin.design.calibration import Calibration
 from pmwm_pin.design.parameters import Design
 from pmwm_pin.model.backends import wrap
 
@@ -29,10 +30,14 @@ class Geometry:
     """Constant geometry of a design, in the frames of the conventions (m, rad).
 
     Attributes:
-        r_B: base joint circle radius; B_i = r_B (cos φ_i, sin φ_i, 0) in {0}.
+        r_B: base joint circle radius; B_i = r_B (cos φ_i, sin φ_i, 0) in {0} on the drawing.
         r_P: platform joint circle radius; P_i = r_P (cos φ_i, sin φ_i, 0) in {3}.
         cos_phi, sin_phi: cos and sin of φ_i = 0°, 120°, 240°.
-        d4, d5, d6: wrist offsets.
+        d4, d5, d6: wrist offsets (of the machine as built when calibrated).
+        errors: None for the drawing; else the built machine's per-leg deviations, leg by
+            leg ``(dB_x, dB_y, dB_z, dP_x, dP_y, dP_z, length offset)`` (dB in {0}, dP in {3},
+            true length = slide value + offset), see :mod:`pmwm_pin.design.calibration`.
+        zeros: the wrist joints' zero offsets (true angle = joint value + zero) [rad].
     """
 
     r_B: float
@@ -42,23 +47,42 @@ class Geometry:
     d4: float
     d5: float
     d6: float
+    errors: tuple[tuple[float, ...], ...] | None = None
+    zeros: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @classmethod
-    def from_design(cls, design: Design) -> Geometry:
-        """Geometry of ``design``."""
+    def from_design(cls, design: Design, calibration: Calibration | None = None) -> Geometry:
+        """Geometry of ``design``, as built when a ``calibration`` is given."""
         phi = [math.radians(x) for x in (0.0, 120.0, 240.0)]
-        return cls(design.r_B, design.r_P, tuple(math.cos(p) for p in phi),
-                   tuple(math.sin(p) for p in phi), design.d4, design.d5, design.d6)
+        cos_phi, sin_phi = tuple(math.cos(p) for p in phi), tuple(math.sin(p) for p in phi)
+        if calibration is None or calibration.is_zero:
+            return cls(design.r_B, design.r_P, cos_phi, sin_phi, design.d4, design.d5,
+                       design.d6)
+        legs = np.column_stack([calibration.base, calibration.platform,
+                                calibration.length_offsets])
+        d4, d5, d6 = np.array([design.d4, design.d5, design.d6]) + calibration.wrist_lengths
+        return cls(design.r_B, design.r_P, cos_phi, sin_phi, float(d4), float(d5), float(d6),
+                   tuple(tuple(float(x) for x in row) for row in legs),
+                   tuple(float(x) for x in calibration.zero_offsets))
+
+    def _ring(self, radius: float, columns: slice) -> np.ndarray:
+        ring = radius * np.column_stack([self.cos_phi, self.sin_phi, np.zeros(3)])
+        return ring if self.errors is None else ring + np.array(self.errors)[:, columns]
 
     @property
     def base_points(self) -> np.ndarray:
         """(3, 3) rows B_i in {0} [m]."""
-        return self.r_B * np.column_stack([self.cos_phi, self.sin_phi, np.zeros(3)])
+        return self._ring(self.r_B, slice(0, 3))
 
     @property
     def platform_points(self) -> np.ndarray:
         """(3, 3) rows P_i in {3} [m]."""
-        return self.r_P * np.column_stack([self.cos_phi, self.sin_phi, np.zeros(3)])
+        return self._ring(self.r_P, slice(3, 6))
+
+    @property
+    def length_offsets(self) -> np.ndarray:
+        """(3,) true leg length minus the slide joint's value [m]."""
+        return np.zeros(3) if self.errors is None else np.array(self.errors)[:, 6]
 
 
 def platform_axes(xp, t1, t2):
@@ -77,16 +101,30 @@ STACKED = 1024
 
 
 def mounts(g: Geometry, like) -> list:
-    """The legs' (cos φ_i, sin φ_i) for the formulas below, given an input ``like``.
+    """The legs' ``(cos φ_i, sin φ_i, errors)`` for the formulas below, given an input ``like``.
 
-    The three float pairs; or, for an array of at most :data:`STACKED` poses, one pair of
+    ``errors`` is None on the drawing, else the leg's row of :attr:`Geometry.errors`. Three
+    such triples of floats; or, for an array of at most :data:`STACKED` poses, one triple of
     (3, 1) columns, so that each formula computes the three legs in one numpy call as (3, n)
     arrays (the same operations on each element, so the same values, in a third of the
     calls).
     """
     if isinstance(like, np.ndarray) and like.ndim == 1 and like.size <= STACKED:
-        return [(np.array(g.cos_phi)[:, None], np.array(g.sin_phi)[:, None])]
-    return list(zip(g.cos_phi, g.sin_phi, strict=True))
+        errors = None if g.errors is None else tuple(np.array(g.errors).T[:, :, None])
+        return [(np.array(g.cos_phi)[:, None], np.array(g.sin_phi)[:, None], errors)]
+    return list(zip(g.cos_phi, g.sin_phi, g.errors or (None,) * 3, strict=True))
+
+
+def moved(errors, x3, y3, z3, w, bx, by) -> tuple:
+    """A built leg's P_i (``w`` on the drawing, moved by R03 dP) and c = P_i - B_i.
+
+    ``errors`` the leg's :attr:`Geometry.errors` row; ``bx, by`` the drawing's B_i.
+    """
+    dbx, dby, dbz, dpx, dpy, dpz = errors[:6]
+    wx = w[0] + dpx * x3[0] + dpy * y3[0] + dpz * z3[0]
+    wy = w[1] + dpx * x3[1] + dpy * y3[1] + dpz * z3[1]
+    wz = w[2] + dpx * x3[2] + dpy * y3[2] + dpz * z3[2]
+    return (wx, wy, wz), (wx - bx - dbx, wy - by - dby, wz - dbz)
 
 
 def per_leg(rows: list) -> list:
@@ -110,13 +148,17 @@ def leg_joints(xp, g: Geometry, x3, y3, z3, t3, rates: bool = False) -> list:
     z0, z1, z2 = z3
     o0, o1, o2 = t3 * z0, t3 * z1, t3 * z2
     out, k = [], []
-    for cf, sf in mounts(g, t3):
+    for cf, sf, errors in mounts(g, t3):
         # g0, g1: first two columns of R03 Rz(φ) (the platform frame at P_i); z3 is the third
         g00, g01, g02 = cf * x0 + sf * y0, cf * x1 + sf * y1, cf * x2 + sf * y2
         g10, g11, g12 = cf * y0 - sf * x0, cf * y1 - sf * x1, cf * y2 - sf * x2
         # leg vector B_i -> P_i in {0}, eq. (2)
-        wx, wy, vz = o0 + rp * g00, o1 + rp * g01, o2 + rp * g02  # P_i
-        vx, vy = wx - rb * cf, wy - rb * sf
+        wx, wy, wz = o0 + rp * g00, o1 + rp * g01, o2 + rp * g02  # P_i
+        if errors is None:
+            vx, vy, vz = wx - rb * cf, wy - rb * sf, wz
+        else:
+            (wx, wy, wz), (vx, vy, vz) = moved(errors, x3, y3, z3, (wx, wy, wz), rb * cf,
+                                               rb * sf)
         length = xp.sqrt(vx * vx + vy * vy + vz * vz)
         inv = 1.0 / length
         # unit leg direction u in the mount frame Rz(φ_i)
@@ -132,11 +174,12 @@ def leg_joints(xp, g: Geometry, x3, y3, z3, t3, rates: bool = False) -> list:
         m20 = (vx * g00 + vy * g01 + vz * g02) * inv
         m21 = (vx * g10 + vy * g11 + vz * g12) * inv
         m22 = (vx * z0 + vy * z1 + vz * z2) * inv
-        out.append([sx, sy, xp.arctan2(-m01, m11), length, xp.arcsin(m21),
+        slide = length if errors is None else length - errors[6]
+        out.append([sx, sy, xp.arctan2(-m01, m11), slide, xp.arcsin(m21),
                     xp.arctan2(-m20, m22)])
         if rates:  # c·(e_x × P), c·((Rx e_y) × P), c·z3 over l, c = v
-            k.append([(vz * wy - vy * vz) * inv,
-                      (vx * (y1 * vz - y2 * wy) + vy * y2 * wx - vz * y1 * wx) * inv, m22])
+            k.append([(vz * wy - vy * wz) * inv,
+                      (vx * (y1 * wz - y2 * wy) + vy * y2 * wx - vz * y1 * wx) * inv, m22])
     return (per_leg(out), per_leg(k)) if rates else per_leg(out)
 
 
@@ -166,8 +209,12 @@ def wrist_angles(xp, r00, r01, r10, r11, r02, r12, r22, previous):
         d_alt = wrap(alt4 - p4) ** 2 + (t5 + p5) ** 2 + wrap(alt6 - p6) ** 2
         flip = xp.where(singular, False, d_alt < d_main)
         t4, t5, t6 = xp.where(flip, alt4, t4), xp.where(flip, -t5, t5), xp.where(flip, alt6, t6)
-    return (xp.where(t4 < SEAM - math.pi, math.pi, t4), t5,
-            xp.where(t6 < SEAM - math.pi, math.pi, t6), singular)
+    return seamed(xp, t4), t5, seamed(xp, t6), singular
+
+
+def seamed(xp, roll):
+    """A roll angle in (-π, π] with those within :data:`SEAM` of -π returned as π."""
+    return xp.where(roll < SEAM - math.pi, math.pi, roll)
 
 
 def axis_frame(xp, ax, ay, az):
@@ -195,8 +242,14 @@ def along_axis(xp, g: Geometry, ax, ay, az, reach, r, previous,
     def dot(a, b):
         return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
+    zeros = g.zeros if any(g.zeros) else None
+    if zeros is not None and previous is not None:  # the joints' values -> true angles
+        previous = tuple(p + z for p, z in zip(previous, zeros, strict=True))
     *wrist, singular = wrist_angles(xp, dot(x3, c0), dot(x3, c1), dot(y3, c0), dot(y3, c1),
                               dot(x3, c2), dot(y3, c2), dot(z3, c2), previous)
+    if zeros is not None:  # true angles -> the joints' values, rolls in (-π, π] as there
+        wrist = [seamed(xp, wrap(w - z)) if k != 1 else w - z
+                 for k, (w, z) in enumerate(zip(wrist, zeros, strict=True))]
     legs, k = leg_joints(xp, g, x3, y3, z3, reach, True) if rates else \
         (leg_joints(xp, g, x3, y3, z3, reach), None)
     return legs + [t1, t2, reach, *wrist], singular, k
@@ -233,11 +286,15 @@ def leg_gradients(xp, g: Geometry, x3, y3, z3, t3) -> list:
     rp, rb = g.r_P, g.r_B
     c1, s1 = y3[1], y3[2]
     out = []
-    for cf, sf in mounts(g, t3):
+    for cf, sf, errors in mounts(g, t3):
         wx = t3 * z3[0] + rp * (cf * x3[0] + sf * y3[0])  # P_i in {0}
         wy = t3 * z3[1] + rp * (cf * x3[1] + sf * y3[1])
         wz = t3 * z3[2] + rp * (cf * x3[2] + sf * y3[2])
-        cx, cy, cz = wx - rb * cf, wy - rb * sf, wz
+        if errors is None:
+            cx, cy, cz = wx - rb * cf, wy - rb * sf, wz
+        else:
+            (wx, wy, wz), (cx, cy, cz) = moved(errors, x3, y3, z3, (wx, wy, wz), rb * cf,
+                                               rb * sf)
         out.append([cz * wy - cy * wz,                                      # e_x × P
                     cx * (c1 * wz - s1 * wy) + cy * s1 * wx - cz * c1 * wx,  # (Rx e_y) × P
                     cx * z3[0] + cy * z3[1] + cz * z3[2],                    # z3
@@ -254,6 +311,8 @@ def central_axis(xp, g: Geometry, lengths, theta, tol: float, max_iter: int):
     max_i | |c_i| - l_i | [m] at the returned iterate.
     """
     t1, t2, t3 = theta
+    if g.errors is not None:  # the slides' values plus the offsets: the true lengths
+        lengths = [length + e[6] for length, e in zip(lengths, g.errors, strict=True)]
     it = 0
     while True:
         x3, y3, z3 = platform_axes(xp, t1, t2)
@@ -278,8 +337,14 @@ def central_axis(xp, g: Geometry, lengths, theta, tol: float, max_iter: int):
 
 
 def tcp(xp, g: Geometry, t1, t2, t3, t4, t5, t6):
-    """TCP position (3 components) and R06 (9 entries, row-major) of serial coordinates."""
+    """TCP position (3 components) and R06 (9 entries, row-major) of serial coordinates.
+
+    ``t4, t5, t6`` are the wrist joints' values (the true angles less the built machine's
+    zeros, :attr:`Geometry.zeros`).
+    """
     (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = platform_axes(xp, t1, t2)
+    if any(g.zeros):
+        t4, t5, t6 = t4 + g.zeros[0], t5 + g.zeros[1], t6 + g.zeros[2]
     c4, s4, c5, s5, c6, s6 = xp.cos(t4), xp.sin(t4), xp.cos(t5), xp.sin(t5), xp.cos(t6), xp.sin(t6)
     # columns k0, k1, k2 of R36 = Rz(θ4) Ry(θ5) Rz(θ6)
     c5c6, c5s6 = c5 * c6, c5 * s6

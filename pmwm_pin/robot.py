@@ -165,7 +165,7 @@ class Robot(PmwmModel):
 
 
 def load(case_or_design: str | Design = "II", *, q0: str = "working",
-         identified: str | None = None) -> Robot:
+         identified: str | None = None, calibration: str | None = None) -> Robot:
     """Load a design case (``"I"``, ``"II"``, ``"III"``) or a :class:`Design` as a :class:`Robot`.
 
     Builds one Robot and runs no analysis: with ``q0="working"`` (default) the working
@@ -175,9 +175,18 @@ def load(case_or_design: str | Design = "II", *, q0: str = "working",
     datas; the rendered XML is cached per design. ``identified``: an ``identified.json`` of
     ``pmwm identify fit``; the robot's bodies are then the identified ones (its dynamics
     use them) and :meth:`Robot.identified_efforts` adds friction and rotors.
+    ``calibration``: a ``calibration.json`` of ``pmwm calibrate fit``; the robot is then the
+    machine as built (its URDF, and the closed form of its IK and FK, take the calibrated
+    joint centres, offsets and zeros), so its IK gives the encoder readings that put the
+    real tool where it is asked.
     """
     design = case_or_design if isinstance(case_or_design, Design) else Design.case(case_or_design)
-    robot = Robot(design, q0=q0)
+    built = None
+    if calibration is not None:
+        from pmwm_pin.design.calibration import read_calibration
+
+        built = read_calibration(calibration, design)
+    robot = Robot(design, q0=q0, calibration=built)
     if identified is not None:
         from pmwm_pin.analysis import identification
 

@@ -132,6 +132,15 @@ def identified_parent() -> argparse.ArgumentParser:
     return p
 
 
+def calibration_parent() -> argparse.ArgumentParser:
+    """``--calibration FILE``: the machine as built (``pmwm calibrate fit``)."""
+    p = Parser(add_help=False)
+    p.add_argument("--calibration", metavar="FILE", help="calibration.json of pmwm calibrate "
+                   "fit: the kinematics of the machine as built (encoder readings that put "
+                   "the real tool where asked); default: the drawing")
+    return p
+
+
 def json_parent() -> argparse.ArgumentParser:
     """``--json``."""
     p = Parser(add_help=False)

@@ -17,7 +17,7 @@ def ik(args: argparse.Namespace) -> int:
     from pmwm_pin.model.joints import ACTUATED_NAMES, SERIAL_NAMES
     from pmwm_pin.robot import load
 
-    robot = load(design_from(args), q0="reference")
+    robot = load(design_from(args), q0="reference", calibration=args.calibration)
     pose = pin.SE3(rotation_of(args), np.array(args.position, dtype=float))
     res = robot.inverse_kinematics(pose)
     passive = robot.passive_angles(res.q)

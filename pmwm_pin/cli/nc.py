@@ -26,7 +26,8 @@ def nc(args: argparse.Namespace) -> int:
     wrench = None if args.wrench is None else \
         [bounded("--wrench", v, -MAX_FORCE, MAX_FORCE) for v in args.wrench]
     check_output_folder(args.output, "nc", replace=True)
-    robot = load(design_from(args), identified=args.identified)
+    robot = load(design_from(args), identified=args.identified,
+                 calibration=args.calibration)
     path = machining.load_path(args.program, tolerance=tol, tool_table=args.tool_table,
                                subroutine_path=args.subroutine_path)  # bad input: one line
     steps = len(machining.analysis.STEPS) + 1  # the analysis, the results

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from pmwm_pin.cli import (
+    calibrate,
     dynamics,
     export,
     fk,
@@ -20,6 +21,7 @@ from pmwm_pin.cli import (
 )
 from pmwm_pin.cli.flags import (
     Parser,
+    calibration_parent,
     design_parent,
     identified_parent,
     json_parent,
@@ -55,7 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", help="output file (written atomically); default: stdout")
     p.set_defaults(func=urdf.urdf)
 
-    p = sub.add_parser("ik", help="inverse kinematics of a TCP pose in {0}", parents=[design, js])
+    p = sub.add_parser("ik", help="inverse kinematics of a TCP pose in {0}",
+                       parents=[design, js, calibration_parent()])
     p.add_argument("--position", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
                    help="TCP position O6 in {0} [m] (required)")
     rot = p.add_mutually_exclusive_group()
@@ -147,7 +150,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("nc", help="run an RS274NGC program (LinuxCNC's rs274) or a CSV of CAM "
                        "points through the robot", parents=[design, task_parent("nc"),
-                                                            identified_parent()])
+                                                            identified_parent(),
+                                                            calibration_parent()])
     p.add_argument("program", help="the program (.ngc, .nc, …) or CAM points (.csv: x, y, z "
                    "[mm], optional i, j, k, feed [mm/min])")
     p.add_argument("--output", default="nc", help="results folder; default nc/")
@@ -193,6 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     _simulate_parser(sub, design)
     _identify_parser(sub, design)
+    _calibrate_parser(sub, design)
 
     p = sub.add_parser("study", help="the design study of the paper (main job): report, "
                        "figures, URDFs, summary.json", parents=[task_parent("study")])
@@ -264,3 +269,24 @@ def _identify_parser(sub, design: argparse.ArgumentParser) -> None:
     p.add_argument("--no-figures", action="store_true", help="skip figures/ (default: drawn)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
     p.set_defaults(func=identify.identify)
+
+
+def _calibrate_parser(sub, design: argparse.ArgumentParser) -> None:
+    """``pmwm calibrate``'s flags."""
+    p = sub.add_parser("calibrate", help="geometric calibration: plan measurement poses, or "
+                       "fit the machine's geometry to measured TCP positions",
+                       parents=[design])
+    p.add_argument("action", choices=("plan", "fit"), help="plan: measurement poses chosen "
+                   "for the observability index O1; fit: identify the geometry from MEASURED")
+    p.add_argument("measured", nargs="?", metavar="MEASURED.csv", help="fit: the "
+                   "measurements, columns l1,l2,l3,theta4,theta5,theta6,x,y,z (encoder "
+                   "readings in m and rad, the TCP measured in {0} in m); plan: none (default)")
+    p.add_argument("--validate", metavar="HELDOUT.csv", help="fit: held-out measurements of "
+                   "the same form; default none")
+    p.add_argument("--poses", type=int, default=30, help="plan: how many poses; default 30")
+    p.add_argument("--seed", type=int, default=0, help="random seed (≥ 0); default 0")
+    p.add_argument("--output", default="calibrate", help="results folder; default "
+                   "calibrate/")
+    p.add_argument("--no-figures", action="store_true", help="skip figures/ (default: drawn)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
+    p.set_defaults(func=calibrate.calibrate)

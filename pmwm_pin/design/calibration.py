@@ -113,19 +113,12 @@ class Calibration:
         """(3,) true wrist angles minus encoder readings [rad]."""
         return self.part("wrist_roll_zero", 3)
 
-    def nominal(self, design: Design) -> np.ndarray:
-        """(27,) the drawing's values of the parameters (centres, 0, d4-d6, 0)."""
-        phi = np.radians([0.0, 120.0, 240.0])
-        ring = np.column_stack([np.cos(phi), np.sin(phi), np.zeros(3)])
-        return np.concatenate([(design.r_B * ring).ravel(), (design.r_P * ring).ravel(),
-                               np.zeros(3), [design.d4, design.d5, design.d6], np.zeros(3)])
-
     def xacro_args(self, design: Design) -> dict[str, str]:
         """The xacro mappings of ``design`` as built: the design's, the centres, offsets, zeros."""
         args = design.xacro_args()
         if self.is_zero:
             return args
-        value = self.nominal(design) + self.vector
+        value = drawing(design) + self.vector
         for i in LEGS:
             k = 3 * (i - 1)
             args[f"leg{i}_base"] = " ".join(repr(float(x)) for x in value[k:k + 3])
@@ -134,3 +127,41 @@ class Calibration:
         for name in ("d4", "d5", "d6", *WRIST_ZEROS):
             args[name] = repr(float(value[NAMES.index(name)]))
         return args
+
+
+def drawing(design: Design) -> np.ndarray:
+    """(27,) the drawing's values of the parameters: the centres, 0, d4-d6, 0 (m, rad)."""
+    phi = np.radians([0.0, 120.0, 240.0])
+    ring = np.column_stack([np.cos(phi), np.sin(phi), np.zeros(3)])
+    return np.concatenate([(design.r_B * ring).ravel(), (design.r_P * ring).ravel(),
+                           np.zeros(3), [design.d4, design.d5, design.d6], np.zeros(3)])
+
+
+def read_calibration(path, design: Design) -> Calibration:
+    """The :class:`Calibration` of a ``calibration.json`` (``pmwm calibrate fit``) for ``design``.
+
+    Raises:
+        InvalidInput: naming the file: not such a table with every parameter's deviation, or
+            made for another design (its name or its drawing's values differ).
+    """
+    import json
+
+    from pmwm_pin.support.tables import read_text
+
+    source = str(path)
+    try:
+        table = json.loads(read_text(path, "calibration"))
+        rows = {row["name"]: row for row in table["parameters"]}
+        deviations = [float(rows[n]["deviation"]) for n in NAMES]
+        theirs = np.array([float(rows[n]["drawing"]) for n in NAMES])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise InvalidInput(source, f"is not a calibration.json of pmwm calibrate fit "
+                           f"({type(exc).__name__}: {exc})") from None
+    if table.get("design") != design.name or not np.allclose(theirs, drawing(design), rtol=0,
+                                                              atol=1e-12):
+        raise InvalidInput(source, f"was made for design {table.get('design')!r} with other "
+                           f"drawing values, not for {design.name!r}")
+    try:
+        return Calibration(tuple(deviations))
+    except InvalidInput as exc:
+        raise InvalidInput(source, f"{exc}") from None

@@ -23,7 +23,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES, COLUMN, JOINT_NAMES
+from pmwm_pin.model.joints import (
+    ACTUATED_COLUMNS,
+    ACTUATED_NAMES,
+    COLUMN,
+    JOINT_NAMES,
+    SERIAL_COLUMNS,
+)
 from pmwm_pin.model.position import inverse_kinematics
 from pmwm_pin.model.statics import actuator_efforts_at
 from pmwm_pin.task import DEFAULT_TASK, Task, working_rotation
@@ -121,12 +127,32 @@ def _place(robot, path: ToolPath, origin: np.ndarray, rotate: float):
     (unturned) axes.
     """
     r0p = workpiece_rotation(robot.design, rotate)
-    home = robot.tool_placement(robot.q0)
+    home = program_zero(robot)
     positions = (home.translation + origin @ workpiece_rotation(robot.design).T
                  + path.points @ r0p.T)
     base = working_rotation()
     rotations = _onto(base[:, 2], path.axes @ r0p.T) @ base
     return positions, rotations, inverse_kinematics(robot, home).a
+
+
+def program_zero(robot):
+    """The TCP of the working placement on the drawing (an SE3 in {0}): the program's zero.
+
+    A calibrated robot's own working placement puts its tool elsewhere by its wrist lengths'
+    deviations; the part stays where it is clamped, so its zero is the drawing's TCP there.
+    """
+    import pinocchio as pin
+
+    from pmwm_pin.model.backends import FloatMath
+    from pmwm_pin.model.equations import Geometry, tcp
+
+    home = robot.tool_placement(robot.q0)
+    if robot.calibration is None:
+        return home
+    s = robot.joints_from_q(robot.q0)[SERIAL_COLUMNS] + np.r_[0.0, 0.0, 0.0,
+                                                               robot.geometry.zeros]
+    position, _ = tcp(FloatMath, Geometry.from_design(robot.design), *s.tolist())
+    return pin.SE3(home.rotation, np.array(position))
 
 
 def _failures(robot, path: ToolPath, joints, violated, par, wrist, hit, threshold) -> list[dict]:

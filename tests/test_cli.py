@@ -437,7 +437,7 @@ def test_each_command_records_every_flag_it_takes():
     parser = build_parser()
     assert set(parser.commands) == {"urdf", "ik", "fk", "workspace", "dynamics", "study",
                                     "optimize", "export", "nc", "view", "simulate",
-                                    "identify"}
+                                    "identify", "calibrate"}
     for name, p in parser.commands.items():
         options = [o for action in p.flags for o in action.option_strings]
         assert len(options) == len(set(options)), name

@@ -41,7 +41,7 @@ M = _tool("malformed")
 
 def test_each_surface_has_at_least_30_malformed_cases():
     for cases in (M.BUNDLE_DAMAGES, M.NC_PROGRAMS, M.CSV_FILES, M.TOOL_TABLES, M.STUDY_CONFIGS,
-                  M.REFERENCE_TABLES, M.LOGS,
+                  M.REFERENCE_TABLES, M.LOGS, M.MEASUREMENTS,
                   M.results_damages('{"search": "s"}', OK_RECORD, FAILED_RECORD), SIGNAL_CASES):
         assert len(cases) >= 30
         assert len({c[:3] if c in SIGNAL_CASES else c[0] for c in cases}) == len(cases)
@@ -143,6 +143,15 @@ def test_a_log_is_fitted_or_refused_in_one_line(in_tmp, name, content):
     out = in_tmp / "fit"
     assert M.check_command(["identify", "fit", str(log), "--output", str(out), "--quiet",
                             "--no-figures"], in_tmp, out, owner="identify") is None
+
+
+@pytest.mark.parametrize(("name", "content"), M.MEASUREMENTS,
+                         ids=[n for n, _ in M.MEASUREMENTS])
+def test_measurements_are_fitted_or_refused_in_one_line(in_tmp, name, content):
+    measured = M.write_input(in_tmp / "measured.csv", content)
+    out = in_tmp / "fit"
+    assert M.check_command(["calibrate", "fit", str(measured), "--output", str(out), "--quiet",
+                            "--no-figures"], in_tmp, out, owner="calibrate") is None
 
 
 def _trajectory(folder: Path) -> np.ndarray:
@@ -403,11 +412,12 @@ def _commands(tmp: Path) -> dict[str, list[str]]:
                          "--quiet"],
             "simulate": ["simulate", "--reference", "screw", "--engine", "mujoco",
                          "--duration", "5", "--output", "m", "--quiet"],
-            "identify": ["identify", "plan", "--output", "i", "--quiet"]}
+            "identify": ["identify", "plan", "--output", "i", "--quiet"],
+            "calibrate": ["calibrate", "plan", "--output", "c", "--quiet"]}
 
 
 SIGNAL_CASES = [(cmd, sig, at) for cmd in ("urdf", "study", "nc", "optimize", "simulate",
-                                           "identify")
+                                           "identify", "calibrate")
                 for sig in ("INT", "TERM") for at in (0.25, 0.6, 1.5, 3.0)]
 
 

@@ -14,9 +14,10 @@ other cases spliced in, bytes changed, lines dropped or repeated) and hold each 
 the rule written there: ``bundle`` (a bundle damaged, then loaded), ``nc`` (programs),
 ``csv`` (CAM points), ``tools`` (tool tables), ``results`` (a search resumed from a
 damaged results file), ``config`` (study configurations), ``reference`` (the tables of
-``pmwm simulate --reference``), ``log`` (the logs of ``pmwm identify fit``), ``signals``
-(Ctrl-C or SIGTERM at a random moment of a long command: exit 130/143, one line, no
-process or temporary folder left); ``all`` takes them in turn.
+``pmwm simulate --reference``), ``log`` (the logs of ``pmwm identify fit``),
+``measurements`` (those of ``pmwm calibrate fit``), ``signals`` (Ctrl-C or SIGTERM at a
+random moment of a long command: exit 130/143, one line, no process or temporary folder
+left); ``all`` takes them in turn.
 
     python tools/fuzz.py --seconds 600 --seed 1 --surface all
 
@@ -49,7 +50,7 @@ ALWAYS_BAD = ["nan", "inf", "-inf", "abc", "1+2j"]
 PATHS = ["out.file", "mine", "mine.txt", "pipe", "/nonexistent/x", ".", "..", "/dev/null",
          "/dev/full", "link", "x.png", "x.pdf", "x.jpg", "cfg.toml", "cfg.yaml"]
 SLOW = {"workspace", "dynamics", "optimize", "study", "view", "export", "nc", "simulate",
-        "identify"}
+        "identify", "calibrate"}
 
 
 def _commands():
@@ -201,6 +202,12 @@ def _logs(folder: Path) -> _Table:
                                      "--no-figures"], "log")
 
 
+def _measurements(folder: Path) -> _Table:
+    return _Table(folder, mf.MEASUREMENTS, "measured.csv", "calibrate",
+                  lambda path, out: ["calibrate", "fit", path, "--output", out, "--quiet",
+                                     "--no-figures"], "measurements")
+
+
 class _Tools:
     """A tool table mutated from the known cases, for a program that asks for T1 and G43."""
 
@@ -282,7 +289,8 @@ class _Signals:
                           "--quiet"], ["export", "--output", "b"],
                          ["simulate", "--reference", "screw", "--engine", "mujoco",
                           "--duration", "5", "--output", "m", "--quiet"],
-                         ["identify", "plan", "--output", "i", "--quiet"]]
+                         ["identify", "plan", "--output", "i", "--quiet"],
+                         ["calibrate", "plan", "--output", "c", "--quiet"]]
 
     def case(self, rng: random.Random) -> tuple[str, str | None]:
         import signal
@@ -321,7 +329,8 @@ class _Signals:
 
 SURFACES = {"cli": _Cli, "bundle": _Bundle, "nc": lambda f: _Files(f, mf.NC_PROGRAMS, ".ngc"),
             "csv": lambda f: _Files(f, mf.CSV_FILES, ".csv"), "tools": _Tools, "results": _Results,
-            "config": _Config, "reference": _references, "log": _logs, "signals": _Signals}
+            "config": _Config, "reference": _references, "log": _logs,
+            "measurements": _measurements, "signals": _Signals}
 
 
 def run(seconds: float, seed: int, surface: str = "cli") -> int:

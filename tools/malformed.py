@@ -673,3 +673,94 @@ LOGS: list[tuple[str, str | bytes]] = [
     ("huge times", _log(edit=lambda r: [f"{1e300 + k:.9g}," + x.split(",", 1)[1]
                                         for k, x in enumerate(r)])),
 ]
+
+
+_MEASURED_HEADER = "l1,l2,l3,theta4,theta5,theta6,x,y,z"
+#: twelve planned poses of case II and the TCP of a machine built a few tenths of a mm off
+_MEASURED_ROWS = [
+    "1.64211131,1.37220934,1.69301773,-1.34572241,-0.0326664554,1.14763277,-0.302526637,"
+    "0.783617473,1.92757046",
+    "1.64229701,1.64445393,1.30671689,-1.19940143,-0.329832058,0.811846435,-0.481700634,"
+    "-0.725317425,1.85951368",
+    "1.37598112,1.61712406,1.68647561,1.09427726,-1.07184505,0.85074943,0.626880892,"
+    "-0.0297320826,1.87263941",
+    "1.59808657,1.2601352,1.54964476,0.890523441,0.870358952,0.552719872,-0.379178915,"
+    "0.782320848,1.71493423",
+    "0.930294872,0.957303892,1.03558631,-2.98686456,-0.449690883,-2.26768213,0.24144136,"
+    "0.153014621,1.44411036",
+    "0.963604414,1.03537347,0.921295031,0.161720466,0.013480885,-0.248662149,0.035741896,"
+    "-0.204750186,1.47745123",
+    "1.68070855,1.60899798,1.58707124,2.55434664,1.26707884,2.50375827,-0.418977124,"
+    "0.0801744331,1.95003786",
+    "1.37504855,1.6027361,1.44252788,2.93673077,-1.14785242,-1.57236197,0.589140358,"
+    "-0.392318186,1.73166795",
+    "1.32292015,1.2802254,1.03639672,0.373680647,0.00490517175,1.20904371,-0.385362971,"
+    "-0.490523785,1.62535701",
+    "1.45960128,1.35464361,1.59591615,2.24016178,-1.54083387,-1.60941743,0.198435414,"
+    "0.306565434,1.73803221",
+    "1.32933023,1.01107383,1.34248975,-1.95645488,0.444292587,1.93498138,-0.389314043,"
+    "0.564487394,1.59501576",
+    "0.913340886,1.21170912,1.20252285,2.81431515,1.20715777,-1.55884521,0.374963248,"
+    "0.056052692,1.44394878",
+]
+
+
+def _measured(*, header=_MEASURED_HEADER, edit=None, rows=None) -> str:
+    """The twelve measured poses (or ``rows``), changed by ``edit``."""
+    text = list(_MEASURED_ROWS if rows is None else rows)
+    if edit:
+        text = edit(text)
+    return header + "\n" + "\n".join(text) + "\n"
+
+
+def _columns(k_from: int, scale: float = 1.0, shift: float = 0.0):
+    """Every row's cells from ``k_from`` on times ``scale`` plus ``shift``."""
+    def edit(rows):
+        out = []
+        for row in rows:
+            cells = row.split(",")
+            cells[k_from:] = [f"{float(c) * scale + shift:.9g}" for c in cells[k_from:]]
+            out.append(",".join(cells))
+        return out
+    return edit
+
+
+#: Measurements for ``pmwm calibrate fit MEASURED.csv`` (case II).
+MEASUREMENTS: list[tuple[str, str | bytes]] = [
+    ("empty", ""),
+    ("header only", _MEASURED_HEADER + "\n"),
+    ("a column missing", _measured(header=_MEASURED_HEADER.replace(",z", ""),
+                                   edit=lambda r: [x.rsplit(",", 1)[0] for x in r])),
+    ("an unknown column", _measured(header=_MEASURED_HEADER + ",w",
+                                    edit=lambda r: [x + ",1" for x in r])),
+    ("a column twice", _measured(header=_MEASURED_HEADER + ",x",
+                                 edit=lambda r: [x + ",1" for x in r])),
+    ("nan", _measured(edit=_row(3, 7, "nan"))),
+    ("inf", _measured(edit=_row(3, 2, "inf"))),
+    ("not a number", _measured(edit=_row(4, 1, "abc"))),
+    ("a cell missing", _measured(edit=_row(4, 5, ""))),
+    ("a row short", _measured() + "1.2,1.3\n"),
+    ("a row long", _measured() + ",".join(["1.2"] * 10) + "\n"),
+    ("a leg beyond its stroke", _measured(edit=_row(2, 0, "1.9"))),
+    ("a leg below its stroke", _measured(edit=_row(2, 1, "0.5"))),
+    ("a wrist pitch beyond its range", _measured(edit=_row(5, 4, "1.7"))),
+    ("angles in degrees", _measured(edit=_row(6, 3, "146.4"))),
+    ("legs that do not assemble", _measured(edit=lambda r: [
+        "0.9,1.7,1.7" + x[x.index(",", x.index(",", x.index(",") + 1) + 1):] for x in r])),
+    ("a passive joint out of range", _measured(edit=lambda r: r[:1] + [
+        "1.30945730,1.66037096,1.01532769,0,0.5,0,0.3,0.1,1.5"] + r[2:])),
+    ("positions in mm", _measured(edit=_columns(6, 1000.0))),
+    ("positions in another frame", _measured(edit=_columns(6, shift=0.3))),
+    ("one position far off", _measured(edit=_row(8, 6, "0.5"))),
+    ("a huge position", _measured(edit=_row(8, 8, "1e308"))),
+    ("too few poses", _measured(rows=_MEASURED_ROWS[:5])),
+    ("one pose twelve times", _measured(rows=[_MEASURED_ROWS[0]] * 12)),
+    ("semicolons", _measured().replace(",", ";")),
+    ("upper-case header", _measured().replace("theta", "THETA")),
+    ("a byte-order mark", "\ufeff" + _measured()),
+    ("spaces in the header", _measured().replace(",", ", ", 4)),
+    ("Latin-1 bytes", _measured().encode() + b"1.3,1.3,\xe4\n"),
+    ("binary", b"\x00\x01\x02\xff"),
+    ("CRLF", _measured().replace("\n", "\r\n")),
+    ("the good file", _measured()),
+]

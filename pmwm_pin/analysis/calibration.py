@@ -1,5 +1,7 @@
-"""Geometric calibration of the closed chain: the TCP of encoder readings as a function of the
-built geometry, its identification Jacobian, what the measurements can identify, the fit.
+"""Geometric calibration of the closed chain: the TCP, its Jacobian, identifiability, the fit.
+
+The TCP of encoder readings as a function of the built geometry, its identification
+Jacobian, what the measurements can identify, the fit.
 
 The parameters are the 27 deviations of :mod:`pmwm_pin.design.calibration` (zero: the
 drawing). The measurements are TCP positions in {0} [m] at encoder readings
@@ -28,6 +30,7 @@ at a fixed count is D-optimal design.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,6 +40,7 @@ from pmwm_pin.design.parameters import Design
 from pmwm_pin.exceptions import InvalidInput, NoConvergence
 from pmwm_pin.model import kinematics as kin
 from pmwm_pin.model.equations import Geometry
+from pmwm_pin.model.joints import ACTUATED_COLUMNS
 from pmwm_pin.model.screws import chains
 
 #: The order parameters are taken in when some cannot be told apart: the wrist lengths and
@@ -58,6 +62,22 @@ CONDITION_LIMIT = 1e3
 #: the prior on the deviations, a build error's size [m, rad], and the measuring accuracy it
 #: is weighed against [m]: the fit is the maximum a posteriori estimate
 PRIOR, PRIOR_ANGLE, PRIOR_NOISE = 1e-3, 1e-2, 1e-5
+
+@functools.lru_cache(maxsize=16)
+def structural(design: Design) -> int:
+    """How many parameters TCP positions identify on ``design`` at varied poses.
+
+    The rank (in :func:`identifiability`'s sense) at 200 encoder readings drawn over the
+    actuated ranges that assemble: what the geometry allows, whatever the poses measured.
+    """
+    from pmwm_pin.model.core import PmwmModel
+
+    model = PmwmModel(design)
+    lo, hi = model.lower[ACTUATED_COLUMNS], model.upper[ACTUATED_COLUMNS]
+    a = np.random.default_rng(0).uniform(lo, hi, (400, 6))
+    a = a[tcp(design, np.zeros(len(NAMES)), a).converged][:200]
+    return len(identifiability(jacobian(design, np.zeros(len(NAMES)), a)).identified)
+
 
 def geometry(design: Design, deviations) -> Geometry:
     """The closed form's geometry of ``design`` built with ``deviations`` (27)."""
@@ -168,7 +188,8 @@ def identifiability(j: np.ndarray, scale: np.ndarray | None = None) -> Identifia
     kept: list[int] = []
     for name in PREFERENCE:
         k = NAMES.index(name)
-        if np.linalg.svd(flat[:, kept + [k]], compute_uv=False)[-1] > RANK_TOL * top:
+        sv = np.linalg.svd(flat[:, kept + [k]], compute_uv=False)
+        if len(sv) == len(kept) + 1 and sv[-1] > RANK_TOL * top:
             kept.append(k)
     kept.sort()
     used = flat[:, kept]
@@ -252,11 +273,16 @@ def fit(design: Design, a: np.ndarray, measured: np.ndarray) -> Fit:
     a, measured = np.asarray(a, dtype=float), np.asarray(measured, dtype=float)
     ident = identifiability(jacobian(design, np.zeros(len(NAMES)), a))
     cols = list(ident.identified)
-    needed = -(-(len(cols) + 1) // 3)
+    identifiable = structural(design)
+    needed = -(-(identifiable + 1) // 3)
     if len(a) < needed:
-        raise InvalidInput("poses", f"{len(a)} poses cannot identify {len(cols)} parameters "
-                                    f"with a residual left: {needed} needed (3 coordinates "
-                                    f"each)")
+        raise InvalidInput("poses", f"{len(a)} poses cannot identify the {identifiable} "
+                                    f"parameters TCP positions can: at least {needed} needed "
+                                    f"(3 coordinates each, and a residual left)")
+    if len(cols) < identifiable:
+        raise InvalidInput("poses", f"the {len(a)} poses identify {len(cols)} of the "
+                                    f"{identifiable} parameters TCP positions can: measure at "
+                                    "more varied poses (pmwm calibrate plan)")
     angle = np.array([UNITS[k] == "rad" for k in cols])
     bound = np.where(angle, MAX_ANGLE, MAX_LENGTH)
     weight = PRIOR_NOISE / np.where(angle, PRIOR_ANGLE, PRIOR)

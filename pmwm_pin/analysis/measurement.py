@@ -65,7 +65,7 @@ def candidates(robot, count: int, rng: np.random.Generator) -> tuple[np.ndarray,
 
 
 def logdet(rows: np.ndarray) -> float:
-    """log det(JᵀJ) of stacked scaled rows (-inf when singular)."""
+    """The log det(JᵀJ) of stacked scaled rows (-inf when singular)."""
     sign, value = np.linalg.slogdet(rows.T @ rows)
     return float(value) if sign > 0 else -np.inf
 
@@ -104,7 +104,7 @@ def exchange(blocks: np.ndarray, n: int, bar=None) -> list[int]:
 
 
 def _gains(blocks: np.ndarray, inverse: np.ndarray) -> np.ndarray:
-    """log det(I3 + J_c A⁻¹ J_cᵀ) of each candidate block J_c."""
+    """The log det(I3 + J_c A⁻¹ J_cᵀ) of each candidate block J_c."""
     m = np.einsum("nir,rs,njs->nij", blocks, inverse, blocks) + np.eye(3)
     sign, value = np.linalg.slogdet(m)
     return np.where(sign > 0, value, -np.inf)
@@ -121,6 +121,12 @@ def plan(robot, n: int, *, seed: int = 0, progress: bool = False) -> PosePlan:
     """
     n = integer("poses", n, 1, 10_000)
     rng = np.random.default_rng(integer("seed", seed, 0, 2**32 - 1))
+    identifiable = cal.structural(robot.design)
+    needed = -(-(identifiable + 1) // 3)
+    if n < needed:
+        raise InvalidInput("poses", f"{n} poses cannot identify the {identifiable} parameters "
+                           f"TCP positions can: at least {needed} needed (3 coordinates each, "
+                           "and a residual left)")
     drawn = max(FEWEST_CANDIDATES, CANDIDATES_PER_POSE * n)
     from tqdm import tqdm
 
@@ -141,10 +147,6 @@ def _plan(robot, n: int, drawn: int, rng: np.random.Generator, bar) -> PosePlan:
                            f"to choose {n} from")
     j = cal.jacobian(robot.design, np.zeros(len(cal.NAMES)), a)
     ident = cal.identifiability(j)
-    needed = -(-(len(ident.identified) + 1) // 3)
-    if n < needed:
-        raise InvalidInput("poses", f"{n} poses cannot identify {len(ident.identified)} "
-                           f"parameters: at least {needed} needed (3 coordinates each)")
     scale = cal.pose_scale(j)  # one scale for the candidates, the chosen and the random
     flat = cal.scaled(j, scale)[:, list(ident.identified)]
     chosen = exchange(flat.reshape(len(a), 3, -1), n, bar)

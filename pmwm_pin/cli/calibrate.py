@@ -37,11 +37,15 @@ def _plan(robot, args: argparse.Namespace) -> int:
 
 def _fit(robot, args: argparse.Namespace) -> int:
     from pmwm_pin.analysis import calibration as cal
+    from pmwm_pin.exceptions import InvalidInput
     from pmwm_pin.tasks.calibrate import read_measurements, write_fit
 
     data = read_measurements(robot, args.measured)
     held = None if args.validate is None else read_measurements(robot, args.validate)
-    found = cal.fit(robot.design, *data)
+    try:
+        found = cal.fit(robot.design, *data)
+    except InvalidInput as exc:  # the poses of the file: name it
+        raise InvalidInput(str(args.measured), exc.reason) from None
     folder = write_fit(robot, found, data, held, args.output, figures=not args.no_figures)
     before = cal.rms(cal.errors_of(robot.design, 0.0 * found.calibration.vector, *data))
     print(f"{len(found.identifiability.identified)} parameters identified from "

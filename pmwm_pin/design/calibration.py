@@ -1,5 +1,6 @@
-"""The geometric errors of a built PMWM: how far its joint centres, lengths and zeros are
-from the drawing (numbers alone, no Pinocchio).
+"""The geometric errors of a built PMWM, in numbers alone (no Pinocchio).
+
+How far its joint centres, lengths and zeros are from the drawing.
 
 A :class:`Calibration` holds 27 deviations from a :class:`~pmwm_pin.design.parameters.Design`
 (all zero: the drawing), named in :data:`NAMES`:

@@ -38,6 +38,7 @@ from pmwm_pin.tasks.calibrate.plan import POSE_COLUMNS, identifiability_table
 MEASURED_COLUMNS = (*POSE_COLUMNS, "x", "y", "z")
 #: a measured TCP this far from the drawing's at the same readings is another frame or unit [m]
 MAX_ERROR = 0.05
+MAX_POSITION = 100.0  #: the largest coordinate a measurement may hold [m]
 
 
 def read_measurements(robot, path) -> tuple[np.ndarray, np.ndarray]:
@@ -53,6 +54,11 @@ def read_measurements(robot, path) -> tuple[np.ndarray, np.ndarray]:
     _, rows = read_columns(read_text(path, "measurements"), source, MEASURED_COLUMNS,
                            what="measurements table")
     a, measured = rows[:, :6], rows[:, 6:]
+    big = np.abs(measured) > MAX_POSITION
+    if big.any():
+        row, col = map(int, np.argwhere(big)[0])
+        raise InvalidInput(source, f"line {row + 2}, column {'xyz'[col]}: "
+                           f"{measured[row, col]:.6g} is beyond {MAX_POSITION:g} m")
     lo, hi = robot.lower, robot.upper
     out = (a < lo[ACTUATED_COLUMNS]) | (a > hi[ACTUATED_COLUMNS])
     if out.any():

@@ -2,11 +2,12 @@
 
 - ``poses.csv``: the planned encoder readings, columns ``l1,l2,l3,theta4,theta5,theta6``
   [m, rad], one measurement pose a row;
-- ``summary.json``: the design, the count, the observability index O1 (Borm and Menq) and the
-  condition number of the scaled identification Jacobian, the same two for as many poses
-  drawn at random from the same candidates, the identified parameters, the unidentifiable
-  ones (what each does instead) and the weak directions, the candidates;
-- ``figures/poses.png``: the planned TCP positions among the candidates'.
+- ``summary.json``: the design, the count, the observability index O1 (Borm and Menq), the
+  condition number and the singular values of the scaled identification Jacobian, the first
+  two for as many poses drawn at random from the same candidates, the identified
+  parameters, the unidentifiable ones (what each does instead) and the weak directions, the
+  candidates;
+- ``figures/poses.png``: the planned TCP positions (two views in {0}).
 
 The folder follows :mod:`pmwm_pin.support.folders` (built beside, swapped in whole).
 """
@@ -32,7 +33,8 @@ def identifiability_table(ident: cal.Identifiability) -> dict:
     """What poses identify, as summary.json gives it."""
     return {"identified": list(ident.names), "unidentifiable": list(ident.combinations),
             "weak": list(ident.weak), "condition_number": ident.condition_number,
-            "observability_index": ident.observability}
+            "observability_index": ident.observability,
+            "singular_values": ident.singular_values.tolist()}
 
 
 def summary(robot, plan: ms.PosePlan) -> dict:

@@ -228,3 +228,24 @@ def test_the_drawings_values_are_the_designs():
     frame = built.model.frames[built.model.getFrameId("platform_p2")]
     assert frame.placement.translation == pytest.approx(v[12:15] + 1e-4, abs=1e-15)
     assert isinstance(pin.SE3.Identity(), pin.SE3)
+
+
+def test_the_exchange_leaves_no_swap_that_raises_the_determinant():
+    """Fedorov's exchange against brute force on random blocks: no single swap is better,
+    and the greedy start alone is not better than the exchange."""
+    rng = np.random.default_rng(5)
+    blocks = rng.normal(size=(60, 3, 5)) * rng.uniform(0.2, 2.0, (60, 1, 1))
+    chosen = ms.exchange(blocks, 6)
+    assert len(set(chosen)) == 6
+
+    def value(idx):
+        return ms.logdet(blocks[idx].reshape(-1, 5))
+
+    best = value(chosen)
+    for slot in range(6):
+        for k in set(range(60)) - set(chosen):
+            trial = list(chosen)
+            trial[slot] = k
+            assert value(trial) <= best + 1e-9
+    randomly = [value(list(rng.choice(60, 6, replace=False))) for _ in range(50)]
+    assert best > max(randomly)

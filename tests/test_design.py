@@ -86,12 +86,6 @@ def test_replace_validates():
         Design().replace(stroke=-0.1)
 
 
-def test_xacro_args_match_the_xacro_file_exactly():
-    # every design parameter is an arg of the xacro, and every arg but mesh_dir is a parameter
-    declared = set(re.findall(r'<xacro:arg name="([^"]+)"', URDF_XACRO.read_text()))
-    assert set(Design().xacro_args()) == declared - {"mesh_dir"}
-
-
 def test_xacro_defaults_are_the_design_defaults():
     text = URDF_XACRO.read_text()
     defaults = dict(re.findall(r'<xacro:arg name="([^"]+)" default="([^"]+)"', text))

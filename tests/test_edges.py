@@ -41,7 +41,7 @@ M = _tool("malformed")
 
 def test_each_surface_has_at_least_30_malformed_cases():
     for cases in (M.BUNDLE_DAMAGES, M.NC_PROGRAMS, M.CSV_FILES, M.TOOL_TABLES, M.STUDY_CONFIGS,
-                  M.REFERENCE_TABLES, M.LOGS, M.MEASUREMENTS,
+                  M.REFERENCE_TABLES, M.LOGS, M.MEASUREMENTS, M.CALIBRATIONS,
                   M.results_damages('{"search": "s"}', OK_RECORD, FAILED_RECORD), SIGNAL_CASES):
         assert len(cases) >= 30
         assert len({c[:3] if c in SIGNAL_CASES else c[0] for c in cases}) == len(cases)
@@ -152,6 +152,17 @@ def test_measurements_are_fitted_or_refused_in_one_line(in_tmp, name, content):
     out = in_tmp / "fit"
     assert M.check_command(["calibrate", "fit", str(measured), "--output", str(out), "--quiet",
                             "--no-figures"], in_tmp, out, owner="calibrate") is None
+
+
+@pytest.mark.parametrize(("name", "content"), M.CALIBRATIONS,
+                         ids=[n for n, _ in M.CALIBRATIONS])
+def test_a_calibration_file_is_taken_or_refused_in_one_line(in_tmp, name, content):
+    calibration = M.write_input(in_tmp / "calibration.json", content)
+    assert M.check_command(["ik", "--position", "0.3", "0.1", "1.6", "--calibration",
+                            str(calibration)], in_tmp, None) is None
+    out = in_tmp / "built.urdf"
+    assert M.check_command(["urdf", "--calibration", str(calibration), "-o", str(out)],
+                           in_tmp, out) is None
 
 
 def _trajectory(folder: Path) -> np.ndarray:

@@ -182,9 +182,9 @@ def test_load_builds_one_robot_and_finds_the_working_placement_lazily(monkeypatc
     built = []
     original = core.PmwmModel.__init__
 
-    def counting(self, design):
+    def counting(self, design, **kwargs):
         built.append(design)
-        original(self, design)
+        original(self, design, **kwargs)
 
     monkeypatch.setattr(core.PmwmModel, "__init__", counting)
     design = Design.case("III", r_B=0.51)  # not cached by any other test

@@ -15,7 +15,8 @@ the rule written there: ``bundle`` (a bundle damaged, then loaded), ``nc`` (prog
 ``csv`` (CAM points), ``tools`` (tool tables), ``results`` (a search resumed from a
 damaged results file), ``config`` (study configurations), ``reference`` (the tables of
 ``pmwm simulate --reference``), ``log`` (the logs of ``pmwm identify fit``),
-``measurements`` (those of ``pmwm calibrate fit``), ``signals`` (Ctrl-C or SIGTERM at a
+``measurements`` (those of ``pmwm calibrate fit``), ``calibration`` (the calibration.json
+of ``--calibration``), ``signals`` (Ctrl-C or SIGTERM at a
 random moment of a long command: exit 130/143, one line, no process or temporary folder
 left); ``all`` takes them in turn.
 
@@ -208,6 +209,23 @@ def _measurements(folder: Path) -> _Table:
                                      "--no-figures"], "measurements")
 
 
+class _Calibrations:
+    """A calibration.json, mutated from the known cases, through ``pmwm urdf --calibration``."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+
+    def case(self, rng: random.Random) -> tuple[str, str | None]:
+        name, content = rng.choice(mf.CALIBRATIONS)
+        data = mf.mutate_text(content, rng, mf.CALIBRATIONS)
+        path = mf.write_input(self.folder / "calibration.json", data)
+        out = self.folder / "built.urdf"
+        mf.remove_quietly(out)
+        reason = mf.check_command(["urdf", "--calibration", str(path), "-o", str(out)],
+                                  self.folder, out)
+        return f"calibration {name} mutated: {data[:120]!r}", reason
+
+
 class _Tools:
     """A tool table mutated from the known cases, for a program that asks for T1 and G43."""
 
@@ -330,7 +348,8 @@ class _Signals:
 SURFACES = {"cli": _Cli, "bundle": _Bundle, "nc": lambda f: _Files(f, mf.NC_PROGRAMS, ".ngc"),
             "csv": lambda f: _Files(f, mf.CSV_FILES, ".csv"), "tools": _Tools, "results": _Results,
             "config": _Config, "reference": _references, "log": _logs,
-            "measurements": _measurements, "signals": _Signals}
+            "measurements": _measurements, "calibration": _Calibrations,
+            "signals": _Signals}
 
 
 def run(seconds: float, seed: int, surface: str = "cli") -> int:

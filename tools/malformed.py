@@ -764,3 +764,66 @@ MEASUREMENTS: list[tuple[str, str | bytes]] = [
     ("CRLF", _measured().replace("\n", "\r\n")),
     ("the good file", _measured()),
 ]
+
+
+def _calibration(edit=None, design: str = "II") -> str:
+    """A calibration.json of case II a few tenths of a millimetre off, changed by ``edit``."""
+    from pmwm_pin.design.calibration import FRAMES, NAMES, UNITS, drawing
+    from pmwm_pin.design.parameters import Design
+
+    nominal = drawing(Design.case(design))
+    table = {"design": design, "parameters": [
+        {"name": n, "unit": u, "frame": f, "drawing": float(nominal[k]),
+         "value": float(nominal[k]) + 1e-4 * (k % 5 - 2), "deviation": 1e-4 * (k % 5 - 2),
+         "std": 1e-5, "identified": True}
+        for k, (n, u, f) in enumerate(zip(NAMES, UNITS, FRAMES, strict=True))]}
+    if edit:
+        edit(table)
+    return json.dumps(table, indent=1)
+
+
+def _set(k, key, value):
+    def edit(table):
+        table["parameters"][k][key] = value
+    return edit
+
+
+#: calibration.json files for ``--calibration`` (``pmwm ik``, ``nc``, ``urdf``; case II).
+CALIBRATIONS: list[tuple[str, str | bytes]] = [
+    ("empty", ""),
+    ("not JSON", "deviation = 1"),
+    ("an empty object", "{}"),
+    ("a list", "[1, 2]"),
+    ("a number", "3"),
+    ("parameters an object", json.dumps({"design": "II", "parameters": {"d4": 1}})),
+    ("parameters a list of numbers", json.dumps({"design": "II", "parameters": [1, 2]})),
+    ("a row without a deviation", _calibration(lambda t: t["parameters"][4].pop("deviation"))),
+    ("a row without a drawing", _calibration(lambda t: t["parameters"][4].pop("drawing"))),
+    ("a row without a name", _calibration(lambda t: t["parameters"][2].pop("name"))),
+    ("a deviation as text", _calibration(_set(3, "deviation", "0.0001"))),
+    ("a deviation null", _calibration(_set(3, "deviation", None))),
+    ("a deviation true", _calibration(_set(3, "deviation", True))),
+    ("a deviation false", _calibration(_set(3, "deviation", False))),
+    ("a deviation NaN", _calibration(_set(3, "deviation", float("nan")))),
+    ("a deviation infinite", _calibration(_set(3, "deviation", float("inf")))),
+    ("a deviation of 30 cm", _calibration(_set(3, "deviation", 0.3))),
+    ("a zero of 2 rad", _calibration(_set(25, "deviation", 2.0))),
+    ("a deviation a list", _calibration(_set(3, "deviation", [0.0]))),
+    ("a parameter missing", _calibration(lambda t: t["parameters"].pop(10))),
+    ("a parameter twice", _calibration(lambda t: t["parameters"].append(
+        dict(t["parameters"][0])))),
+    ("an unknown parameter", _calibration(lambda t: t["parameters"].append(
+        dict(t["parameters"][0], name="leg4_base_x")))),
+    ("a name a list", _calibration(_set(0, "name", ["leg1_base_x"]))),
+    ("another design", _calibration(design="III")),
+    ("case III's relabelled II", _calibration(lambda t: t.update(design="II"),
+                                              design="III")),  # the same centres: taken
+    ("no design", _calibration(lambda t: t.pop("design"))),
+    ("other drawing values", _calibration(_set(0, "drawing", 0.55))),
+    ("deep nesting", "[" * 100_000 + "]" * 100_000),
+    ("trailing garbage", _calibration() + "}"),
+    ("a byte-order mark", "\ufeff" + _calibration()),
+    ("Latin-1 bytes", _calibration().encode().replace(b'"II"', b'"\xe4"')),
+    ("binary", b"\x00\x01\x02\xff"),
+    ("the good file", _calibration()),
+]

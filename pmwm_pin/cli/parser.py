@@ -53,7 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.commands = sub.choices  # name -> the command's Parser, as they are added
     design, js = design_parent(), json_parent()
 
-    p = sub.add_parser("urdf", help="write the URDF of a design", parents=[design])
+    p = sub.add_parser("urdf", help="write the URDF of a design",
+                       parents=[design, calibration_parent()])
     p.add_argument("-o", "--output", help="output file (written atomically); default: stdout")
     p.set_defaults(func=urdf.urdf)
 

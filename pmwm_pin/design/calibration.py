@@ -145,24 +145,45 @@ def read_calibration(path, design: Design) -> Calibration:
         InvalidInput: naming the file: not such a table with every parameter's deviation, or
             made for another design (its name or its drawing's values differ).
     """
-    import json
-
     from pmwm_pin.support.tables import read_text
 
     source = str(path)
-    try:
-        table = json.loads(read_text(path, "calibration"))
-        rows = {row["name"]: row for row in table["parameters"]}
-        deviations = [float(rows[n]["deviation"]) for n in NAMES]
-        theirs = np.array([float(rows[n]["drawing"]) for n in NAMES])
-    except (ValueError, KeyError, TypeError) as exc:
-        raise InvalidInput(source, f"is not a calibration.json of pmwm calibrate fit "
-                           f"({type(exc).__name__}: {exc})") from None
-    if table.get("design") != design.name or not np.allclose(theirs, drawing(design), rtol=0,
-                                                              atol=1e-12):
-        raise InvalidInput(source, f"was made for design {table.get('design')!r} with other "
-                           f"drawing values, not for {design.name!r}")
+    table, deviations, theirs = _parsed(read_text(path, "calibration"), source)
+    if table.get("design") != design.name:
+        raise InvalidInput(source, f"was made for design {table.get('design')!r}, not for "
+                           f"{design.name!r}")
+    if not np.allclose(theirs, drawing(design), rtol=0, atol=1e-12):
+        raise InvalidInput(source, f"its drawing values are not design {design.name!r}'s "
+                           f"(made for another version of it)")
     try:
         return Calibration(tuple(deviations))
     except InvalidInput as exc:
         raise InvalidInput(source, f"{exc}") from None
+
+
+def _parsed(text: str, source: str) -> tuple[dict, list[float], np.ndarray]:
+    """A calibration.json's table, its deviations and its drawing values (NAMES order)."""
+    import json
+
+    try:
+        table = json.loads(text)
+        names = [row["name"] for row in table["parameters"]]
+        rows = {row["name"]: row for row in table["parameters"]}
+        deviations = [_number(rows[n], "deviation") for n in NAMES]
+        theirs = np.array([_number(rows[n], "drawing") for n in NAMES])
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
+        raise InvalidInput(source, f"is not a calibration.json of pmwm calibrate fit "
+                           f"({type(exc).__name__}: {exc})") from None
+    if sorted(names) != sorted(NAMES):
+        odd = sorted({n for n in names if names.count(n) > 1 or n not in NAMES}, key=str)
+        raise InvalidInput(source, f"holds parameters other than the {len(NAMES)} of a "
+                           f"calibration, or some twice: {', '.join(map(str, odd))}")
+    return table, deviations, theirs
+
+
+def _number(row: dict, key: str) -> float:
+    """A JSON number of a parameter's row (not a boolean, a string or null)."""
+    value = row[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"{row.get('name')}: {key} {value!r} is not a number")
+    return float(value)

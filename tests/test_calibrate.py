@@ -125,7 +125,7 @@ def test_load_with_the_calibration_compensates_the_machine(fitted):
     assert robot.calibration is not None and drawn.calibration is None
 
 
-def test_ik_takes_the_calibration(fitted, capsys):
+def test_ik_and_fk_take_the_calibration(fitted, capsys):
     folder, truth, _ = fitted
     pose = ["--position", "0.3", "0.1", "1.6", "--rpy", "0", "0.785", "0"]
     assert main(["ik", *pose, "--json"]) == 0
@@ -136,6 +136,11 @@ def test_ik_takes_the_calibration(fitted, capsys):
     reached = cal.tcp(DESIGN, truth, a[None]).positions[0]
     assert np.linalg.norm(reached - [0.3, 0.1, 1.6]) < 3e-5
     assert np.linalg.norm(np.array([plain[n] for n in ACTUATED_NAMES]) - a) > 1e-4
+    # fk of the machine as built takes the readings back to the pose
+    assert main(["fk", "--actuated", *map(repr, a.tolist()), "--json", "--calibration",
+                 str(folder / "calibration.json")]) == 0
+    assert np.abs(np.array(json.loads(capsys.readouterr().out)["position"])
+                  - [0.3, 0.1, 1.6]).max() < 1e-9
 
 
 def test_nc_takes_the_calibration_and_keeps_the_parts_zero(fitted, tmp_path, monkeypatch):

@@ -18,7 +18,7 @@ def fk(args: argparse.Namespace) -> int:
     from pmwm_pin.model.joints import SERIAL_NAMES
     from pmwm_pin.robot import load
 
-    robot = load(design_from(args), q0="reference")
+    robot = load(design_from(args), q0="reference", calibration=args.calibration)
     res = robot.forward_kinematics(np.array(args.actuated, dtype=float))
     rpy = pin.rpy.matrixToRpy(res.pose.rotation)
     passive = robot.passive_angles(res.q)

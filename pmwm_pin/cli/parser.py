@@ -70,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=ik.ik)
 
     p = sub.add_parser("fk", help="forward kinematics of actuated coordinates",
-                       parents=[design, js])
+                       parents=[design, js, calibration_parent()])
     p.add_argument("--actuated", nargs=6, type=float, required=True,
                    metavar=("L1", "L2", "L3", "T4", "T5", "T6"),
                    help="leg lengths [m] and wrist angles [rad] (required)")

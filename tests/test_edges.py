@@ -137,21 +137,19 @@ def test_a_reference_table_is_tracked_or_refused_in_one_line(in_tmp, name, conte
                            owner="simulate") is None
 
 
-@pytest.mark.parametrize(("name", "content"), M.LOGS, ids=[n for n, _ in M.LOGS])
-def test_a_log_is_fitted_or_refused_in_one_line(in_tmp, name, content):
-    log = M.write_input(in_tmp / "log.csv", content)
-    out = in_tmp / "fit"
-    assert M.check_command(["identify", "fit", str(log), "--output", str(out), "--quiet",
-                            "--no-figures"], in_tmp, out, owner="identify") is None
+FITTED = [("identify", "log.csv", name, content) for name, content in M.LOGS] + \
+    [("calibrate", "measured.csv", name, content) for name, content in M.MEASUREMENTS]
 
 
-@pytest.mark.parametrize(("name", "content"), M.MEASUREMENTS,
-                         ids=[n for n, _ in M.MEASUREMENTS])
-def test_measurements_are_fitted_or_refused_in_one_line(in_tmp, name, content):
-    measured = M.write_input(in_tmp / "measured.csv", content)
+@pytest.mark.parametrize(("command", "file_name", "name", "content"), FITTED,
+                         ids=[f"{c}-{n}" for c, _, n, _ in FITTED])
+def test_a_log_or_measurements_are_fitted_or_refused_in_one_line(in_tmp, command, file_name,
+                                                                 name, content):
+    """``pmwm identify fit`` of a log, ``pmwm calibrate fit`` of measurements."""
+    data = M.write_input(in_tmp / file_name, content)
     out = in_tmp / "fit"
-    assert M.check_command(["calibrate", "fit", str(measured), "--output", str(out), "--quiet",
-                            "--no-figures"], in_tmp, out, owner="calibrate") is None
+    assert M.check_command([command, "fit", str(data), "--output", str(out), "--quiet",
+                            "--no-figures"], in_tmp, out, owner=command) is None
 
 
 @pytest.mark.parametrize(("name", "content"), M.CALIBRATIONS,

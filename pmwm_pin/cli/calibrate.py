@@ -7,17 +7,11 @@ import argparse
 
 def calibrate(args: argparse.Namespace) -> int:
     """``pmwm calibrate plan`` or ``fit`` (0 written, 2 bad input)."""
-    from pmwm_pin.cli.flags import design_from
-    from pmwm_pin.exceptions import UsageError
+    from pmwm_pin.cli.flags import plan_or_fit
     from pmwm_pin.robot import load
-    from pmwm_pin.support.folders import check_output_folder
 
-    if (args.action == "fit") != (args.measured is not None):
-        raise UsageError("calibrate fit takes the measurements MEASURED.csv, calibrate plan "
-                         "none")
-    design = design_from(args)
-    check_output_folder(args.output, "calibrate", replace=True)
-    robot = load(design, q0="reference")
+    robot = load(plan_or_fit(args, args.measured, "calibrate", "the measurements "
+                             "MEASURED.csv"), q0="reference")
     return (_fit if args.action == "fit" else _plan)(robot, args)
 
 

@@ -123,22 +123,48 @@ def task_from(args: argparse.Namespace) -> Task:
     return Task(**task_settings(args))
 
 
+def _file_parent(flag: str, text: str) -> argparse.ArgumentParser:
+    p = Parser(add_help=False)
+    p.add_argument(flag, metavar="FILE", help=text)
+    return p
+
+
 def identified_parent() -> argparse.ArgumentParser:
     """``--identified FILE``: the bodies of ``pmwm identify fit`` instead of the drawing's."""
-    p = Parser(add_help=False)
-    p.add_argument("--identified", metavar="FILE", help="identified.json of pmwm identify "
-                   "fit: the robot's bodies (and payload) are the identified ones; default: "
-                   "the drawing's")
-    return p
+    return _file_parent("--identified", "identified.json of pmwm identify fit: the robot's "
+                        "bodies (and payload) are the identified ones; default: the drawing's")
 
 
 def calibration_parent() -> argparse.ArgumentParser:
     """``--calibration FILE``: the machine as built (``pmwm calibrate fit``)."""
-    p = Parser(add_help=False)
-    p.add_argument("--calibration", metavar="FILE", help="calibration.json of pmwm calibrate "
-                   "fit: the kinematics of the machine as built (encoder readings that put "
-                   "the real tool where asked); default: the drawing")
-    return p
+    return _file_parent("--calibration", "calibration.json of pmwm calibrate fit: the "
+                        "kinematics of the machine as built (encoder readings that put the "
+                        "real tool where asked); default: the drawing")
+
+
+def steps_flags(p: argparse.ArgumentParser, command: str, what: str) -> None:
+    """The flags of a command of two steps (plan, fit): ``--validate`` and the outputs'."""
+    p.add_argument("--validate", metavar="HELDOUT.csv", help=f"fit: held-out {what} of the "
+                   "same form; default none")
+    p.add_argument("--seed", type=int, default=0, help="random seed (≥ 0); default 0")
+    p.add_argument("--output", default=command, help=f"results folder; default {command}/")
+    p.add_argument("--no-figures", action="store_true", help="skip figures/ (default: drawn)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
+
+
+def plan_or_fit(args: argparse.Namespace, given: str | None, command: str, what: str) -> Design:
+    """The design of a command of two steps, once its input and output folder are checked.
+
+    ``fit`` takes the file ``given`` (``what`` names it), ``plan`` none.
+    """
+    from pmwm_pin.exceptions import UsageError
+    from pmwm_pin.support.folders import check_output_folder
+
+    if (args.action == "fit") != (given is not None):
+        raise UsageError(f"{command} fit takes {what}, {command} plan none")
+    design = design_from(args)
+    check_output_folder(args.output, command, replace=True)
+    return design
 
 
 def json_parent() -> argparse.ArgumentParser:

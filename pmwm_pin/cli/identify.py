@@ -7,16 +7,10 @@ import argparse
 
 def identify(args: argparse.Namespace) -> int:
     """``pmwm identify plan`` or ``fit`` (0 written, 2 bad input)."""
-    from pmwm_pin.cli.flags import design_from
-    from pmwm_pin.exceptions import UsageError
+    from pmwm_pin.cli.flags import plan_or_fit
     from pmwm_pin.robot import load
-    from pmwm_pin.support.folders import check_output_folder
 
-    if (args.action == "fit") != (args.data is not None):
-        raise UsageError("identify fit takes the log DATA.csv, identify plan none")
-    design = design_from(args)
-    check_output_folder(args.output, "identify", replace=True)
-    robot = load(design)
+    robot = load(plan_or_fit(args, args.data, "identify", "the log DATA.csv"))
     return (_fit if args.action == "fit" else _plan)(robot, args)
 
 

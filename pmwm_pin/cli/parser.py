@@ -25,6 +25,7 @@ from pmwm_pin.cli.flags import (
     design_parent,
     identified_parent,
     json_parent,
+    steps_flags,
     task_parent,
 )
 from pmwm_pin.design.parameters import CASES
@@ -256,8 +257,6 @@ def _identify_parser(sub, design: argparse.ArgumentParser) -> None:
     p.add_argument("data", nargs="?", metavar="DATA.csv", help="fit: the log, columns "
                    "t,l1,l2,l3,theta4,theta5,theta6,f1,f2,f3,tau4,tau5,tau6 (s, m, rad, N, "
                    "N·m); plan: none (default)")
-    p.add_argument("--validate", metavar="HELDOUT.csv", help="fit: a held-out log of the "
-                   "same form; default none")
     p.add_argument("--duration", type=float, default=10.0, help="the trajectory's period "
                    "[s]; default 10")
     p.add_argument("--harmonics", type=int, default=5, help="Fourier harmonics; default 5")
@@ -265,10 +264,7 @@ def _identify_parser(sub, design: argparse.ArgumentParser) -> None:
                    "tried; default 60")
     p.add_argument("--refinements", type=int, default=60, help="random steps from the best "
                    "(each kept when it lowers the condition number); default 60")
-    p.add_argument("--seed", type=int, default=0, help="random seed (≥ 0); default 0")
-    p.add_argument("--output", default="identify", help="results folder; default identify/")
-    p.add_argument("--no-figures", action="store_true", help="skip figures/ (default: drawn)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
+    steps_flags(p, "identify", "logs")
     p.set_defaults(func=identify.identify)
 
 
@@ -282,12 +278,6 @@ def _calibrate_parser(sub, design: argparse.ArgumentParser) -> None:
     p.add_argument("measured", nargs="?", metavar="MEASURED.csv", help="fit: the "
                    "measurements, columns l1,l2,l3,theta4,theta5,theta6,x,y,z (encoder "
                    "readings in m and rad, the TCP measured in {0} in m); plan: none (default)")
-    p.add_argument("--validate", metavar="HELDOUT.csv", help="fit: held-out measurements of "
-                   "the same form; default none")
     p.add_argument("--poses", type=int, default=30, help="plan: how many poses; default 30")
-    p.add_argument("--seed", type=int, default=0, help="random seed (≥ 0); default 0")
-    p.add_argument("--output", default="calibrate", help="results folder; default "
-                   "calibrate/")
-    p.add_argument("--no-figures", action="store_true", help="skip figures/ (default: drawn)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar (default: shown)")
+    steps_flags(p, "calibrate", "measurements")
     p.set_defaults(func=calibrate.calibrate)

@@ -18,7 +18,7 @@ import os
 import shutil
 import socket
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from pmwm_pin.exceptions import OutputError
@@ -224,6 +224,26 @@ def built_folder(path: str | os.PathLike, command: str) -> Iterator[Path]:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def write_texts(path: str | os.PathLike, command: str, texts: dict[str, str],
+                figures: Callable[[Path], object] | None = None) -> Path:
+    """A folder of ``texts`` (file name -> text), and ``figures(folder / "figures")`` if given.
+
+    Built beside and swapped in whole (:func:`built_folder`); returns ``path``.
+    """
+    with built_folder(path, command) as tmp:
+        for name, text in texts.items():
+            write_atomic(tmp / name, text)
+        if figures is not None:
+            (tmp / "figures").mkdir()
+            figures(tmp / "figures")
+    return Path(path)
+
+
+def json_text(table: dict) -> str:
+    """A table as the JSON pmwm writes: indented, strict (no NaN), a final newline."""
+    return json.dumps(table, indent=2, allow_nan=False) + "\n"
 
 
 def _swap(new: Path, out: Path) -> None:

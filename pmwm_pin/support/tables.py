@@ -1,7 +1,8 @@
-"""Numeric CSV tables users bring: a header of named columns, then rows of finite numbers.
+"""Numeric CSV tables: a header of named columns, then rows of finite numbers.
 
-:func:`read_columns` checks the header against the columns a table needs and those it may
-have, and every cell, naming the line and the column of whatever is wrong.
+:func:`read_columns` checks the header of a table users bring against the columns it needs
+and those it may have, and every cell, naming the line and the column of whatever is
+wrong; :func:`csv_text` writes pmwm's own (12 significant digits).
 """
 
 from __future__ import annotations
@@ -71,3 +72,10 @@ def read_text(path, what: str) -> str:
         return read_input(path, what).decode("utf-8")
     except UnicodeDecodeError:
         raise InvalidInput(what, f"{path} is not UTF-8 text") from None
+
+
+def csv_text(header, rows: np.ndarray) -> str:
+    """A table of ``rows`` (N, k) under the ``header``'s k names, 12 significant digits."""
+    fmt = ",".join(["%.12g"] * len(header))
+    return ",".join(header) + "\n" + "\n".join(fmt % tuple(r) for r in
+                                                np.asarray(rows).tolist()) + "\n"

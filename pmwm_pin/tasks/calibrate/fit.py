@@ -20,7 +20,6 @@ optionally a held-out file of the same form. Writes:
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -30,8 +29,7 @@ from pmwm_pin.design import description
 from pmwm_pin.design.calibration import FRAMES, NAMES, UNITS, drawing
 from pmwm_pin.exceptions import InvalidInput
 from pmwm_pin.model.joints import ACTUATED_COLUMNS
-from pmwm_pin.support.files import write_atomic
-from pmwm_pin.support.folders import built_folder
+from pmwm_pin.support.folders import json_text, write_texts
 from pmwm_pin.support.tables import read_columns, read_text
 from pmwm_pin.tasks.calibrate.plan import POSE_COLUMNS, identifiability_table
 
@@ -124,17 +122,13 @@ def write_fit(robot, found: cal.Fit, data, held, folder, *, figures: bool = True
     """Write the fit's folder (see the module doc); returns it."""
     table = calibration_table(robot, found)
     facts = summary(robot, found, data, held)
-    with built_folder(folder, "calibrate") as tmp:
-        write_atomic(tmp / "calibration.json", json.dumps(table, indent=2, allow_nan=False)
-                     + "\n")
-        write_atomic(tmp / "summary.json", json.dumps(facts, indent=2, allow_nan=False) + "\n")
-        write_atomic(tmp / "report.md", _report(robot, facts, table))
-        write_atomic(tmp / f"pmwm_{robot.design.name}_calibrated.urdf",
-                     description.urdf(robot.design, calibration=found.calibration))
-        if figures:
-            (tmp / "figures").mkdir()
-            _figure(robot, found, data, held, tmp / "figures" / "residuals.png")
-    return Path(folder)
+    return write_texts(folder, "calibrate", {
+        "calibration.json": json_text(table), "summary.json": json_text(facts),
+        "report.md": _report(robot, facts, table),
+        f"pmwm_{robot.design.name}_calibrated.urdf": description.urdf(
+            robot.design, calibration=found.calibration)},
+        (lambda out: _figure(robot, found, data, held, out / "residuals.png")) if figures
+        else None)
 
 
 def _report(robot, facts: dict, table: dict) -> str:

@@ -14,15 +14,14 @@ The folder follows :mod:`pmwm_pin.support.folders` (built beside, swapped in who
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from pmwm_pin.analysis import calibration as cal
 from pmwm_pin.analysis import measurement as ms
-from pmwm_pin.support.files import write_atomic
-from pmwm_pin.support.folders import built_folder
+from pmwm_pin.support.folders import json_text, write_texts
+from pmwm_pin.support.tables import csv_text
 
 POSE_COLUMNS = ("l1", "l2", "l3", "theta4", "theta5", "theta6")
 INDEX = "O1 of Borm and Menq: (σ1 ⋯ σr)^(1/r) / √n of the identification Jacobian, columns " \
@@ -52,15 +51,10 @@ def summary(robot, plan: ms.PosePlan) -> dict:
 
 def write_plan(robot, plan: ms.PosePlan, folder, *, figures: bool = True) -> Path:
     """Write the plan's folder (see the module doc); returns it."""
-    with built_folder(folder, "calibrate") as tmp:
-        write_atomic(tmp / "poses.csv", ",".join(POSE_COLUMNS) + "\n" + "\n".join(
-            ",".join(f"{x:.12g}" for x in row) for row in plan.a.tolist()) + "\n")
-        write_atomic(tmp / "summary.json", json.dumps(summary(robot, plan), indent=2,
-                                                      allow_nan=False) + "\n")
-        if figures:
-            (tmp / "figures").mkdir()
-            _figure(robot, plan, tmp / "figures" / "poses.png")
-    return Path(folder)
+    return write_texts(folder, "calibrate", {
+        "poses.csv": csv_text(POSE_COLUMNS, plan.a),
+        "summary.json": json_text(summary(robot, plan))},
+        (lambda out: _figure(robot, plan, out / "poses.png")) if figures else None)
 
 
 def _figure(robot, plan: ms.PosePlan, path: Path) -> Path:

@@ -23,7 +23,6 @@ at a constant rate; and optionally a held-out log of the same form. Writes:
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -33,8 +32,7 @@ from pmwm_pin.analysis import identification as idn
 from pmwm_pin.analysis import regressor as reg
 from pmwm_pin.exceptions import InvalidInput
 from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES
-from pmwm_pin.support.files import write_atomic
-from pmwm_pin.support.folders import built_folder
+from pmwm_pin.support.folders import json_text, write_texts
 from pmwm_pin.support.tables import read_columns, read_text
 
 MAX_EFFORT = 1e7  #: the largest effort a log may hold [N, N·m]
@@ -170,17 +168,11 @@ def write_fit(robot, found: idn.Identified, data: idn.Data, held: idn.Data | Non
     """Write the fit's folder (see the module doc); returns it."""
     table = identified_table(robot, found)
     facts = summary(found, data, held)
-    with built_folder(folder, "identify") as tmp:
-        write_atomic(tmp / "identified.json", json.dumps(table, indent=2, allow_nan=False)
-                     + "\n")
-        write_atomic(tmp / "summary.json", json.dumps(facts, indent=2, allow_nan=False) + "\n")
-        write_atomic(tmp / "report.md", _report(robot, facts, table))
-        write_atomic(tmp / f"pmwm_{robot.design.name}_identified.urdf",
-                     identified_urdf(robot, found.parameters))
-        if figures:
-            (tmp / "figures").mkdir()
-            _figure(found, held or data, tmp / "figures" / "efforts.png")
-    return Path(folder)
+    return write_texts(folder, "identify", {
+        "identified.json": json_text(table), "summary.json": json_text(facts),
+        "report.md": _report(robot, facts, table),
+        f"pmwm_{robot.design.name}_identified.urdf": identified_urdf(robot, found.parameters)},
+        (lambda out: _figure(found, held or data, out / "efforts.png")) if figures else None)
 
 
 def _report(robot, facts: dict, table: dict) -> str:

@@ -14,15 +14,14 @@ The folder follows :mod:`pmwm_pin.support.folders` (built beside, swapped in who
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from pmwm_pin.analysis import excitation as ex
 from pmwm_pin.analysis.control import effort_table
-from pmwm_pin.support.files import write_atomic
-from pmwm_pin.support.folders import built_folder
+from pmwm_pin.support.folders import json_text, write_texts
+from pmwm_pin.support.tables import csv_text
 
 COORDINATES = ("l1", "l2", "l3", "theta4", "theta5", "theta6")
 HEADER = ["t", *COORDINATES, *(f"v_{c}" for c in COORDINATES),
@@ -60,16 +59,11 @@ def summary(robot, plan: ex.Plan) -> dict:
 def write_plan(robot, plan: ex.Plan, folder, *, figures: bool = True) -> Path:
     """Write the plan's folder (see the module doc); returns it."""
     rows = trajectory_rows(plan)
-    with built_folder(folder, "identify") as tmp:
-        fmt = ",".join(["%.12g"] * rows.shape[1])
-        write_atomic(tmp / "trajectory.csv", ",".join(HEADER) + "\n" +
-                     "\n".join(fmt % tuple(r) for r in rows.tolist()) + "\n")
-        write_atomic(tmp / "summary.json", json.dumps(summary(robot, plan), indent=2,
-                                                      allow_nan=False) + "\n")
-        if figures:
-            (tmp / "figures").mkdir()
-            _figure(rows, tmp / "figures" / "excitation.png", robot.design.name)
-    return Path(folder)
+    return write_texts(folder, "identify", {
+        "trajectory.csv": csv_text(HEADER, rows),
+        "summary.json": json_text(summary(robot, plan))},
+        (lambda out: _figure(rows, out / "excitation.png", robot.design.name)) if figures
+        else None)
 
 
 def _figure(rows: np.ndarray, path: Path, name: str) -> Path:

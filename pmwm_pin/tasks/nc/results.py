@@ -7,7 +7,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from pathlib import Path
@@ -28,11 +27,10 @@ def write_results(res: NcResult, folder: str | os.PathLike, *, figures: bool = F
     ``figures``: draw figures/path.png and figures/actuators.png into it and the report.
     """
     from pmwm_pin.support.files import write_atomic
-    from pmwm_pin.support.folders import built_folder
+    from pmwm_pin.support.folders import built_folder, json_text
 
     with built_folder(folder, "nc") as tmp:
-        write_atomic(tmp / "summary.json", json.dumps(res.summary(), indent=2,
-                                                      allow_nan=False) + "\n")
+        write_atomic(tmp / "summary.json", json_text(res.summary()))
         if res.times is not None:
             write_atomic(tmp / "trajectory.csv", _trajectory_csv(res))
         if figures:

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from itertools import combinations
 from pathlib import Path
 
 import numpy as np
 
 from pmwm_pin.support.files import write_atomic
-from pmwm_pin.support.folders import add_to_manifest, check_output_folder
+from pmwm_pin.support.folders import add_to_manifest, check_output_folder, json_text
 from pmwm_pin.tasks.optimize.evaluation import design_of
 from pmwm_pin.tasks.optimize.front import history_marks, hypervolumes
 from pmwm_pin.tasks.optimize.results import order
@@ -72,8 +71,7 @@ def write_outputs(config: SearchConfig, result: SearchResult, folder: Path, *,
     if result.front:
         pareto_figure(result, folder / "pareto.png")
         parallel_figure(config, result, folder / "parallel.png")
-    path = write_atomic(folder / "summary.json", json.dumps(content, indent=2,
-                                                            allow_nan=False) + "\n")
+    path = write_atomic(folder / "summary.json", json_text(content))
     if result.best is not None:
         winner = design_of(config.base, result.best["params"])
         write_urdf(winner, folder / "winner.urdf")

@@ -16,7 +16,6 @@ replacing only a folder ``pmwm simulate`` made):
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -24,8 +23,8 @@ import numpy as np
 from pmwm_pin.analysis.control import effort_table
 from pmwm_pin.model import drives
 from pmwm_pin.model.joints import ACTUATED_NAMES
-from pmwm_pin.support.files import write_atomic
-from pmwm_pin.support.folders import built_folder
+from pmwm_pin.support.folders import json_text, write_texts
+from pmwm_pin.support.tables import csv_text
 
 COORDINATES = ("l1", "l2", "l3", "theta4", "theta5", "theta6")
 EFFORTS = ("f1", "f2", "f3", "tau4", "tau5", "tau6")
@@ -82,19 +81,13 @@ def simulation_csv(res) -> str:
     header = ["t", *COORDINATES, "x", "y", "z", *(f"{c}_ref" for c in COORDINATES),
               "x_ref", "y_ref", "z_ref", *EFFORTS]
     rows = np.column_stack([res.t, res.a, res.tcp, res.a_ref, res.tcp_ref, res.efforts])
-    fmt = ",".join(["%.12g"] * rows.shape[1])
-    return ",".join(header) + "\n" + "\n".join(fmt % tuple(r) for r in rows.tolist()) + "\n"
+    return csv_text(header, rows)
 
 
 def write_results(res, folder, *, figures: bool = True) -> Path:
     """Write the run's folder (see the module doc); returns it."""
-    with built_folder(folder, "simulate") as tmp:
-        write_atomic(tmp / "summary.json", json.dumps(summary(res), indent=2,
-                                                      allow_nan=False) + "\n")
-        write_atomic(tmp / "simulation.csv", simulation_csv(res))
-        if figures:
-            from pmwm_pin.outputs.simulation_figures import simulation_figures
+    from pmwm_pin.outputs.simulation_figures import simulation_figures
 
-            (tmp / "figures").mkdir()
-            simulation_figures(res, tmp / "figures")
-    return Path(folder)
+    return write_texts(folder, "simulate", {"summary.json": json_text(summary(res)),
+                                            "simulation.csv": simulation_csv(res)},
+                       (lambda out: simulation_figures(res, out)) if figures else None)

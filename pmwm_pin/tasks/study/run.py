@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from pmwm_pin.design.parameters import Design
@@ -127,8 +126,9 @@ def run_study(config: StudyConfig | None = None, *, progress: bool = False) -> P
 def _json(data: dict) -> str:
     """``summary.json``'s text; a non-finite number is an error (JSON has none)."""
     from pmwm_pin.exceptions import NonFiniteResult
+    from pmwm_pin.support.folders import json_text
 
     try:
-        return json.dumps(data, indent=2, allow_nan=False) + "\n"
+        return json_text(data)
     except ValueError:
         raise NonFiniteResult("the study's summary") from None

@@ -182,3 +182,21 @@ def test_plan_and_fit_take_their_inputs_in_turn(tmp_path, capsys, monkeypatch):
     assert main(["calibrate", "plan", "--poses", "8", "--output", "c"]) == 2
     err = capsys.readouterr().err
     assert "at least 9 needed" in err and not Path("c").exists()
+
+
+def test_a_built_machine_works_where_its_drawing_does():
+    """The working depth is the drawing's whichever robot asks first, so a calibrated robot's
+    working placement puts O3 at the drawing's point (and an NC part's zero stays put)."""
+    from pmwm_pin.analysis.workspace import desired
+    from pmwm_pin.design.calibration import Calibration
+    from pmwm_pin.robot import Robot
+
+    design = pmwm_pin.Design.case("II", r_B=0.503)  # not cached by any other test
+    built = Robot(design, calibration=Calibration.from_vector(20 * truth_of(5)))  # mm off
+    first = built.q0_depth
+    del desired._DEPTHS[design]
+    drawn = pmwm_pin.load(design)
+    assert drawn.q0_depth == pytest.approx(first, abs=1e-12)
+    assert built.closure_residual(built.q0) < 1e-12
+    # its own band would put it elsewhere: the drawing's is a choice, not a coincidence
+    assert abs(desired.desired_fit(built, margins=False).working_depth - first) > 1e-6

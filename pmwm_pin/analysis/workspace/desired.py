@@ -232,11 +232,16 @@ _DEPTHS: dict[Design, float | None] = {}  #: working depth per design (a Design 
 def working_depth(model) -> float | None:
     """The working depth [m] of ``model``'s design, or None when it has no band.
 
-    The middle of its desired-fit band. Cached per design; the first call runs
-    :func:`desired_fit` on ``model`` itself (no other model is built).
+    The middle of its desired-fit band, on the drawing. Cached per design; the first call
+    runs :func:`desired_fit` on ``model`` itself (no other model is built), or, for a
+    calibrated model, on the drawing's: a built machine works where its drawing does, so
+    that its working placement puts O3 at the same point and an NC part's zero stays put.
     """
     if model.design not in _DEPTHS:
-        _DEPTHS[model.design] = desired_fit(model, margins=False).working_depth
+        from pmwm_pin.model.core import PmwmModel
+
+        drawn = model if getattr(model, "calibration", None) is None else PmwmModel(model.design)
+        _DEPTHS[model.design] = desired_fit(drawn, margins=False).working_depth
     return _DEPTHS[model.design]
 
 

@@ -105,7 +105,8 @@ def exchange(blocks: np.ndarray, n: int, bar=None) -> list[int]:
 
 def _gains(blocks: np.ndarray, inverse: np.ndarray) -> np.ndarray:
     """The log det(I3 + J_c A⁻¹ J_cᵀ) of each candidate block J_c."""
-    m = np.einsum("nir,rs,njs->nij", blocks, inverse, blocks) + np.eye(3)
+    scaled = (blocks.reshape(-1, blocks.shape[2]) @ inverse).reshape(blocks.shape)
+    m = np.matmul(scaled, blocks.transpose(0, 2, 1)) + np.eye(3)
     sign, value = np.linalg.slogdet(m)
     return np.where(sign > 0, value, -np.inf)
 

@@ -12,7 +12,7 @@ here, on the same candidates, one after the other, and their records are compare
 checked whole (cells to the 10 mm scan step), then the widest run's ends bisected to 1 mm
 with whole-cylinder checks.
 
-Run: ``python benchmarks/bench_optimize.py [--samples 24] [--workers 2]``.
+Run: ``python benchmarks/bench_optimize.py [--samples 24] [--workers 2] [--method nsga2]``.
 """
 
 from __future__ import annotations
@@ -113,11 +113,14 @@ def routes(cfg: opt.SearchConfig) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=24)
+    parser.add_argument("--method", choices=("lhs", "nsga2"), default="lhs",
+                        help="the searches timed serial and on Dask; default lhs")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--baseline", action=argparse.BooleanOptionalAction, default=True,
                         help="time the per-depth baseline of the desired fit (case II)")
     args = parser.parse_args()
     cfg = opt.SearchConfig(method="lhs", evaluations=args.samples, seed=7)
+    searched = opt.SearchConfig(method=args.method, evaluations=args.samples, seed=7)
     for reference in (True, False):  # warm both routes (imports, the template model)
         opt.evaluate_candidate("r0-00000", {}, cfg.base, cfg.task, reference=reference)
     print(f"pmwm_pin design search benchmark: a Latin hypercube of {args.samples} candidates "
@@ -125,23 +128,29 @@ def main() -> None:
     routes(cfg)
     folder = Path(tempfile.mkdtemp())
     t0 = time.perf_counter()
-    serial = opt.search(cfg, folder / "serial.jsonl", opt.serial_runner(cfg))
+    serial = opt.search(searched, folder / "serial.jsonl", opt.serial_runner(searched))
     t_serial = time.perf_counter() - t0
     client = opt.local_client(args.workers)
+    t_dask = {}
     try:
         client.run(lambda: opt.evaluate_candidate("r0-00000", {}, cfg.base, cfg.task))
-        t0 = time.perf_counter()
-        par = opt.search(cfg, folder / "dask.jsonl", opt.dask_runner(cfg, client))
-        t_dask = time.perf_counter() - t0
+        for batched in (False, True):
+            t0 = time.perf_counter()
+            par = opt.search(searched, folder / f"dask-{batched}.jsonl",
+                             opt.dask_runner(searched, client, batched=batched))
+            t_dask[batched] = time.perf_counter() - t0
+            assert all(equal(a, b) for a, b in zip(par.records, serial.records, strict=True))
     finally:
         cluster = client.cluster
         client.close()
         cluster.close()
-    assert all(equal(a, b) for a, b in zip(par.records, serial.records, strict=True))
     n = len(serial.records)
-    rs, rd = n / t_serial, n / t_dask
+    rs = n / t_serial
     print(f"serial search              {rs:6.2f} candidates/s  ({1 / rs:.3f} s a candidate)")
-    print(f"local Dask, {args.workers} workers     {rd:6.2f} candidates/s  ({rd / rs:.2f}× serial)")
+    for batched, label in ((False, "a task a candidate"), (True, "batched tasks")):
+        rd = n / t_dask[batched]
+        print(f"local Dask, {args.workers} workers, {label:18s} {rd:6.2f} candidates/s  "
+              f"({rd / rs:.2f}× serial)")
     if args.baseline:
         robot = pmwm_pin.load("II", q0="reference")
         t0 = time.perf_counter()

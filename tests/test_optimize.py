@@ -498,3 +498,18 @@ def test_the_hypervolume_legend_names_only_what_is_drawn(tmp_path, monkeypatch):
     hypervolume_figure({"per_100_evaluations": rows, "per_generation": rows, "final": 0.3},
                        tmp_path / "hv.png")
     assert drawn["legend"] == ["after each generation", "every 100 evaluations"]
+
+
+def test_candidates_go_to_the_workers_in_shrinking_batches():
+    """Guided self-scheduling: every candidate once, in order, tasks never growing, the
+    generation's tail single candidates, and far fewer tasks than candidates."""
+    from pmwm_pin.tasks.optimize.run import batches
+
+    for n, workers in ((1, 2), (7, 2), (40, 2), (100, 4), (1000, 2)):
+        candidates = [(f"c{k}", {}) for k in range(n)]
+        groups = batches(candidates, workers)
+        assert [c for g in groups for c in g] == candidates
+        sizes = [len(g) for g in groups]
+        assert sizes == sorted(sizes, reverse=True) and sizes[-1] == 1
+        assert len(groups) <= max(n, 2 * workers * (1 + np.log(max(n, 1))))
+    assert len(batches([(f"c{k}", {}) for k in range(40)], 2)) == 14

@@ -26,25 +26,48 @@ def serial_runner(config: SearchConfig) -> Runner:
     return run
 
 
-def dask_runner(config: SearchConfig, client) -> Runner:
-    """Evaluate candidates on a ``distributed.Client``; records arrive as they complete.
+def dask_runner(config: SearchConfig, client, *, batched: bool = True) -> Runner:
+    """Evaluate candidates on a ``distributed.Client``; records arrive as their task completes.
 
-    Tasks are keyed by candidate id and allowed retries, so that the scheduler runs a dead
-    worker's candidates again.
+    Candidates go in batches (:func:`batches`: guided self-scheduling, large tasks first and
+    single candidates last, so that a generation's tail stays one candidate long while the
+    scheduler's cost a task is shared), or one a task when not ``batched``. Tasks are keyed
+    by their candidates' ids and allowed retries, so that the scheduler runs a dead worker's
+    candidates again.
     """
     from distributed import as_completed
 
     tag = hashlib.sha1(config.fingerprint().encode()).hexdigest()[:12]
 
     def run(candidates, done):
-        futures = client.map(evaluate_candidate, [cid for cid, _ in candidates],
-                             [params for _, params in candidates], base=config.base,
-                             task=config.task,
-                             key=[f"pmwm-candidate-{tag}-{cid}" for cid, _ in candidates],
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        groups = batches(candidates, workers) if batched else [[c] for c in candidates]
+        futures = client.map(evaluate_batch, groups, base=config.base, task=config.task,
+                             key=[f"pmwm-candidates-{tag}-{g[0][0]}-{len(g)}" for g in groups],
                              pure=False, retries=3)
         for fut in as_completed(futures):
-            done(fut.result())
+            for rec in fut.result():
+                done(rec)
     return run
+
+
+def batches(candidates: list, workers: int) -> list[list]:
+    """Candidates in tasks by guided self-scheduling.
+
+    Each task takes the remaining count over twice the workers (at least one), so that tasks
+    shrink from large to single candidates.
+    """
+    out, k = [], 0
+    while k < len(candidates):
+        size = max(1, (len(candidates) - k) // (2 * workers))
+        out.append(candidates[k:k + size])
+        k += size
+    return out
+
+
+def evaluate_batch(group: list[tuple[str, dict]], *, base, task) -> list[dict]:
+    """The records of a task's candidates, in order (a Dask task)."""
+    return [evaluate_candidate(cid, params, base, task) for cid, params in group]
 
 
 #: glibc's malloc in the workers: memory freed is kept (trimmed above 256 MiB) and blocks up

@@ -108,6 +108,23 @@ def main() -> None:
     fk_ratio = rows[1][1] / base
     print(f"batched FK vs baseline: {fk_ratio:,.0f}× (target ≥ 100×: "
           f"{'met' if fk_ratio >= 100 else 'MISSED'})")
+    kept, peak = ik_memory(robot, pos, rot)
+    print(f"batched IK memory: {kept:.0f} bytes a pose kept, {peak:.0f} at the peak (target "
+          f"≤ 200: {'met' if peak <= 200 else 'MISSED'})")
+
+
+def ik_memory(robot, pos: np.ndarray, rot: np.ndarray) -> tuple[float, float]:
+    """Bytes a pose that a batched IK keeps, and at its peak (tracemalloc), inputs aside."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        res = robot.inverse_kinematics_batch(pos, rot)
+        kept, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    del res
+    return kept / len(pos), peak / len(pos)
 
 
 if __name__ == "__main__":

@@ -398,3 +398,22 @@ def test_three_legs_in_one_call_give_the_same_values_bit_for_bit(robots):
     newton = [v * (1.0 / np.sqrt(sq)) for *abc, sq in leg_gradients(
         ArrayMath, g, *axes, np.sqrt((pts * pts).sum(axis=0))) for v in abc]
     assert np.array_equal(rates(pts), np.array(newton))
+
+
+def test_a_batch_of_poses_keeps_at_most_200_bytes_a_pose(robots):
+    """The joints (192 bytes) and three one-byte flags: a, s, violated and reason derived on
+    access, the same as before (each checked against the joints and the ranges)."""
+    robot = robots["II"]
+    rng = np.random.default_rng(4)
+    n = 2000
+    pos = np.column_stack([rng.uniform(-0.4, 0.4, (n, 2)), rng.uniform(1.2, 2.2, n)])
+    rot = np.broadcast_to(pin.utils.rotate("y", math.pi / 4), (n, 3, 3)).copy()
+    res = robot.inverse_kinematics_batch(pos, rot)
+    kept = sum(v.nbytes for v in (res.joints, res.reachable, res.first, res.singular_wrist))
+    assert kept / n <= 200
+    assert np.array_equal(res.a, res.joints[:, [COLUMN[n] for n in ACTUATED_NAMES]])
+    out = (res.joints < robot.lower) | (res.joints > robot.upper) | np.isnan(res.joints)
+    assert np.array_equal(res.violated, out)
+    assert np.array_equal(res.reachable, ~out.any(axis=1)) and 0 < res.reachable.mean() < 1
+    names = np.array(JOINT_NAMES)[np.argmax(out, axis=1)]
+    assert np.array_equal(res.reason, np.where(res.reachable, "", names))

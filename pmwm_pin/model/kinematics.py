@@ -117,15 +117,16 @@ class ClosedFormInverse:
 
     Attributes:
         joints: (N, 24) joint values in ``JOINT_NAMES`` order.
-        violated: (N, 24) joint out of its range (NaN counts as out), or None without ranges.
-        reachable: (N,) no joint out of range, or None without ranges.
-        first: (N,) index in ``JOINT_NAMES`` of the first violated joint (-1: reachable).
+        reachable: (N,) no joint out of range (NaN counts as out), or None without ranges.
+        first: (N,) int8 index in ``JOINT_NAMES`` of the first violated joint (-1:
+            reachable), or None without ranges.
         singular: (N,) the wrist is singular (|sin θ5| < SINGULAR_SIN; θ4 kept).
+
+    The joints take 192 bytes a pose, the flags 3: nothing else is kept.
     """
 
     joints: np.ndarray
     singular: np.ndarray
-    violated: np.ndarray | None
     reachable: np.ndarray | None
     first: np.ndarray | None
 
@@ -150,9 +151,8 @@ def inverse_batch(g: Geometry, positions: np.ndarray, rotations: np.ndarray,
     joints = np.empty((n, len(JOINT_NAMES)))
     singular = np.empty(n, dtype=bool)
     checked = lower is not None
-    violated = np.empty((n, len(JOINT_NAMES)), dtype=bool) if checked else None
     reachable = np.empty(n, dtype=bool) if checked else None
-    first = np.empty(n, dtype=np.int64) if checked else None
+    first = np.empty(n, dtype=np.int8) if checked else None
     flat = rotations.reshape(n, 9)
     if checked:
         lo, hi = np.asarray(lower)[:, None], np.asarray(upper)[:, None]
@@ -167,11 +167,10 @@ def inverse_batch(g: Geometry, positions: np.ndarray, rotations: np.ndarray,
             joints[s:e] = out.T
             if checked:
                 bad = ~((out >= lo) & (out <= hi))
-                violated[s:e] = bad.T
                 ok = ~bad.any(axis=0)
                 reachable[s:e] = ok
                 first[s:e] = np.where(ok, -1, np.argmax(bad, axis=0))
-    return ClosedFormInverse(joints, singular, violated, reachable, first)
+    return ClosedFormInverse(joints, singular, reachable, first)
 
 
 @dataclass

@@ -12,7 +12,7 @@ the serial coordinates of the central axis and wrist. The closed forms are those
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -74,23 +74,46 @@ class InverseBatch:
     """Inverse kinematics of N poses.
 
     Attributes:
-        a: (N, 6) actuated coordinates (valid where ``reachable``).
-        s: (N, 6) serial coordinates.
         joints: (N, 24) every joint value in the order of
             :data:`pmwm_pin.model.joints.JOINT_NAMES`.
         reachable: (N,) True where every joint is within its range.
-        reason: (N,) first violated joint of each unreachable pose ('' where reachable).
-        violated: (N, 24) which joints are out of range.
+        first: (N,) int8 index in ``JOINT_NAMES`` of the first violated joint (-1 where
+            reachable).
         singular_wrist: (N,) |sin θ5| < ``equations.SINGULAR_SIN`` (θ4 kept by the branch rule).
+        lower, upper: (24,) the joint ranges checked.
+
+    Derived on each access (a batch keeps 195 bytes a pose): ``a`` (N, 6) the actuated
+    coordinates (valid where ``reachable``), ``s`` (N, 6) the serial coordinates,
+    ``violated`` (N, 24) which joints are out of range, ``reason`` (N,) the first violated
+    joint's name ('' where reachable).
     """
 
-    a: np.ndarray
-    s: np.ndarray
     joints: np.ndarray
     reachable: np.ndarray
-    reason: np.ndarray
-    violated: np.ndarray
+    first: np.ndarray
     singular_wrist: np.ndarray
+    lower: np.ndarray = field(repr=False)
+    upper: np.ndarray = field(repr=False)
+
+    @property
+    def a(self) -> np.ndarray:
+        """(N, 6) the actuated coordinates."""
+        return self.joints[:, ACTUATED_COLUMNS]
+
+    @property
+    def s(self) -> np.ndarray:
+        """(N, 6) the serial coordinates."""
+        return self.joints[:, SERIAL_COLUMNS]
+
+    @property
+    def violated(self) -> np.ndarray:
+        """(N, 24) which joints are out of their range (NaN counts as out)."""
+        return ~((self.joints >= self.lower) & (self.joints <= self.upper))
+
+    @property
+    def reason(self) -> np.ndarray:
+        """(N,) the first violated joint of each pose ('' where reachable)."""
+        return np.array(JOINT_NAMES + ("",))[self.first]
 
 
 @dataclass
@@ -162,10 +185,8 @@ def inverse_kinematics_batch(model, positions: np.ndarray, rotations: np.ndarray
         previous = check_previous(previous, len(p))
     res = kin.inverse_batch(model.geometry, p, r, previous, lower=model.lower,
                             upper=model.upper)
-    reason = np.array(JOINT_NAMES + ("",))[res.first]
-    return InverseBatch(res.joints[:, ACTUATED_COLUMNS],
-                        res.joints[:, SERIAL_COLUMNS], res.joints, res.reachable,
-                        reason, res.violated, res.singular)
+    return InverseBatch(res.joints, res.reachable, res.first, res.singular, model.lower,
+                        model.upper)
 
 # ------------------------------------------------------------------ forward kinematics
 

@@ -72,9 +72,23 @@ def _disabled_pairs(srdf_xml: str) -> list[tuple[str, str]]:
     return [(e.attrib["link1"], e.attrib["link2"]) for e in root.iter("disable_collisions")]
 
 
+def mujoco_module():
+    """MuJoCo, imported without its OpenGL context unless ``MUJOCO_GL`` says otherwise.
+
+    pmwm renders nothing with MuJoCo, and the context's GLFW loader starts a Python child to
+    read GLFW's version: a Ctrl-C to the terminal's process group hit that child in its
+    start-up, which printed Python's fatal error beside pmwm's one line (found by the signal
+    tests).
+    """
+    os.environ.setdefault("MUJOCO_GL", "disable")
+    import mujoco
+
+    return mujoco
+
+
 def build_spec(design: Design, urdf_path: str | os.PathLike, srdf_xml: str):
     """The ``mujoco.MjSpec`` of the design (see the module doc)."""
-    import mujoco
+    mujoco = mujoco_module()
 
     from pmwm_pin.analysis.workspace import working_placement
     from pmwm_pin.model.core import PmwmModel
@@ -136,7 +150,7 @@ def _add_drives(spec, robot, servo) -> None:
 
     The servos take ``servo``'s gains; the rotors and the limits are the controller's own.
     """
-    import mujoco
+    mujoco = mujoco_module()
 
     limits = servo.limits
     for k, joint in enumerate(ACTUATED_NAMES):

@@ -85,10 +85,9 @@ class MujocoEngine:
     name = "mujoco"
 
     def __init__(self, robot, q: np.ndarray, v: np.ndarray, *, path):
-        import mujoco
-
         from pmwm_pin.outputs import mjcf
 
+        mujoco = mjcf.mujoco_module()
         self.mujoco, self.mjcf, self.robot = mujoco, mjcf, robot
         self.model = mujoco.MjModel.from_xml_path(str(path))
         self.model.opt.disableactuator = 1 << mjcf.SERVO_GROUP

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pmwm_pin.design.parameters import Design
+from pmwm_pin.design.parameters import LEG_ANGLES, Design
 from pmwm_pin.exceptions import InvalidInput
 
 LEGS = (1, 2, 3)
@@ -132,8 +132,7 @@ class Calibration:
 
 def drawing(design: Design) -> np.ndarray:
     """(27,) the drawing's values of the parameters: the centres, 0, d4-d6, 0 (m, rad)."""
-    phi = np.radians([0.0, 120.0, 240.0])
-    ring = np.column_stack([np.cos(phi), np.sin(phi), np.zeros(3)])
+    ring = np.column_stack([np.cos(LEG_ANGLES), np.sin(LEG_ANGLES), np.zeros(3)])
     return np.concatenate([(design.r_B * ring).ravel(), (design.r_P * ring).ravel(),
                            np.zeros(3), [design.d4, design.d5, design.d6], np.zeros(3)])
 

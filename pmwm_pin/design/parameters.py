@@ -18,6 +18,9 @@ from pmwm_pin.validation import MAX_LENGTH, real
 
 _DEG = math.pi / 180.0
 
+#: The legs' angles φ_i about z0 (and z3) of the conventions [rad]: B_i = r_B (cos φ_i,
+#: sin φ_i, 0) in {0}, P_i = r_P (cos φ_i, sin φ_i, 0) in {3}
+LEG_ANGLES = (0.0, 2 * math.pi / 3, 4 * math.pi / 3)
 #: Table I of the paper (metres): r_B, r_P, l_min, stroke (l_max = l_min + stroke).
 CASES: dict[str, dict[str, float]] = {
     "I": {"r_B": 0.300, "r_P": 0.150, "l_min": 0.600, "stroke": 0.800},

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmwm_pin.design.calibration import Calibration
-from pmwm_pin.design.parameters import Design
+from pmwm_pin.design.parameters import LEG_ANGLES, Design
 from pmwm_pin.model.backends import wrap
 
 #: |sin θ5| below which the wrist is singular: θ4 is kept by the branch rule, and the pose is
@@ -53,8 +53,8 @@ class Geometry:
     @classmethod
     def from_design(cls, design: Design, calibration: Calibration | None = None) -> Geometry:
         """Geometry of ``design``, as built when a ``calibration`` is given."""
-        phi = [math.radians(x) for x in (0.0, 120.0, 240.0)]
-        cos_phi, sin_phi = tuple(math.cos(p) for p in phi), tuple(math.sin(p) for p in phi)
+        cos_phi = tuple(math.cos(p) for p in LEG_ANGLES)
+        sin_phi = tuple(math.sin(p) for p in LEG_ANGLES)
         if calibration is None or calibration.is_zero:
             return cls(design.r_B, design.r_P, cos_phi, sin_phi, design.d4, design.d5,
                        design.d6)

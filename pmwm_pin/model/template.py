@@ -26,10 +26,9 @@ import numpy as np
 import pinocchio as pin
 
 from pmwm_pin.design.bodies import collision_shapes, dimensions
-from pmwm_pin.design.parameters import Design
+from pmwm_pin.design.parameters import LEG_ANGLES, Design
 
 #: Leg mount angles φ_i of the xacro (``phi="0"``, ``"${2 * pi / 3}"``, ``"${4 * pi / 3}"``).
-PHI = (0.0, 2 * math.pi / 3, 4 * math.pi / 3)
 
 
 def _cylinder_inertia(m: float, r: float, z0: float, z1: float) -> pin.Inertia:
@@ -84,7 +83,7 @@ def _translations(d: Design) -> dict[str, tuple[float, float, float]]:
     """Origins that depend on the design: joint or fixed-joint name -> translation [m]."""
     out = {"wrist_roll": (0.0, 0.0, d.d4), "wrist_pitch": (0.0, 0.0, d.d5),
            "tool_mount": (0.0, 0.0, d.d6)}
-    for i, phi in zip((1, 2, 3), PHI, strict=True):
+    for i, phi in zip((1, 2, 3), LEG_ANGLES, strict=True):
         out[f"leg{i}_sx"] = (d.r_B * math.cos(phi), d.r_B * math.sin(phi), 0.0)
         out[f"platform_p{i}_mount"] = (d.r_P * math.cos(phi), d.r_P * math.sin(phi), 0.0)
     return out

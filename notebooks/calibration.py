@@ -65,7 +65,7 @@ assert (np.abs(z) < 3).all()
 
 # %%
 built = pmwm_pin.model.core.PmwmModel(robot.design, calibration=found.calibration)
-held, _ = ms.candidates(robot, 1000, rng)
+held = ms.candidates(robot, 1000, rng)
 targets = robot.forward_kinematics_batch(held)  # poses asked for
 commands = pmwm_pin.model.kinematics.inverse_batch(built.geometry, targets.positions,
                                                    targets.rotations, held)

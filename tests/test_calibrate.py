@@ -48,7 +48,7 @@ def planned(tmp_path_factory):
 def fitted(planned):
     robot = pmwm_pin.load("II", q0="reference")
     a = np.loadtxt(planned / "plan" / "poses.csv", delimiter=",", skiprows=1)
-    held, _ = ms.candidates(robot, 1500, np.random.default_rng(9))
+    held = ms.candidates(robot, 1500, np.random.default_rng(9))
     truth = truth_of()
     write_measured(planned / "measured.csv", a, truth, 1)
     write_measured(planned / "held.csv", held, truth, 2)

@@ -111,7 +111,7 @@ def test_the_identification_jacobian_is_its_finite_differences(machine):
 
 def test_what_positions_cannot_identify_is_named_and_moves_no_tcp(robot):
     """The fixed parameters, and each one's stated combination, leave every TCP in place."""
-    a, _ = ms.candidates(robot, 800, np.random.default_rng(0))
+    a = ms.candidates(robot, 800, np.random.default_rng(0))
     ident = cal.identifiability(cal.jacobian(DESIGN, ZERO, a))
     assert set(ident.fixed) == {"leg3_platform_z", "d5", "tool_roll_zero"}
     assert len(ident.identified) == 24
@@ -163,7 +163,7 @@ def test_planned_poses_are_feasible_and_beat_random_ones(robot):
 def test_too_few_poses_say_how_many_are_needed(robot):
     with pytest.raises(InvalidInput, match="at least 9 needed"):
         ms.plan(robot, 8)
-    a, _ = ms.candidates(robot, 400, np.random.default_rng(1))
+    a = ms.candidates(robot, 400, np.random.default_rng(1))
     with pytest.raises(InvalidInput, match="9 needed"):
         cal.fit(DESIGN, a[:8], cal.tcp(DESIGN, ZERO, a[:8]).positions)
 
@@ -175,7 +175,7 @@ def simulated(robot):
     truth = build_errors(rng)
     plan = ms.plan(robot, 30)
     measured = cal.tcp(DESIGN, truth, plan.a).positions + rng.normal(0, 1e-5, (30, 3))
-    held, _ = ms.candidates(robot, 2000, rng)
+    held = ms.candidates(robot, 2000, rng)
     return truth, plan, cal.fit(DESIGN, plan.a, measured), held
 
 

@@ -41,8 +41,8 @@ def main() -> None:
     args = p.parse_args()
     robot = pmwm_pin.load("II", q0="reference")
     rng = np.random.default_rng(11)
-    held, _ = ms.candidates(robot, 3000, rng)
-    pool, _ = ms.candidates(robot, 4000, np.random.default_rng(3))
+    held = ms.candidates(robot, 3000, rng)
+    pool = ms.candidates(robot, 4000, np.random.default_rng(3))
     print("| poses | σ [µm] | planned [µm] | random [µm] |\n|---|---|---|---|")
     for n in args.poses:
         plan = ms.plan(robot, n)

@@ -1,8 +1,5 @@
 """Geometric calibration of the closed chain: the TCP, its Jacobian, identifiability, the fit.
 
-The TCP of encoder readings as a function of the built geometry, its identification
-Jacobian, what the measurements can identify, the fit.
-
 The parameters are the 27 deviations of :mod:`pmwm_pin.design.calibration` (zero: the
 drawing). The measurements are TCP positions in {0} [m] at encoder readings
 a = (l1, l2, l3 [m], θ4, θ5, θ6 [rad]).
@@ -21,7 +18,7 @@ with K = ∂h/∂s (rows u_i · ∂P_i/∂θ_j: ``e_x × P_i``, ``(Rx(θ1) e_y) 
 **Identifiability**: the Jacobian's columns are scaled by their RMS over the poses (metres
 and radians compare); a parameter is identified when its column raises the rank of those kept
 before it, taken in :data:`PREFERENCE` order; the others are held at the drawing and named,
-with the combinations the measurements cannot see (the null space, written out by name).
+each with what it does instead (its column as a combination of the identified ones).
 
 **Observability index**: O1 of Borm and Menq, (σ1 ⋯ σr)^(1/r) / √n over the r identifiable
 scaled columns and n poses: the geometric mean of the singular values, so that maximising it
@@ -40,8 +37,9 @@ from pmwm_pin.design.parameters import Design
 from pmwm_pin.exceptions import InvalidInput, NoConvergence
 from pmwm_pin.model import kinematics as kin
 from pmwm_pin.model.equations import Geometry
-from pmwm_pin.model.joints import ACTUATED_COLUMNS
+from pmwm_pin.model.joints import ACTUATED_NAMES
 from pmwm_pin.model.screws import chains
+from pmwm_pin.model.template import joint_ranges
 
 #: The order parameters are taken in when some cannot be told apart: the wrist lengths and
 #: zeros first, then the offsets, the base and the platform centres; d5 last (only d4 + d5
@@ -63,6 +61,7 @@ CONDITION_LIMIT = 1e3
 #: is weighed against [m]: the fit is the maximum a posteriori estimate
 PRIOR, PRIOR_ANGLE, PRIOR_NOISE = 1e-3, 1e-2, 1e-5
 
+
 @functools.lru_cache(maxsize=16)
 def structural(design: Design) -> int:
     """How many parameters TCP positions identify on ``design`` at varied poses.
@@ -70,13 +69,24 @@ def structural(design: Design) -> int:
     The rank (in :func:`identifiability`'s sense) at 200 encoder readings drawn over the
     actuated ranges that assemble: what the geometry allows, whatever the poses measured.
     """
-    from pmwm_pin.model.core import PmwmModel
-
-    model = PmwmModel(design)
-    lo, hi = model.lower[ACTUATED_COLUMNS], model.upper[ACTUATED_COLUMNS]
+    ranges = joint_ranges(design)
+    lo, hi = np.array([ranges[n] for n in ACTUATED_NAMES]).T
     a = np.random.default_rng(0).uniform(lo, hi, (400, 6))
     a = a[tcp(design, np.zeros(len(NAMES)), a).converged][:200]
     return len(identifiability(jacobian(design, np.zeros(len(NAMES)), a)).identified)
+
+
+def check_pose_count(design: Design, count: int) -> None:
+    """Refuse fewer poses than the :func:`structural` parameters need (saying how many).
+
+    Three coordinates a pose, and a residual left: ⌈(r + 1) / 3⌉.
+    """
+    identifiable = structural(design)
+    needed = -(-(identifiable + 1) // 3)
+    if count < needed:
+        raise InvalidInput("poses", f"{count} poses cannot identify the {identifiable} "
+                                    f"parameters TCP positions can: at least {needed} needed "
+                                    "(3 coordinates each, and a residual left)")
 
 
 def geometry(design: Design, deviations) -> Geometry:
@@ -273,16 +283,11 @@ def fit(design: Design, a: np.ndarray, measured: np.ndarray) -> Fit:
     a, measured = np.asarray(a, dtype=float), np.asarray(measured, dtype=float)
     ident = identifiability(jacobian(design, np.zeros(len(NAMES)), a))
     cols = list(ident.identified)
-    identifiable = structural(design)
-    needed = -(-(identifiable + 1) // 3)
-    if len(a) < needed:
-        raise InvalidInput("poses", f"{len(a)} poses cannot identify the {identifiable} "
-                                    f"parameters TCP positions can: at least {needed} needed "
-                                    f"(3 coordinates each, and a residual left)")
-    if len(cols) < identifiable:
+    check_pose_count(design, len(a))
+    if len(cols) < structural(design):
         raise InvalidInput("poses", f"the {len(a)} poses identify {len(cols)} of the "
-                                    f"{identifiable} parameters TCP positions can: measure at "
-                                    "more varied poses (pmwm calibrate plan)")
+                                    f"{structural(design)} parameters TCP positions can: "
+                                    "measure at more varied poses (pmwm calibrate plan)")
     angle = np.array([UNITS[k] == "rad" for k in cols])
     bound = np.where(angle, MAX_ANGLE, MAX_LENGTH)
     weight = PRIOR_NOISE / np.where(angle, PRIOR_ANGLE, PRIOR)

@@ -53,15 +53,14 @@ def inner_ranges(robot) -> tuple[np.ndarray, np.ndarray]:
     return robot.lower + margin, robot.upper - margin
 
 
-def candidates(robot, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Feasible encoder readings (M, 6) of ``count`` drawn, and their closed joints (M, 24)."""
+def candidates(robot, count: int, rng: np.random.Generator) -> np.ndarray:
+    """The feasible encoder readings (M, 6) of ``count`` drawn (module doc)."""
     lo, hi = inner_ranges(robot)
     a = rng.uniform(lo[ACTUATED_COLUMNS], hi[ACTUATED_COLUMNS], (count, 6))
     fk = cal.tcp(robot.design, np.zeros(len(cal.NAMES)), a)
     ok = fk.converged & ((fk.joints >= lo) & (fk.joints <= hi)).all(axis=1)
     q = robot.q_from_joints(fk.joints[ok])
-    free = ~collision.in_collision_batch(robot, q)
-    return a[ok][free], fk.joints[ok][free]
+    return a[ok][~collision.in_collision_batch(robot, q)]
 
 
 def logdet(rows: np.ndarray) -> float:
@@ -122,12 +121,7 @@ def plan(robot, n: int, *, seed: int = 0, progress: bool = False) -> PosePlan:
     """
     n = integer("poses", n, 1, 10_000)
     rng = np.random.default_rng(integer("seed", seed, 0, 2**32 - 1))
-    identifiable = cal.structural(robot.design)
-    needed = -(-(identifiable + 1) // 3)
-    if n < needed:
-        raise InvalidInput("poses", f"{n} poses cannot identify the {identifiable} parameters "
-                           f"TCP positions can: at least {needed} needed (3 coordinates each, "
-                           "and a residual left)")
+    cal.check_pose_count(robot.design, n)
     drawn = max(FEWEST_CANDIDATES, CANDIDATES_PER_POSE * n)
     from tqdm import tqdm
 
@@ -140,7 +134,7 @@ def plan(robot, n: int, *, seed: int = 0, progress: bool = False) -> PosePlan:
 
 
 def _plan(robot, n: int, drawn: int, rng: np.random.Generator, bar) -> PosePlan:
-    a, _ = candidates(robot, drawn, rng)
+    a = candidates(robot, drawn, rng)
     bar.update()
     if len(a) < 2 * n:
         raise InvalidInput("poses", f"{len(a)} of {drawn} candidate poses of design "

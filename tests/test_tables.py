@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pmwm_pin.exceptions import InvalidInput
-from pmwm_pin.support.tables import read_columns, read_text
+from pmwm_pin.support.tables import check_ranges, read_columns, read_text
 
 
 @settings(max_examples=50, deadline=None)
@@ -39,3 +39,15 @@ def test_a_file_that_is_not_text_is_refused(tmp_path):
     (tmp_path / "x.csv").write_bytes(b"\xff\x00")
     with pytest.raises(InvalidInput, match="not UTF-8"):
         read_text(tmp_path / "x.csv", "table")
+
+
+def test_check_ranges_names_the_first_cell_outside_and_the_range():
+    lo, hi = np.array([0.9, -1.0]), np.array([1.7, 1.0])
+    rows = np.array([[1.0, 0.0], [1.2, 1.0 + 5e-10], [1.8, 0.0]])
+    with pytest.raises(InvalidInput, match=r"^f\.csv: line 3, column b: 1 is outside the "
+                                           r"joint's range \[-1, 1\]$"):
+        check_ranges(rows, lo, hi, "f.csv", ("a", "b"))
+    with pytest.raises(InvalidInput, match=r"line 4, column a: 1\.8 is outside the joint's "
+                                           r"range \[0\.9, 1\.7\]$"):
+        check_ranges(rows, lo, hi, "f.csv", ("a", "b"), slack=1e-9)  # the slack is not said
+    check_ranges(rows[:2], lo, hi, "f.csv", ("a", "b"), slack=1e-9)

@@ -25,7 +25,7 @@ import numpy as np
 from pmwm_pin.analysis.screw import HelixTrajectory
 from pmwm_pin.exceptions import InvalidInput
 from pmwm_pin.model.joints import ACTUATED_COLUMNS
-from pmwm_pin.support.tables import read_columns, read_text
+from pmwm_pin.support.tables import check_ranges, read_columns, read_text
 from pmwm_pin.task import DEFAULT_TASK, helix_length, working_rotation, working_wrench
 
 NO_WRENCH = np.zeros(6)
@@ -195,13 +195,8 @@ def _check_times(times: np.ndarray, source: str) -> None:
 
 
 def _check_limits(robot, a: np.ndarray, source: str) -> None:
-    lo, hi = robot.lower[ACTUATED_COLUMNS], robot.upper[ACTUATED_COLUMNS]
-    out = (a < lo - 1e-9) | (a > hi + 1e-9)
-    if out.any():
-        row, col = map(int, np.argwhere(out)[0])
-        name = TABLE_COLUMNS[col + 1]
-        raise InvalidInput(source, f"line {row + 2}, column {name}: {a[row, col]:.9g} is "
-                           f"outside the joint's range [{lo[col]:.9g}, {hi[col]:.9g}]")
+    check_ranges(a, robot.lower[ACTUATED_COLUMNS], robot.upper[ACTUATED_COLUMNS], source,
+                 TABLE_COLUMNS[1:], slack=1e-9)
 
 
 def read_table(robot, path: str | os.PathLike, *, force: float = 0.0) -> Table:

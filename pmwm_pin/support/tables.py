@@ -74,6 +74,24 @@ def read_text(path, what: str) -> str:
         raise InvalidInput(what, f"{path} is not UTF-8 text") from None
 
 
+def check_ranges(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, source: str,
+                 columns, *, slack: float = 0.0) -> None:
+    """Every cell of ``values`` (N, k) within its column's joint range [lo, hi] (k,).
+
+    ``slack`` widens the ranges (not the range the message gives); ``columns`` names the k
+    columns; row r of ``values`` is the file's line r + 2.
+
+    Raises:
+        InvalidInput: the first cell outside, by line and column, with the range.
+    """
+    out = (values < lo - slack) | (values > hi + slack)
+    if out.any():
+        row, col = map(int, np.argwhere(out)[0])
+        raise InvalidInput(source, f"line {row + 2}, column {columns[col]}: "
+                           f"{values[row, col]:.9g} is outside the joint's range "
+                           f"[{lo[col]:.9g}, {hi[col]:.9g}]")
+
+
 def csv_text(header, rows: np.ndarray) -> str:
     """A table of ``rows`` (N, k) under the ``header``'s k names, 12 significant digits."""
     fmt = ",".join(["%.12g"] * len(header))

@@ -30,7 +30,7 @@ from pmwm_pin.design.calibration import FRAMES, NAMES, UNITS, drawing
 from pmwm_pin.exceptions import InvalidInput
 from pmwm_pin.model.joints import ACTUATED_COLUMNS
 from pmwm_pin.support.folders import json_text, write_texts
-from pmwm_pin.support.tables import read_columns, read_text
+from pmwm_pin.support.tables import check_ranges, read_columns, read_text
 from pmwm_pin.tasks.calibrate.plan import POSE_COLUMNS, identifiability_table
 
 MEASURED_COLUMNS = (*POSE_COLUMNS, "x", "y", "z")
@@ -57,14 +57,8 @@ def read_measurements(robot, path) -> tuple[np.ndarray, np.ndarray]:
         row, col = map(int, np.argwhere(big)[0])
         raise InvalidInput(source, f"line {row + 2}, column {'xyz'[col]}: "
                            f"{measured[row, col]:.6g} is beyond {MAX_POSITION:g} m")
-    lo, hi = robot.lower, robot.upper
-    out = (a < lo[ACTUATED_COLUMNS]) | (a > hi[ACTUATED_COLUMNS])
-    if out.any():
-        row, col = map(int, np.argwhere(out)[0])
-        k = ACTUATED_COLUMNS[col]
-        raise InvalidInput(source, f"line {row + 2}, column {POSE_COLUMNS[col]}: "
-                           f"{a[row, col]:.9g} is outside the joint's range "
-                           f"[{lo[k]:.9g}, {hi[k]:.9g}]")
+    check_ranges(a, robot.lower[ACTUATED_COLUMNS], robot.upper[ACTUATED_COLUMNS], source,
+                 POSE_COLUMNS)
     fk = cal.tcp(robot.design, np.zeros(len(NAMES)), a)
     for row in range(len(a)):
         if not fk.converged[row]:

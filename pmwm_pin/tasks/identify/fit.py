@@ -33,7 +33,7 @@ from pmwm_pin.analysis import regressor as reg
 from pmwm_pin.exceptions import InvalidInput
 from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES
 from pmwm_pin.support.folders import json_text, write_texts
-from pmwm_pin.support.tables import read_columns, read_text
+from pmwm_pin.support.tables import check_ranges, read_columns, read_text
 
 MAX_EFFORT = 1e7  #: the largest effort a log may hold [N, N·m]
 DATA_COLUMNS = ("t", "l1", "l2", "l3", "theta4", "theta5", "theta6", "f1", "f2", "f3",
@@ -57,13 +57,8 @@ def read_log(robot, path) -> idn.Data:
         row, col = map(int, np.argwhere(big)[0])
         raise InvalidInput(source, f"line {row + 2}, column {DATA_COLUMNS[col + 7]}: "
                            f"{efforts[row, col]:.6g} is beyond {MAX_EFFORT:g} (N, N·m)")
-    lo, hi = robot.lower[ACTUATED_COLUMNS], robot.upper[ACTUATED_COLUMNS]
-    out = (a < lo) | (a > hi)
-    if out.any():
-        row, col = map(int, np.argwhere(out)[0])
-        raise InvalidInput(source, f"line {row + 2}, column {DATA_COLUMNS[col + 1]}: "
-                           f"{a[row, col]:.9g} is outside the joint's range "
-                           f"[{lo[col]:.9g}, {hi[col]:.9g}]")
+    check_ranges(a, robot.lower[ACTUATED_COLUMNS], robot.upper[ACTUATED_COLUMNS], source,
+                 DATA_COLUMNS[1:7])
     return idn.prepare(robot, t, a, efforts, source=source)
 
 

@@ -153,7 +153,8 @@ def chains(g: Geometry, joints: np.ndarray) -> Chains:
     n = len(j)
     t1, t2, t3, t4, t5, t6 = (j[:, COLUMN[c]] for c in (
         "central_ux", "central_uy", "central_slide", "wrist_roll", "wrist_pitch", "tool_roll"))
-    t4, t5, t6 = t4 + g.zeros[0], t5 + g.zeros[1], t6 + g.zeros[2]  # the true angles
+    if any(g.zeros):  # the true angles of a built machine's wrist
+        t4, t5, t6 = t4 + g.zeros[0], t5 + g.zeros[1], t6 + g.zeros[2]
     rx1 = rot(0, t1)
     r03 = rx1 @ rot(1, t2)
     z3 = r03[:, :, 2]
@@ -174,7 +175,9 @@ def chains(g: Geometry, joints: np.ndarray) -> Chains:
         dirs[:, i, 0] = g.cos_phi[i] * a - g.sin_phi[i] * b
         dirs[:, i, 1] = g.sin_phi[i] * a + g.cos_phi[i] * b
         dirs[:, i, 2] = np.cos(sx) * np.cos(sy)
-    lengths = j[:, [COLUMN[f"leg{i}_slide"] for i in (1, 2, 3)]] + g.length_offsets
+    lengths = j[:, [COLUMN[f"leg{i}_slide"] for i in (1, 2, 3)]]
+    if g.errors is not None:  # a built machine's true lengths
+        lengths = lengths + g.length_offsets
     ends = g.base_points[None] + lengths[:, :, None] * dirs
     platform = o3[:, None, :] + np.einsum("nij,kj->nki", r03, g.platform_points)
     return Chains(r03, o3, o4, o5, o6, central_axes, central_points, dirs, ends, platform, j, g)

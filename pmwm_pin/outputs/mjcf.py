@@ -78,11 +78,17 @@ def mujoco_module():
     pmwm renders nothing with MuJoCo, and the context's GLFW loader starts a Python child to
     read GLFW's version: a Ctrl-C to the terminal's process group hit that child in its
     start-up, which printed Python's fatal error beside pmwm's one line (found by the signal
-    tests).
+    tests). The environment is as it was afterwards; a process that imported MuJoCo this way
+    has no rendering context (import mujoco first, or set ``MUJOCO_GL``, to render).
     """
-    os.environ.setdefault("MUJOCO_GL", "disable")
-    import mujoco
-
+    unset = "MUJOCO_GL" not in os.environ
+    if unset:
+        os.environ["MUJOCO_GL"] = "disable"
+    try:
+        import mujoco
+    finally:
+        if unset:
+            del os.environ["MUJOCO_GL"]
     return mujoco
 
 

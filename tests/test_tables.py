@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pmwm_pin.exceptions import InvalidInput
-from pmwm_pin.support.tables import check_ranges, read_columns, read_text
+from pmwm_pin.support.tables import check_magnitude, check_ranges, read_columns, read_text
 
 
 @settings(max_examples=50, deadline=None)
@@ -51,3 +51,11 @@ def test_check_ranges_names_the_first_cell_outside_and_the_range():
                                            r"range \[0\.9, 1\.7\]$"):
         check_ranges(rows, lo, hi, "f.csv", ("a", "b"), slack=1e-9)  # the slack is not said
     check_ranges(rows[:2], lo, hi, "f.csv", ("a", "b"), slack=1e-9)
+
+
+def test_check_magnitude_names_the_first_cell_beyond():
+    rows = np.array([[1.0, -2.0], [1e308, 3.0], [0.0, -1e9]])
+    with pytest.raises(InvalidInput, match=r"^f\.csv: line 3, column x: 1e\+308 is beyond "
+                                           r"100 m$"):
+        check_magnitude(rows, 100.0, "f.csv", "xy", "m")
+    check_magnitude(rows[:1], 2.0, "f.csv", "xy", "m")

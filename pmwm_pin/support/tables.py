@@ -92,6 +92,20 @@ def check_ranges(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, source: str
                            f"[{lo[col]:.9g}, {hi[col]:.9g}]")
 
 
+def check_magnitude(values: np.ndarray, limit: float, source: str, columns,
+                    unit: str) -> None:
+    """Every cell of ``values`` (N, k) at most ``limit`` in magnitude (``unit`` names its unit).
+
+    Raises:
+        InvalidInput: the first cell beyond, by line (row r is line r + 2) and column.
+    """
+    big = np.abs(values) > limit
+    if big.any():
+        row, col = map(int, np.argwhere(big)[0])
+        raise InvalidInput(source, f"line {row + 2}, column {columns[col]}: "
+                           f"{values[row, col]:.6g} is beyond {limit:g} {unit}")
+
+
 def csv_text(header, rows: np.ndarray) -> str:
     """A table of ``rows`` (N, k) under the ``header``'s k names, 12 significant digits."""
     fmt = ",".join(["%.12g"] * len(header))

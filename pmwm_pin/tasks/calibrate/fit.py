@@ -30,7 +30,12 @@ from pmwm_pin.design.calibration import FRAMES, NAMES, UNITS, drawing
 from pmwm_pin.exceptions import InvalidInput
 from pmwm_pin.model.joints import ACTUATED_COLUMNS
 from pmwm_pin.support.folders import json_text, write_texts
-from pmwm_pin.support.tables import check_ranges, read_columns, read_text
+from pmwm_pin.support.tables import (
+    check_magnitude,
+    check_ranges,
+    read_columns,
+    read_text,
+)
 from pmwm_pin.tasks.calibrate.plan import POSE_COLUMNS, identifiability_table
 
 MEASURED_COLUMNS = (*POSE_COLUMNS, "x", "y", "z")
@@ -52,11 +57,7 @@ def read_measurements(robot, path) -> tuple[np.ndarray, np.ndarray]:
     _, rows = read_columns(read_text(path, "measurements"), source, MEASURED_COLUMNS,
                            what="measurements table")
     a, measured = rows[:, :6], rows[:, 6:]
-    big = np.abs(measured) > MAX_POSITION
-    if big.any():
-        row, col = map(int, np.argwhere(big)[0])
-        raise InvalidInput(source, f"line {row + 2}, column {'xyz'[col]}: "
-                           f"{measured[row, col]:.6g} is beyond {MAX_POSITION:g} m")
+    check_magnitude(measured, MAX_POSITION, source, "xyz", "m")
     check_ranges(a, robot.lower[ACTUATED_COLUMNS], robot.upper[ACTUATED_COLUMNS], source,
                  POSE_COLUMNS)
     fk = cal.tcp(robot.design, np.zeros(len(NAMES)), a)

@@ -30,10 +30,14 @@ import pinocchio as pin
 
 from pmwm_pin.analysis import identification as idn
 from pmwm_pin.analysis import regressor as reg
-from pmwm_pin.exceptions import InvalidInput
 from pmwm_pin.model.joints import ACTUATED_COLUMNS, ACTUATED_NAMES
 from pmwm_pin.support.folders import json_text, write_texts
-from pmwm_pin.support.tables import check_ranges, read_columns, read_text
+from pmwm_pin.support.tables import (
+    check_magnitude,
+    check_ranges,
+    read_columns,
+    read_text,
+)
 
 MAX_EFFORT = 1e7  #: the largest effort a log may hold [N, N·m]
 DATA_COLUMNS = ("t", "l1", "l2", "l3", "theta4", "theta5", "theta6", "f1", "f2", "f3",
@@ -52,11 +56,7 @@ def read_log(robot, path) -> idn.Data:
     _, rows = read_columns(read_text(path, "log"), source, DATA_COLUMNS, what="log",
                            min_rows=4)
     t, a, efforts = rows[:, 0], rows[:, 1:7], rows[:, 7:13]
-    big = np.abs(efforts) > MAX_EFFORT
-    if big.any():
-        row, col = map(int, np.argwhere(big)[0])
-        raise InvalidInput(source, f"line {row + 2}, column {DATA_COLUMNS[col + 7]}: "
-                           f"{efforts[row, col]:.6g} is beyond {MAX_EFFORT:g} (N, N·m)")
+    check_magnitude(efforts, MAX_EFFORT, source, DATA_COLUMNS[7:], "(N, N·m)")
     check_ranges(a, robot.lower[ACTUATED_COLUMNS], robot.upper[ACTUATED_COLUMNS], source,
                  DATA_COLUMNS[1:7])
     return idn.prepare(robot, t, a, efforts, source=source)
